@@ -12,7 +12,8 @@ of the kernel-summed fluid fraction), ``top``: the highest fluid particle within
 
 Usage (≈ 20 s at ny = 16, 2 min at ny = 24 on the shared 2-core machine):
   python benchmarks/sph_crest_probe.py --ny 16 20 24
-  python benchmarks/sph_crest_probe.py --ny 20 --opt wall_slip=true alpha=0.04
+  python benchmarks/sph_crest_probe.py --ny 20 --opt wall_slip=false alpha=0.04
+  python benchmarks/sph_crest_probe.py --ny 32 --gap 0.005
 """
 
 from __future__ import annotations
@@ -33,9 +34,9 @@ from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.solver import SPHOptions, build_flume
 
 
-def short_scene(depth, gauges_d, tail):
+def short_scene(depth, gauges_d, tail, gap=0.0):
     """The seed's scene with gauges at ``gauges_d`` depths and the far wall ``tail`` half-lengths beyond."""
-    sc = make_scene(load_flume("iitb_hr_wallingford"), "rayleigh", "gm", depth, 0.3,
+    sc = make_scene(load_flume("iitb_hr_wallingford"), "rayleigh", "gm", depth, 0.3, gap=gap,
                     gauges=[(f"x{g:g}d", g * depth) for g in gauges_d])
 
     @dataclasses.dataclass(frozen=True)
@@ -47,9 +48,9 @@ def short_scene(depth, gauges_d, tail):
     return Short(**{f.name: getattr(sc, f.name) for f in dataclasses.fields(Scene)})
 
 
-def probe(ny, depth=0.3, gauges_d=(3.0, 10.0), tail=0.5, **options):
+def probe(ny, depth=0.3, gauges_d=(3.0, 10.0), tail=0.5, gap=0.0, **options):
     """Crest kept at each gauge by both readings [% of A], with run figures (dict)."""
-    sc = short_scene(depth, gauges_d, tail)
+    sc = short_scene(depth, gauges_d, tail, gap)
     sim, ny = build_flume(sc, SPHOptions(ny=ny, **options))
     A, fs, dp, d = sc.wave.amplitude, sc.sample_rate, sim.dp, sc.depth
     t_end = sc.trajectory.crest_time + max(gauges_d) * d / sc.wave.celerity + 0.3 * math.sqrt(d / 0.3)
@@ -71,7 +72,7 @@ def probe(ny, depth=0.3, gauges_d=(3.0, 10.0), tail=0.5, **options):
             near = np.abs(x - xg) < 0.5 * dp
             if near.any():
                 top[g, k] = y[near].max() + 0.5 * dp - d
-    out = dict(ny=ny, depth=d, options=options, particles=sim.n_particles, steps=sim.steps,
+    out = dict(ny=ny, depth=d, gap=gap, options=options, particles=sim.n_particles, steps=sim.steps,
                wall_s=round(time.perf_counter() - t0, 1), c_s=round(sim.c_s, 3), dt=sim.t / max(sim.steps, 1))
     for g, G in enumerate(gauges_d):
         out[f"ker_{G:g}d"] = round(100 * float(np.nanmax(ker[g])) / A, 2) if np.isfinite(ker[g]).any() else None
@@ -86,11 +87,12 @@ def main():
     ap.add_argument("--ny", type=int, nargs="+", default=[16, 24])
     ap.add_argument("--depth", type=float, default=0.3)
     ap.add_argument("--gauges", type=float, nargs="+", default=[3.0, 10.0], help="gauge positions [depths]")
+    ap.add_argument("--gap", type=float, default=0.0, help="gap under the paddle [m]")
     ap.add_argument("--opt", nargs="*", default=[], help="SPH options as key=value (JSON values)")
     args = ap.parse_args()
     options = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
     for ny in args.ny:
-        print(json.dumps(probe(ny, args.depth, tuple(args.gauges), **options)), flush=True)
+        print(json.dumps(probe(ny, args.depth, tuple(args.gauges), gap=args.gap, **options)), flush=True)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ Writes docs/validation/sph_resolution_study.{csv,png} (or sph_gap_study.* with -
 
 Usage:
   python benchmarks/sph_resolution_study.py --ny 12 16 24
+  python benchmarks/sph_resolution_study.py --from-kept DIR --tag _80d   # runs kept by speed_accuracy.py --keep DIR
   python benchmarks/sph_resolution_study.py --gaps 0 0.005 0.01 --ny 16 --gauges 3
 """
 
@@ -49,8 +50,13 @@ def one_run(ny, gauges, gap, **options):
         ds = run_sph(scene, progress=True, ny=ny, until=until, **options)
     except SimulationError as err:
         ds, failed = err.partial, str(err)
-    wall = time.perf_counter() - t0
-    A = scene.wave.amplitude
+    return measure(ds, scene.wave, time.perf_counter() - t0, failed)
+
+
+def measure(ds, wave, wall, failed=""):
+    """Crest kept at each gauge [fraction of the target A] and the crest celerity (dict)."""
+    A = wave.amplitude
+    gauges = [float(v) for v in ds["x"].values]
     amps, tcs = [], []
     for g in ds["gauge"].values:
         e = ds["eta"].sel(gauge=g).values
@@ -65,9 +71,9 @@ def one_run(ny, gauges, gap, **options):
         tcs.append(float(ds["time"][i]) + off / ds.attrs["sample_rate_hz"])
     cel = (gauges[-1] - gauges[0]) / (tcs[-1] - tcs[0]) if len(gauges) > 1 else float("nan")
     s = ds.attrs
-    return dict(ny=ny, gap_m=gap, alpha=s["alpha"], particles=s["particles"], steps=s["steps"], wall_s=round(wall, 1),
-                celerity=cel, exact_celerity=scene.wave.celerity, failed=failed,
-                **{f"A_{g:.2f}m": a for g, a in zip(gauges, amps)})
+    return dict(ny=int(s["ny"]), gap_m=float(s.get("gap", 0.0)), alpha=s["alpha"], particles=s["particles"],
+                steps=s["steps"], wall_s=round(wall, 1), celerity=cel, exact_celerity=wave.celerity,
+                failed=failed, **{f"A_{g:.2f}m": a for g, a in zip(gauges, amps)})
 
 
 def main():
@@ -77,19 +83,37 @@ def main():
     ap.add_argument("--gaps", type=float, nargs="+", default=None)
     ap.add_argument("--tag", default="", help="suffix of the output file names")
     ap.add_argument("--alpha", type=float, default=None, help="α of eq. 26 (default: the solver's)")
+    ap.add_argument("--from-kept", default=None,
+                    help="measure the sph_ny*.nc runs kept by `speed_accuracy.py --keep DIR` (full runs to "
+                         "80d) instead of running; the gauges are theirs")
     args = ap.parse_args()
     gaps = args.gaps if args.gaps is not None else [0.0]
     name = ("sph_gap_study" if args.gaps is not None else "sph_resolution_study") + args.tag
     rows = []
-    for ny in args.ny:
-        for gap in gaps:
-            r = one_run(ny, args.gauges, gap, **({} if args.alpha is None else {"alpha": args.alpha}))
-            rows.append(r)
-            amps = "  ".join(f"{k[2:]}: {100 * v:.1f} %" for k, v in r.items() if k.startswith("A_"))
-            print(f"ny = {ny:3d} gap = {1000 * gap:4.1f} mm α = {r['alpha']:g}  {r['particles']} particles, {r['steps']} steps, "
-                  f"{r['wall_s']} s wall   kept {amps}   celerity {r['celerity']:.3f} m/s "
-                  f"(target {r['exact_celerity']:.3f}) {('FAILED: ' + r['failed']) if r['failed'] else ''}",
-                  flush=True)
+    if args.from_kept:
+        from labwave.gauges.ingest import open_gauge_dataset
+        from labwave.theory import get_theory
+
+        runs = []
+        for path in Path(args.from_kept).glob("sph_ny*.nc"):
+            ds = open_gauge_dataset(path)
+            wave = get_theory(ds.attrs["theory"]).from_epsilon(ds.attrs["depth"], ds.attrs["epsilon"])
+            runs.append(measure(ds, wave, float(ds.attrs["wall_s"])))
+        todo = sorted(runs, key=lambda r: r["ny"])
+        args.gauges = [float(k[2:-1]) for k in todo[0] if k.startswith("A_")]
+    else:
+        todo = ((ny, gap) for ny in args.ny for gap in gaps)
+    for item in todo:
+        if args.from_kept:
+            r = item
+        else:
+            r = one_run(*item, args.gauges, **({} if args.alpha is None else {"alpha": args.alpha}))
+        rows.append(r)
+        amps = "  ".join(f"{k[2:]}: {100 * v:.1f} %" for k, v in r.items() if k.startswith("A_"))
+        print(f"ny = {r['ny']:3d} gap = {1000 * r['gap_m']:4.1f} mm α = {r['alpha']:g}  {r['particles']} particles, "
+              f"{r['steps']} steps, {r['wall_s']} s wall   kept {amps}   celerity {r['celerity']:.3f} m/s "
+              f"(target {r['exact_celerity']:.3f}) {('FAILED: ' + r['failed']) if r['failed'] else ''}",
+              flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     tmp = OUT / f"{name}.csv.tmp"
     with open(tmp, "w", newline="") as fh:
@@ -109,6 +133,10 @@ def main():
     if not args.gaps:
         ax.plot([10, 20, 30], [93, 77, 65], "k:", label="DualSPHysics d/16 (peer)")
         ax.plot([10, 20, 30], [103, 95, 86], "k--", label="DualSPHysics d/32 (peer)")
+    if max(xd) > 79:
+        # the seed's Fig. 10: amplitude lost by 80d at ny = 25, 32, 50, 64
+        for ny_seed, lost, mark in ((25, 26.7, "v"), (32, 25.0, "^"), (50, 9.7, "s"), (64, 7.1, "D")):
+            ax.plot([80], [100 - lost], mark, color="k", mfc="none", label=f"seed ny = {ny_seed} at 80d")
     ax.set_xlabel("x / d")
     ax.set_ylabel("crest height / target A [%]")
     ax.legend(fontsize=8)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import time
 from pathlib import Path
@@ -48,13 +49,16 @@ def main():
     ap.add_argument("--periods", type=float, default=10.0)
     ap.add_argument("--alpha", type=float, default=SPHOptions.alpha, help="α of eq. 26")
     ap.add_argument("--p-floor", type=float, default=None, help="lowest fluid pressure in the pair loops [Pa]")
+    ap.add_argument("--opt", nargs="*", default=[], help="more SPH options as key=value (JSON values), "
+                                                         "e.g. wall_slip=false")
     args = ap.parse_args()
+    extra = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
     L, d, A, g = 2.0, 1.0, 0.1, GRAVITY
     k = 2 * np.pi / L
     omega = np.sqrt(g * k * np.tanh(k * d))
     T = 2 * np.pi / omega
     c_s = 10 * np.sqrt(g * d)
-    sim = Simulation(tank_layout(L, d, args.ny, wall_height=1.5 * d, c_s=c_s), SPHOptions(alpha=args.alpha, p_floor=args.p_floor), c_s)
+    sim = Simulation(tank_layout(L, d, args.ny, wall_height=1.5 * d, c_s=c_s), SPHOptions(alpha=args.alpha, p_floor=args.p_floor, **extra), c_s)
     fl = sim.kind == FLUID
     x, yb = sim.S[itg.X, fl], sim.S[itg.Y, fl]
     amp = A * g * k / omega / np.cosh(k * d)
@@ -91,7 +95,8 @@ def main():
         w.writerow(["t_s", "eta_centre_sph_m", "eta_centre_second_order_m"])
         w.writerows(zip(np.round(ts, 6), np.round(eta, 6), np.round(ref, 6)))
     suffix = ("" if args.alpha == SPHOptions.alpha else f"_alpha{args.alpha:g}") + (
-        "" if args.p_floor is None else f"_pfloor{args.p_floor:g}")
+        "" if args.p_floor is None else f"_pfloor{args.p_floor:g}") + "".join(
+        f"_{k}{v}" for k, v in sorted(extra.items()))
     os.replace(tmp, OUT / f"sph_standing_wave{suffix}.csv")
     import matplotlib
     matplotlib.use("Agg")
@@ -108,7 +113,7 @@ def main():
     fig.savefig(OUT / "sph_standing_wave.tmp.png", dpi=100)
     os.replace(OUT / "sph_standing_wave.tmp.png", OUT / f"sph_standing_wave{suffix}.png")
     plt.close(fig)
-    print(f"standing wave L = {L} m, d = {d} m, A = {A} m, ny = {args.ny}, α = {args.alpha} "
+    print(f"standing wave L = {L} m, d = {d} m, A = {A} m, ny = {args.ny}, α = {args.alpha} {extra or ''} "
           f"(ν = α h c_s/8 = {sim.nu:.2e} m²/s, viscous decay exp(−2νk²T) = "
           f"{100 * (1 - np.exp(-2 * sim.nu * k * k * T)):.2f} %/period): {sim.n_particles} particles, "
           f"{sim.steps} steps, {wall:.1f} s wall")

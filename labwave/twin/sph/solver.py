@@ -77,8 +77,13 @@ class SPHOptions:
     wall_hydrostatic : bool
         Add Adami's hydrostatic term to the wall pressure (eq. 29).
     wall_slip : bool
-        Free-slip walls: the wall particles mirror only the normal velocity of the
-        fluid (the tangential one is copied), instead of eq. 30's no-slip v_w.
+        Free-slip walls (default): the wall particles mirror only the normal velocity
+        of the fluid (the tangential one is copied). False gives eq. 30's no-slip
+        v_w = 2 v_b − ⟨v⟩, whose numerical boundary layer (2–3 λ thick at any
+        resolution, with the artificial ν = α h c_s / 8 ≈ 10³ × water's) damps the
+        wave far more than a flume's bed does, and whose piston–bed corner broke
+        runs at ny = 20 and 32 (docs/validation/sph_validation.md). The bed friction
+        of the real flume is Keulegan's (labwave.analysis.damping).
     density_limit : float
         Largest |ρ/ρ₀ − 1| allowed before the run is stopped [-].
     p_floor : float or None
@@ -109,7 +114,7 @@ class SPHOptions:
     lagged_gradient: bool = True
     cells_per_support: int = 2
     wall_hydrostatic: bool = True
-    wall_slip: bool = False
+    wall_slip: bool = True
     density_limit: float = 0.1
     p_floor: float | None = None
     behind: float | None = None
