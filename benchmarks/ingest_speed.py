@@ -19,6 +19,11 @@ pandas_time / labwave_time (the target is ≥ 0.8). On a shared, loaded 2-core
 machine the wall-clock figures swing by a factor of two between runs; the CPU
 times (work done, whatever the load) are the steadier figure.
 
+After the timed rounds (and apart from them) it prints a per-stage breakdown
+of labwave's read: the CPU time of each stage (the reader's parse, the kernels,
+the dataset), best of N, from wrappers put around those functions for that
+part only.
+
 Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1]``
 """
 
@@ -34,6 +39,7 @@ import numpy as np
 import pandas as pd
 
 from labwave.errors import LabwaveWarning
+from labwave.gauges import _kernels, ingest, readers
 from labwave.gauges.ingest import read_gauge_file
 
 CHANNELS = 16
@@ -62,6 +68,50 @@ def write_file(path: Path, hours: float, seed: int = 0) -> int:
         fh.write(header)
         df.to_csv(fh, index=False, float_format="%.4f", lineterminator="\n")
     return n, header.count("\n"), path.stat().st_size
+
+
+#: (module, function, stage) wrapped for the breakdown; a function a module lacks is skipped
+STAGES = [
+    (readers, "_parse_header", "header block"), (readers, "_read_table", "parse (pandas read_csv)"),
+    (readers, "_tail_info", "end of file"), (readers, "_numeric", "frame -> matrix"),
+    (ingest, "_calibration", "calibration table"), (ingest, "_time_axis", "time axis"),
+    (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan"),
+    (ingest, "_windows", "quiet windows"), (ingest, "_still_water", "still-water levels"),
+    (_kernels, "calibrate", "kernel: calibrate (eta)"), (ingest, "make_gauge_dataset", "dataset"),
+]
+
+
+def stage_breakdown(path, repeat):
+    """CPU time per stage of read_gauge_file [s], best of ``repeat``, and the total."""
+    spent = {}
+    originals = []
+    for module, name, label in STAGES:
+        if not hasattr(module, name):
+            continue
+        fn = getattr(module, name)
+
+        def wrapper(*args, _fn=fn, _label=label, **kwargs):
+            c = time.process_time()
+            try:
+                return _fn(*args, **kwargs)
+            finally:
+                spent[_label] = spent.get(_label, 0.0) + time.process_time() - c
+
+        originals.append((module, name, fn))
+        setattr(module, name, wrapper)
+    best = {}
+    try:
+        for _ in range(repeat):
+            spent.clear()
+            c = time.process_time()
+            read_gauge_file(path, None)
+            spent["TOTAL"] = time.process_time() - c
+            for key, value in spent.items():
+                best[key] = min(best.get(key, np.inf), value)
+    finally:
+        for module, name, fn in originals:
+            setattr(module, name, fn)
+    return best
 
 
 def timed(fn):
@@ -105,6 +155,14 @@ def main(argv=None):
             ratios[label] = base / min(t[k] for t in results["labwave"])
         print(f"speed ratio pandas/labwave: wall {ratios['wall']:.2f}, CPU {ratios['CPU']:.2f} "
               f"(target >= 0.8; 1.0 = as fast as pandas alone)")
+        best = stage_breakdown(path, args.repeat)
+        total = best.pop("TOTAL")
+        print(f"labwave stages, CPU best of {args.repeat} (untimed above; each stage's best, so they need "
+              f"not add up):")
+        for label, value in best.items():
+            print(f"  {label:28s} {value * 1e3:7.1f} ms")
+        print(f"  {'rest (total - stages)':28s} {(total - sum(best.values())) * 1e3:7.1f} ms")
+        print(f"  {'total':28s} {total * 1e3:7.1f} ms")
         return ratios
 
 

@@ -1,13 +1,16 @@
-"""numba kernels of the ingest: fused passes over channel-major arrays.
+"""numba kernels of the ingest: passes over channel-major arrays.
 
 Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
-(``_scan_calibrate_numpy``, ``_first_departure_numpy``) that the tests compare
-it with.
+(``_scan_numpy``, ``_calibrated_numpy``, ``_first_departure_numpy``) that the
+tests compare it with.
 
-The ingest makes one pass over the raw values, :func:`scan_calibrate`: flags,
-counts, the wave's arrival, and the calibrated values written once into the
-array that becomes η (the still-water level is taken off it in place once it is
-known). Arrays and scalars only; ``cache=True``.
+The ingest makes two passes over the raw values (one thread: spreading the
+channels over two threads with ``prange`` saved no wall time on the one-hour
+benchmark file and cost 20 % more CPU time). :func:`scan` reads them
+only: flags, counts, whether the channel varies at all, and the wave's arrival
+(from which the still-water window and level follow). :func:`calibrate` then
+writes η = clip(gain · raw + offset) − still water once, into the array that
+the dataset keeps. Arrays and scalars only; ``cache=True``.
 """
 
 from __future__ import annotations
@@ -48,8 +51,8 @@ def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
 
 
 @njit(cache=True)
-def scan_calibrate(values, gain, offset, lo, hi, tol, base, block, quality, stats, peak, out):
-    """One pass over the raw values: flag, count, calibrate, and find the largest departure.
+def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak):
+    """One read-only pass over the raw values: flag, count, and find the largest departure.
 
     Parameters
     ----------
@@ -62,28 +65,27 @@ def scan_calibrate(values, gain, offset, lo, hi, tol, base, block, quality, stat
         within ``tol`` of a limit is flagged clipped.
     base : float64[:]
         A first still-water estimate per channel [m] (for the departure).
+    floor : float64[:]
+        Smallest spread [m] of the calibrated (clipped) values for the channel to count as varying.
     block : int
         Samples per block of the departure's block means.
     quality : int16[:, :]
-        Flags, OR-ed with ``MISSING`` and ``CLIPPED``.
-    stats : float64[:, 5]
-        Per channel: finite samples, smallest and largest calibrated (clipped) value, samples
-        flagged missing here, samples flagged clipped.
+        Flags, OR-ed with ``MISSING`` and ``CLIPPED`` (other samples are not written).
+    stats : float64[:, 4]
+        Per channel: finite samples, samples flagged missing here, samples flagged clipped, and
+        1.0 when the largest minus the smallest calibrated value reaches ``floor`` (else 0.0).
     peak : float64[:, 2]
         Per channel: the largest block mean of |η_cal − base| (missing samples count as 0;
         blocks of ``block`` samples from the first, the last one shorter) and its block index.
-    out : float64[:, ::1]  (channel, sample), C-contiguous
-        Written with clip(gain · raw + offset, lo, hi) [m], NaN where raw is not finite: η
-        before the still-water level is taken off.
 
     Each channel is done in stretches of whole blocks that stay in cache: a branch-free loop
-    (one the compiler can vectorise) for the calibrated value, the flags and the counts, then
-    the block sums (each in file order) with each block's smallest and largest value, so that
-    no compare chain runs the length of the record.
+    (one the compiler vectorises) for |η_cal − base| and the counts; the flags only in a
+    stretch that has something to flag; the spread only until it reaches ``floor`` (the
+    first stretch, for a live channel); then the block sums, each in file order.
     """
     m, n = values.shape
     per = block * max(1, 4096 // block)  # samples per stretch: whole blocks, small enough for cache
-    acc = np.empty(per // block)
+    dev = np.empty(per)
     for j in range(m):
         g = gain[j]
         o = offset[j]
@@ -96,55 +98,144 @@ def scan_calibrate(values, gain, offset, lo, hi, tol, base, block, quality, stat
         clipped = 0
         best = -1.0
         best_k = 0
+        cut = -math.inf  # a block sum below this cannot give a mean above ``best``
         low = math.inf
         high = -math.inf
+        varies = False
         for s0 in range(0, n, per):
             raw = values[j, s0: s0 + per]
-            row = out[j, s0: s0 + per]
-            flags = quality[j, s0: s0 + per]
-            for i in range(raw.size):
+            size = raw.size
+            miss = 0
+            clip = 0
+            for i in range(size):
                 v = raw[i]
-                fin = math.isfinite(v)
+                fin = abs(v) < math.inf
                 c = g * v + o
-                at_limit = fin and (c >= top or c <= bottom)
-                row[i] = min(max(c, lower), upper) if fin else math.nan
-                flags[i] |= (0 if fin else MISSING) | (CLIPPED if at_limit else 0)
-                missing += not fin
-                clipped += at_limit
-            # block means of |cal - base| (missing as 0), each block summed in file order
-            n_full = row.size // block
-            blocks = row[: n_full * block].reshape(n_full, block)
+                x = c if c >= lower else lower
+                x = x if x <= upper else upper
+                dev[i] = abs(x - b) if fin else 0.0
+                miss += not fin
+                clip += fin & ((c >= top) | (c <= bottom))
+            if miss or clip:
+                flags = quality[j, s0: s0 + per]
+                for i in range(size):
+                    v = raw[i]
+                    if not abs(v) < math.inf:
+                        flags[i] |= MISSING
+                    else:
+                        c = g * v + o
+                        if c >= top or c <= bottom:
+                            flags[i] |= CLIPPED
+                missing += miss
+                clipped += clip
+            if not varies:
+                for i in range(size):
+                    v = raw[i]
+                    if abs(v) < math.inf:
+                        c = g * v + o
+                        x = c if c >= lower else lower
+                        x = x if x <= upper else upper
+                        low = min(low, x)
+                        high = max(high, x)
+                varies = high - low >= floor[j]
+            # block means of |cal - base| (missing as 0), each block summed in file order; the
+            # division only for a sum that can beat the best mean so far
+            n_full = size // block
+            blocks = dev[: n_full * block].reshape(n_full, block)
             for k in range(n_full):
                 a = 0.0
-                bl = math.inf
-                bh = -math.inf
                 for e in range(block):
-                    x = blocks[k, e]
-                    a += abs(x - b) if x == x else 0.0
-                    bl = min(bl, x) if x == x else bl
-                    bh = max(bh, x) if x == x else bh
-                acc[k] = a
-                low = min(low, bl)
-                high = max(high, bh)
-            for k in range(n_full):
-                mean = acc[k] / block
-                if mean > best:
-                    best = mean
-                    best_k = s0 // block + k
-            if n_full * block < row.size:  # a shorter last block
+                    a += blocks[k, e]
+                if a >= cut:
+                    mean = a / block
+                    if mean > best:
+                        best = mean
+                        best_k = s0 // block + k
+                        cut = best * block * (1.0 - 1e-12)
+            if n_full * block < size:  # a shorter last block
                 a = 0.0
-                for x in row[n_full * block:]:
-                    a += abs(x - b) if x == x else 0.0
-                    low = min(low, x) if x == x else low
-                    high = max(high, x) if x == x else high
-                mean = a / (row.size - n_full * block)
+                for e in range(n_full * block, size):
+                    a += dev[e]
+                mean = a / (size - n_full * block)
                 if mean > best:
                     best = mean
                     best_k = s0 // block + n_full
+                    cut = best * block * (1.0 - 1e-12)
         stats[j, 0] = n - missing
-        stats[j, 1] = low
-        stats[j, 2] = high
-        stats[j, 3] = missing
-        stats[j, 4] = clipped
+        stats[j, 1] = missing
+        stats[j, 2] = clipped
+        stats[j, 3] = 1.0 if varies else 0.0
         peak[j, 0] = best
         peak[j, 1] = best_k
+
+
+@njit(cache=True)
+def calibrate(values, gain, offset, lo, hi, level, out):
+    """out = clip(gain · raw + offset, lo, hi) − level per channel [m], NaN where raw is not finite.
+
+    Parameters
+    ----------
+    values : float64[:, :]  (channel, sample)
+        Raw values (read only).
+    gain, offset, lo, hi : float64[:]
+        As for :func:`scan`.
+    level : float64[:]
+        Still-water level per channel [m], taken off.
+    out : float64[:, :]  (channel, sample)
+        Written once: η [m].
+    """
+    m, n = values.shape
+    for j in range(m):
+        g = gain[j]
+        o = offset[j]
+        upper = hi[j]
+        lower = lo[j]
+        w = level[j]
+        raw = values[j]
+        row = out[j]
+        for i in range(n):
+            v = raw[i]
+            c = g * v + o
+            x = c if c >= lower else lower
+            x = x if x <= upper else upper
+            row[i] = x - w if abs(v) < math.inf else math.nan
+
+
+@njit(cache=True)
+def time_steps(t, rate, gap_tol, near_tol):
+    """One pass over a time column: the first backward step, the irregular steps, the regular ones.
+
+    Parameters
+    ----------
+    t : float64[:]
+        Time [s] (finite).
+    rate : float
+        Sample rate [Hz].
+    gap_tol, near_tol : float
+        A step with |dt · rate − 1| above ``gap_tol`` is irregular; one at or below ``near_tol``
+        counts as regular.
+
+    Returns
+    -------
+    back : int
+        Index i of the first sample with t[i] − t[i − 1] ≤ 0 (−1: none).
+    gaps : int64[:]
+        Indices i (ascending) of the samples after an irregular step.
+    near : int
+        Number of regular steps.
+    """
+    n = t.size
+    back = -1
+    near = 0
+    count = 0
+    gaps = np.empty(max(n - 1, 0), dtype=np.int64)
+    for i in range(1, n):
+        d = t[i] - t[i - 1]
+        if d <= 0 and back < 0:
+            back = i
+        off = abs(d * rate - 1.0)
+        if off > gap_tol:
+            gaps[count] = i
+            count += 1
+        near += off <= near_tol
+    return back, gaps[:count].copy(), near

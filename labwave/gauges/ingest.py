@@ -135,27 +135,37 @@ def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) 
         quality[:, bad] |= QUALITY_FLAGS["time_gap"]
         notes.append(f"{int(bad.sum())} unreadable time cells filled from their neighbours (flagged time_gap)")
     if n > 1:
-        dt = np.diff(t)
-        back = np.flatnonzero(dt <= 0)
-        if back.size:
-            i = int(back[0]) + 1
+        steps = _kernels.time_steps if USE_NUMBA else _time_steps_numpy
+        back, gaps, near = steps(t, rate, GAP_TOLERANCE, 0.5 * RATE_TOLERANCE)
+        if back >= 0:
+            i = int(back)
             raise IngestError(f"time {t[i]:.6g} s does not increase after {t[i - 1]:.6g} s on the line before "
                               f"(expected a strictly increasing time column)", path=path,
                               line=rec.first_line + i)
-        off = dt * rate  # relative step, in place: no further temporaries the size of the record
-        off -= 1.0
-        gaps = np.flatnonzero(np.abs(off, out=off) > GAP_TOLERANCE) + 1
-        median = float(np.median(dt, overwrite_input=True))  # dt is not used after this
-        if abs(median * rate - 1.0) > RATE_TOLERANCE:
-            raise IngestError(f"the time column's spacing is {median:.6g} s ({1.0 / median:.6g} Hz), which "
-                              f"disagrees with sample_rate_hz = {rate:g} (expected {1.0 / rate:.6g} s)",
-                              path=path, line=rec.first_line + 1)
+        # more than half the steps within RATE_TOLERANCE / 2 of 1 / rate put the median step well
+        # inside RATE_TOLERANCE; only otherwise is the median needed (the usual file: not at all)
+        if not 2 * near > n - 1:
+            median = float(np.median(np.diff(t)))
+            if abs(median * rate - 1.0) > RATE_TOLERANCE:
+                raise IngestError(f"the time column's spacing is {median:.6g} s ({1.0 / median:.6g} Hz), which "
+                                  f"disagrees with sample_rate_hz = {rate:g} (expected {1.0 / rate:.6g} s)",
+                                  path=path, line=rec.first_line + 1)
         if gaps.size:
             quality[:, gaps] |= QUALITY_FLAGS["time_gap"]
             lines = ", ".join(str(rec.first_line + int(i)) for i in gaps[:10])
             notes.append(f"{gaps.size} time steps disagree with sample_rate_hz (flagged time_gap; lines {lines}"
                          f"{', ...' if gaps.size > 10 else ''})")
     return t
+
+
+def _time_steps_numpy(t, rate, gap_tol, near_tol):
+    """numpy twin of :func:`labwave.gauges._kernels.time_steps`."""
+    dt = np.diff(t)
+    back = np.flatnonzero(dt <= 0)
+    with np.errstate(over="ignore", invalid="ignore"):  # as the kernel: an inf step is irregular
+        off = np.abs(dt * rate - 1.0)
+    return (int(back[0]) + 1 if back.size else -1, np.flatnonzero(off > gap_tol) + 1,
+            int(np.count_nonzero(off <= near_tol)))
 
 
 #: use the numba kernels of :mod:`labwave.gauges._kernels` (False: their numpy twins below)
@@ -170,8 +180,8 @@ def _calibrated_numpy(values, gain, offset, lo, hi):
     return np.minimum(np.maximum(cal, lo[:, None]), hi[:, None])
 
 
-def _scan_numpy(values, gain, offset, lo, hi, tol, base, block, quality, stats, peak):
-    """The flags, counts and arrival of :func:`labwave.gauges._kernels.scan_calibrate`, in numpy."""
+def _scan_numpy(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak):
+    """numpy twin of :func:`labwave.gauges._kernels.scan`: flags, counts, spread and arrival."""
     bad = ~np.isfinite(values)
     quality[bad] |= QUALITY_FLAGS["missing"]
     raw_cal = np.where(bad, np.nan, values) * gain[:, None] + offset[:, None]
@@ -181,20 +191,14 @@ def _scan_numpy(values, gain, offset, lo, hi, tol, base, block, quality, stats, 
     cal = np.minimum(np.maximum(raw_cal, lo[:, None]), hi[:, None])
     finite = np.isfinite(cal)
     stats[:, 0] = finite.sum(axis=1)
-    stats[:, 1] = np.where(finite, cal, np.inf).min(axis=1)
-    stats[:, 2] = np.where(finite, cal, -np.inf).max(axis=1)
-    stats[:, 3] = bad.sum(axis=1)
-    stats[:, 4] = at_limit.sum(axis=1)
+    stats[:, 1] = bad.sum(axis=1)
+    stats[:, 2] = at_limit.sum(axis=1)
+    spread = np.where(finite, cal, -np.inf).max(axis=1) - np.where(finite, cal, np.inf).min(axis=1)
+    stats[:, 3] = spread >= floor
     smooth = _block_departure_numpy(cal, base, block)
     index = np.argmax(smooth, axis=1)
     peak[:, 0] = smooth[np.arange(cal.shape[0]), index]
     peak[:, 1] = index
-
-
-def _scan_calibrate_numpy(values, gain, offset, lo, hi, tol, base, block, quality, stats, peak, out):
-    """numpy twin of :func:`labwave.gauges._kernels.scan_calibrate`."""
-    _scan_numpy(values, gain, offset, lo, hi, tol, base, block, quality, stats, peak)
-    out[...] = _calibrated_numpy(values, gain, offset, lo, hi)
 
 
 def _flag_counts_numpy(quality, bits):
@@ -274,7 +278,7 @@ def quiet_window(time, values, sample_rate_hz, *, resolution=1e-4):
     20 % of its largest value (and 5 times the noise); the window runs from the
     first sample to twice the rise time (arrival to largest departure), and at
     least 0.5 s, before that.
-    (:func:`read_gauge_file` does the same inside its fused calibration pass.)
+    (:func:`read_gauge_file` does the same from its first, read-only pass over the raw values.)
 
     Parameters
     ----------
@@ -312,6 +316,31 @@ def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
     idx = np.clip((count - 1) // 2, 0, max(a.shape[1] - 1, 0))
     out = np.take_along_axis(s, idx[:, None], axis=1)[:, 0] if a.shape[1] else np.full(a.shape[0], np.nan)
     return np.where(count > 0, out, np.nan)
+
+
+def _still_water(j, time, flags, w0, w1, window_source, dead, cal, channels, notes) -> float:
+    """Still-water level of channel j [m]: the mean of its good calibrated samples in the window
+    [w0[j], w1[j]] (the window is set here when a fallback is used; ``notes`` says so)."""
+    n = time.size
+    if np.isfinite(w0[j]):
+        a, b = np.searchsorted(time, w0[j], "left"), np.searchsorted(time, w1[j], "right")
+        sel = flags[a:b] == 0
+        if sel.sum() >= 2:
+            return float(np.mean(cal(j, a, b)[sel]))
+    if not np.isfinite(w0[j]) and window_source == "automatic" and not dead:
+        k = min(max(10, n // 10), n)
+        sel = flags[:k] == 0
+        if sel.any():
+            w0[j], w1[j] = time[0], time[k - 1]
+            notes.append(f"{channels[j]}: no quiet window found before the wave; still water from the "
+                         f"first tenth of the record")
+            return float(np.mean(cal(j, 0, k)[sel]))
+    row = cal(j)
+    good = flags == 0
+    fallback = row[good] if good.any() else row[np.isfinite(row)]
+    notes.append(f"{channels[j]}: still-water window held no good sample; still water from the median "
+                 f"of the channel")
+    return float(np.median(fallback)) if fallback.size else 0.0
 
 
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
@@ -382,25 +411,15 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     lo = np.where(np.isfinite(ranges), -0.5 * ranges, -np.inf)
     hi = np.where(np.isfinite(ranges), 0.5 * ranges, np.inf)
     tol = 0.5 * np.where(np.isfinite(resolutions), resolutions, 0.0)
-    stats = np.empty((m, 5))
+    floor = np.where(np.isfinite(resolutions), resolutions, 1e-6)
+    stats = np.empty((m, 4))
     peak = np.empty((m, 2))
     eff_gain = FILE_UNITS[rec.units] * gains
     base, noise = _head_statistics(values, eff_gain, offsets)
-    # one pass: flags, counts, the wave's arrival, and the calibrated values written straight
-    # into the array that becomes eta (the still-water level is taken off in place below)
-    eta = np.empty(values.shape)
-    scan = _kernels.scan_calibrate if USE_NUMBA else _scan_calibrate_numpy
-    scan(values, eff_gain, offsets, lo, hi, tol, base, ARRIVAL_BLOCK, quality, stats, peak, eta)
     if rec.truncated_row is not None:
         quality[:, rec.truncated_row] |= QUALITY_FLAGS["truncated"]
         notes.append(f"the last line ({rec.first_line + rec.truncated_row}) is truncated: its sample is "
                      f"flagged truncated")
-    floor = np.where(np.isfinite(resolutions), resolutions, 1e-6)
-    # dead or constant: fewer than two samples, or all within one resolution step
-    dead = (stats[:, 0] < 2) | ~(stats[:, 2] - stats[:, 1] >= floor)
-    quality[dead, :] |= QUALITY_FLAGS["dead_channel"]
-
-    # still water
     if quiet is None and "quiet_window_s" in header:
         quiet = header["quiet_window_s"]
     if quiet is not None:
@@ -413,43 +432,51 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         w1 = np.full(m, q1)
         window_source = "given"
     else:
-        w0, w1 = _windows(time, values, eff_gain, offsets, lo, hi, base, noise, peak[:, 0], peak[:, 1],
-                          rec.sample_rate_hz, float(np.min(floor)))
+        w0 = np.full(m, np.nan)
+        w1 = np.full(m, np.nan)
         window_source = "automatic"
+    resolution = float(np.min(floor))
+    dead = np.zeros(m, dtype=bool)
     swl = np.full(m, np.nan)
-    cal = eta  # calibrated values until the still-water level is taken off
+    eta = np.empty(values.shape)
+    scan = _kernels.scan if USE_NUMBA else _scan_numpy
 
+    def cal(j, a=0, b=n):
+        """Calibrated values of channel j, samples a:b, as the second pass computes them [m]."""
+        k = slice(j, j + 1)
+        if not USE_NUMBA:
+            return _calibrated_numpy(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k])[0]
+        out = np.empty((1, max(b - a, 0)))
+        _kernels.calibrate(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k], np.zeros(1), out)
+        return out[0]
+
+    # channel by channel, so that a channel's raw values are still in cache for the second pass:
+    # first a read-only pass (flags, counts, spread, the wave's arrival), then the still-water
+    # level from the quiet window, then eta written once
     for j in range(m):
-        if np.isfinite(w0[j]):
-            a, b = np.searchsorted(time, w0[j], "left"), np.searchsorted(time, w1[j], "right")
-            sel = quality[j, a:b] == 0
-            if sel.sum() >= 2:
-                swl[j] = float(np.mean(cal[j, a:b][sel]))
-                continue
-        if not np.isfinite(w0[j]) and window_source == "automatic" and not dead[j]:
-            k = min(max(10, n // 10), n)
-            sel = quality[j, :k] == 0
-            if sel.any():
-                w0[j], w1[j] = time[0], time[k - 1]
-                swl[j] = float(np.mean(cal[j, :k][sel]))
-                notes.append(f"{rec.channels[j]}: no quiet window found before the wave; still water from the "
-                             f"first tenth of the record")
-                continue
-        row = cal[j]
-        good = quality[j] == 0
-        fallback = row[good] if good.any() else row[np.isfinite(row)]
-        swl[j] = float(np.median(fallback)) if fallback.size else 0.0
-        notes.append(f"{rec.channels[j]}: still-water window held no good sample; still water from the median "
-                     f"of the channel")
-    eta -= swl[:, None]  # in place: eta = clip(gain * raw + offset, lo, hi) - still water
+        k = slice(j, j + 1)
+        scan(values[k], eff_gain[k], offsets[k], lo[k], hi[k], tol[k], base[k], floor[k], ARRIVAL_BLOCK,
+             quality[k], stats[k], peak[k])
+        # dead or constant: fewer than two samples, or all within one resolution step
+        dead[j] = stats[j, 0] < 2 or stats[j, 3] == 0
+        if dead[j]:
+            quality[j] |= QUALITY_FLAGS["dead_channel"]
+        if window_source == "automatic":
+            w0[k], w1[k] = _windows(time, values[k], eff_gain[k], offsets[k], lo[k], hi[k], base[k], noise[k],
+                                    peak[k, 0], peak[k, 1], rec.sample_rate_hz, resolution)
+        swl[j] = _still_water(j, time, quality[j], w0, w1, window_source, dead[j], cal, rec.channels, notes)
+        if USE_NUMBA:
+            _kernels.calibrate(values[k], eff_gain[k], offsets[k], lo[k], hi[k], swl[k], eta[k])
+        else:
+            np.subtract(_calibrated_numpy(values[k], eff_gain[k], offsets[k], lo[k], hi[k]), swl[j], out=eta[k])
 
-    # flag counts without another pass: missing and clipped counted in the calibration pass, the
+    # flag counts without another pass: missing and clipped counted in the first pass, the
     # others flag whole samples (time) or whole channels (dead); a test recounts them from ``quality``
     gap_samples = int(np.count_nonzero(quality[0] & QUALITY_FLAGS["time_gap"])) if m else 0
     counts = np.zeros((m, len(QUALITY_FLAGS)), dtype=np.int64)
     names = list(QUALITY_FLAGS)
-    counts[:, names.index("missing")] = stats[:, 3]
-    counts[:, names.index("clipped")] = stats[:, 4]
+    counts[:, names.index("missing")] = stats[:, 1]
+    counts[:, names.index("clipped")] = stats[:, 2]
     counts[:, names.index("dead_channel")] = np.where(dead, n, 0)
     counts[:, names.index("time_gap")] = gap_samples
     counts[:, names.index("truncated")] = 1 if rec.truncated_row is not None else 0
@@ -490,18 +517,18 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         range_m=ranges, flume_width=float(flume.width) if flume is not None else np.nan,
         header_extra="; ".join(f"{k}: {v}" for k, v in header.items() if k not in HEADER_KEYS),
         unreadable_cells="\n".join(rec.unreadable_cells), quality_summary="; ".join(summary) or "all good",
-        notes="\n".join(notes))
-    ds.update({  # one merge, not one per variable
-        "still_water_level": ("gauge", swl, {
-            "units": "m", "long_name": "still-water level of the calibrated channel (mean over the quiet window)"}),
-        "calibration_gain": ("gauge", gains, {
-            "units": f"m/{'m' if rec.units == 'mm' else rec.units}",
-            "long_name": "linear calibration gain per SI unit of the raw channel"}),
-        "calibration_offset": ("gauge", offsets, {"units": "m", "long_name": "linear calibration offset"}),
-        "quality_count": (("gauge", "flag"), counts.astype(np.int32),
-                          {"long_name": "number of samples carrying each quality flag"}),
-        "flag": ("flag", np.array(list(QUALITY_FLAGS), dtype=str))})  # a dimension coordinate
-    return validate_gauge_dataset(ds)
+        notes="\n".join(notes), data_vars={
+            "still_water_level": ("gauge", swl, {
+                "units": "m",
+                "long_name": "still-water level of the calibrated channel (mean over the quiet window)"}),
+            "calibration_gain": ("gauge", gains, {
+                "units": f"m/{'m' if rec.units == 'mm' else rec.units}",
+                "long_name": "linear calibration gain per SI unit of the raw channel"}),
+            "calibration_offset": ("gauge", offsets, {"units": "m", "long_name": "linear calibration offset"}),
+            "quality_count": (("gauge", "flag"), counts.astype(np.int32),
+                              {"long_name": "number of samples carrying each quality flag"}),
+            "flag": ("flag", np.array(list(QUALITY_FLAGS), dtype=str))})  # a dimension coordinate
+    return ds  # validated by make_gauge_dataset
 
 
 # ---- several runs of one condition ----------------------------------------

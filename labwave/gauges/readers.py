@@ -227,8 +227,8 @@ def _read_table(path: Path, skiprows: int, names: list[str] | None, sep: str,
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", pd.errors.ParserWarning)
-            df = pd.read_csv(path, sep=sep, skiprows=skiprows, header=None if names else 0,
-                             names=names, skip_blank_lines=False, engine="c", index_col=False)
+            df = pd.read_csv(path, sep=sep, skiprows=skiprows, header=None if names else 0, names=names,
+                             skip_blank_lines=False, engine="c", index_col=False)
         if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
             # pandas would drop the extra fields of the first row: refuse instead of losing them
             raise IngestError(f"expected {n_columns} fields (one per column), found more",
@@ -247,17 +247,47 @@ def _read_table(path: Path, skiprows: int, names: list[str] | None, sep: str,
     return df
 
 
+def _rows_of_one_block(arrays: list) -> np.ndarray | None:
+    """``arrays`` as the rows of one matrix without a copy, when they are consecutive rows of one
+    C-contiguous 2-D array (a single-block DataFrame; a single array counts), else None."""
+    first = arrays[0]
+    if len(arrays) == 1:
+        return first[None, :] if first.flags.c_contiguous else None
+    root = first.base
+    while isinstance(root, np.ndarray) and not (root.ndim == 2 and root.flags.c_contiguous
+                                                and root.shape[1] == first.size):
+        root = root.base
+    if not isinstance(root, np.ndarray) or root.dtype != np.float64:
+        return None
+    row = root.strides[0]
+    r0, rem = divmod(first.ctypes.data - root.ctypes.data, row)
+    if rem or r0 < 0 or r0 + len(arrays) > root.shape[0]:
+        return None
+    if any(a.ctypes.data != root.ctypes.data + (r0 + j) * row or a.strides != (8,) for j, a in enumerate(arrays)):
+        return None
+    return root[r0: r0 + len(arrays)]
+
+
 def _numeric(df: pd.DataFrame, columns: list[str], path: Path, first_line: int):
     """Float matrix (channel-major) of ``columns``, the unreadable-cell mask and the first ones listed."""
     n = len(df)
-    unreadable = np.zeros((len(columns), n), dtype=bool)
     listed: list[str] = []
     locs = [df.columns.get_loc(c) for c in columns]
-    if all(pd.api.types.is_float_dtype(t) for t in df.dtypes) and locs == list(range(locs[0], locs[0] + len(locs))):
-        # the usual case, all numbers: pandas holds one 2-D block; take the channels as a view (no copy)
-        block = df.to_numpy(copy=False).T
-        if block.dtype == np.float64 and block.flags.c_contiguous:
-            return block[locs[0]: locs[0] + len(locs)], unreadable, listed
+    if all(pd.api.types.is_float_dtype(t) for t in df.dtypes):
+        # the usual case, all numbers: no cell unreadable (a read-only all-False view, no memory)
+        unreadable = np.broadcast_to(np.False_, (len(columns), n))
+        arrays = [df.iloc[:, k].to_numpy(copy=False) for k in locs]
+        if all(a.dtype == np.float64 for a in arrays):
+            block = _rows_of_one_block(arrays)
+            if block is not None:  # pandas holds one 2-D block: the channels as a view (no copy)
+                return block, unreadable, listed
+            # one array per column (pandas made several blocks): one copy, column by column,
+            # into the channel-major matrix (DataFrame.to_numpy would interleave row by row)
+            values = np.empty((len(arrays), n))
+            for j, a in enumerate(arrays):
+                values[j] = a
+            return values, unreadable, listed
+    unreadable = np.zeros((len(columns), n), dtype=bool)
     values = np.empty((len(columns), n), dtype=float)
     for j, col in enumerate(columns):
         series = df[col]

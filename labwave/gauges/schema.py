@@ -35,7 +35,7 @@ REQUIRED_ATTRS = ("depth", "sample_rate_hz", "source", "labwave_version", "Conve
 
 def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
                        theory="", method="", epsilon=np.nan, flume="",
-                       paddle_x=None, raw=None, raw_units="", quality=None,
+                       paddle_x=None, raw=None, raw_units="", quality=None, data_vars=None,
                        **provenance) -> xr.Dataset:
     """Build a GaugeDataset.
 
@@ -66,6 +66,9 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
         Channel values as read, in ``raw_units``.
     quality : array_like of int, shape (n_gauge, n_time), optional
         Bit flags of :data:`QUALITY_FLAGS` (0 = good).
+    data_vars : dict, optional
+        Further variables, name -> (dims, values, attrs), placed after the ones above (e.g. per
+        gauge calibration); built in the same construction rather than merged in afterwards.
     **provenance
         Further attributes (file names, calibration, solver settings...). Values
         must be netCDF-storable (str, number, or 1-D numeric array).
@@ -77,29 +80,34 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
     eta = np.asarray(eta, dtype=float)
     time = np.asarray(time, dtype=float)
     gauge = [str(g) for g in gauge]
-    ds = xr.Dataset(
-        {"eta": (("gauge", "time"), eta, {
+    # one construction (a merge per variable added afterwards would align the indexes each time);
+    # the dimension coordinates become coordinates by their names, x is made one below
+    variables = {
+        "eta": (("gauge", "time"), eta, {
             "units": "m", "long_name": "free-surface elevation above still water",
-            "standard_name": "sea_surface_height_above_mean_sea_level"})},
-        coords={
-            "gauge": ("gauge", np.array(gauge, dtype=str), {"long_name": "gauge name"}),
-            "time": ("time", time, {"units": "s", "long_name": "time from the paddle trigger",
-                                    "standard_name": "time"}),
-            "x": ("gauge", np.asarray(x, dtype=float),
-                  {"units": "m", "long_name": "distance from the paddle's mid-stroke"}),
-        },
-    )
+            "standard_name": "sea_surface_height_above_mean_sea_level"}),
+        "gauge": ("gauge", np.array(gauge, dtype=str), {"long_name": "gauge name"}),
+        "time": ("time", time, {"units": "s", "long_name": "time from the paddle trigger",
+                                "standard_name": "time"}),
+        "x": ("gauge", np.asarray(x, dtype=float),
+              {"units": "m", "long_name": "distance from the paddle's mid-stroke"}),
+    }
     if paddle_x is not None:
-        ds["paddle_x"] = ("time", np.asarray(paddle_x, dtype=float),
-                          {"units": "m", "long_name": "paddle position from mid-stroke"})
+        variables["paddle_x"] = ("time", np.asarray(paddle_x, dtype=float),
+                                 {"units": "m", "long_name": "paddle position from mid-stroke"})
     if raw is not None:
-        ds["raw"] = (("gauge", "time"), np.asarray(raw, dtype=float),
-                     {"units": raw_units, "long_name": "channel value as read"})
+        variables["raw"] = (("gauge", "time"), np.asarray(raw, dtype=float),
+                            {"units": raw_units, "long_name": "channel value as read"})
     if quality is not None:
-        ds["quality"] = (("gauge", "time"), np.asarray(quality, dtype=np.int16), {
+        variables["quality"] = (("gauge", "time"), np.asarray(quality, dtype=np.int16), {
             "long_name": "sample quality flags",
             "flag_masks": np.array(list(QUALITY_FLAGS.values()), dtype=np.int16),
             "flag_meanings": " ".join(QUALITY_FLAGS)})
+    for name, value in (data_vars or {}).items():
+        if name in variables:
+            raise SchemaError(f"data_vars names {name!r}, which make_gauge_dataset builds itself")
+        variables[name] = value
+    ds = xr.Dataset(variables).set_coords("x")
     ds.attrs.update({
         "Conventions": "CF-1.10",
         "title": f"labwave gauge recording ({source})",
@@ -139,7 +147,7 @@ def validate_gauge_dataset(ds: xr.Dataset) -> xr.Dataset:
         if ds[name].attrs.get("units") != unit:
             raise SchemaError(f"{name!r} must carry units = {unit!r}, has {ds[name].attrs.get('units')!r}")
     t = np.asarray(ds["time"].values, dtype=float)
-    if t.size > 1 and not np.all(np.diff(t) > 0):
+    if t.size > 1 and not np.all(t[1:] > t[:-1]):
         raise SchemaError("'time' must increase strictly")
     for key in REQUIRED_ATTRS:
         if key not in ds.attrs:

@@ -27,28 +27,84 @@ def inputs(seed=0, m=5, n=3000):
 
 
 @pytest.mark.parametrize("seed, n", [(0, 3000), (1, 3000), (2, 9013)])  # 9013: stretches and a short last block
-def test_scan_calibrate_kernel_matches_numpy(seed, n):
+def test_scan_kernel_matches_numpy(seed, n):
     values, gain, offset, lo, hi, tol, base = inputs(seed, n=n)
     values[3, -1] = np.nan  # in the short last block
     m = values.shape[0]
+    floor = np.full(m, 1e-4)
     outs = []
-    for fn in (_kernels.scan_calibrate, ingest._scan_calibrate_numpy):
+    for fn in (_kernels.scan, ingest._scan_numpy):
         q = np.zeros((m, n), dtype=np.int16)
         q[:, 7] = QUALITY_FLAGS["time_gap"]
-        stats, peak, cal = np.empty((m, 5)), np.empty((m, 2)), np.full((m, n), -99.0)
-        fn(values, gain, offset, lo, hi, tol, base, 5, q, stats, peak, cal)
-        outs.append((q, stats, peak, cal))
-    (q1, s1, p1, c1), (q2, s2, p2, c2) = outs
+        stats, peak = np.empty((m, 4)), np.empty((m, 2))
+        fn(values, gain, offset, lo, hi, tol, base, floor, 5, q, stats, peak)
+        outs.append((q, stats, peak))
+    (q1, s1, p1), (q2, s2, p2) = outs
     assert np.array_equal(q1, q2)
-    np.testing.assert_allclose(s1, s2, rtol=1e-12)
+    np.testing.assert_array_equal(s1, s2)
     np.testing.assert_allclose(p1[:, 0], p2[:, 0], rtol=1e-9)
     np.testing.assert_array_equal(p1[:, 1], p2[:, 1])
-    assert s1[1, 4] == 10 and (q1[1, 2000:2010] & QUALITY_FLAGS["clipped"]).all()
-    assert s1[0, 3] == np.count_nonzero(~np.isfinite(values[0]))
-    # the calibrated values: exactly the numpy clip(gain * raw + offset), NaN where raw is not finite
-    np.testing.assert_array_equal(c1, c2)
-    assert np.array_equal(np.isnan(c1), ~np.isfinite(values))
-    assert np.nanmax(c1[1]) == pytest.approx(0.3)  # clipped at the range limit
+    assert s1[1, 2] == 10 and (q1[1, 2000:2010] & QUALITY_FLAGS["clipped"]).all()
+    assert s1[0, 1] == np.count_nonzero(~np.isfinite(values[0]))
+    assert s1[0, 0] == n - s1[0, 1]
+    # channel 2 is constant: it does not vary; the others do
+    assert s1[2, 3] == 0 and (s1[[0, 1, 3, 4], 3] == 1).all()
+    # untouched where nothing is flagged
+    assert (q1[0][np.isfinite(values[0])] & ~QUALITY_FLAGS["time_gap"] == 0).all()
+
+
+def test_scan_spread_reaches_floor_late_and_barely():
+    """The spread is tracked until it reaches the floor: a channel that varies only at its end,
+    or by less than the floor, is judged as a full min/max would judge it."""
+    n = 20000
+    values = np.full((3, n), 5.0)
+    values[0, -1] = 5.2  # varies, in the last stretch only
+    values[1, 3] = 5.0 + 0.99e-1  # spread 0.099 mm < floor 0.1 mm
+    values[2, 100] = np.nan
+    values[2, 101] = np.inf
+    m = 3
+    gain, offset = np.full(m, 1e-3), np.zeros(m)
+    lo, hi, tol, base, floor = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m), np.full(m, 5e-3), np.full(m, 1e-4)
+    for fn in (_kernels.scan, ingest._scan_numpy):
+        stats, peak = np.empty((m, 4)), np.empty((m, 2))
+        fn(values, gain, offset, lo, hi, tol, base, floor, 5, np.zeros((m, n), np.int16), stats, peak)
+        assert stats[:, 3].tolist() == [1.0, 0.0, 0.0]
+        assert stats[2, :3].tolist() == [n - 2, 2, 0]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_calibrate_kernel_matches_numpy(seed):
+    values, gain, offset, lo, hi, _, _ = inputs(seed, n=4001)
+    level = np.linspace(0.001, 0.006, values.shape[0])
+    out = np.full(values.shape, -99.0)
+    _kernels.calibrate(values, gain, offset, lo, hi, level, out)
+    # exactly the numpy clip(gain * raw + offset) - level, NaN where raw is not finite
+    np.testing.assert_array_equal(out, ingest._calibrated_numpy(values, gain, offset, lo, hi) - level[:, None])
+    assert np.array_equal(np.isnan(out), ~np.isfinite(values))
+    assert np.nanmax(out[1]) == pytest.approx(0.3 - level[1])  # clipped at the range limit
+
+
+@pytest.mark.parametrize("case", ["regular", "gaps", "backward", "slow", "two"])
+def test_time_steps_kernel_matches_numpy(case):
+    rng = np.random.default_rng(3)
+    t = np.arange(5000) / 80.0 + rng.normal(0, 1e-5, 5000)
+    if case == "gaps":
+        t[1000:] += 0.5 / 80
+        t[3000:] += 3.0
+    elif case == "backward":
+        t[2500] = t[2498]
+    elif case == "slow":
+        t = np.arange(5000) / 40.0
+    elif case == "two":
+        t = t[:2]
+    a = _kernels.time_steps(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
+    b = ingest._time_steps_numpy(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
+    assert a[0] == b[0] and a[2] == b[2]
+    np.testing.assert_array_equal(a[1], b[1])
+    dt = np.diff(t)
+    assert a[0] == (int(np.flatnonzero(dt <= 0)[0]) + 1 if (dt <= 0).any() else -1)
+    if case == "gaps":
+        assert a[1].tolist() == [1000, 3000]
 
 
 def test_first_departure_kernel_matches_numpy():
