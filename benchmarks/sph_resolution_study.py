@@ -107,7 +107,8 @@ def main():
         if args.from_kept:
             r = item
         else:
-            r = one_run(*item, args.gauges, **({} if args.alpha is None else {"alpha": args.alpha}))
+            ny, gap = item
+            r = one_run(ny, args.gauges, gap, **({} if args.alpha is None else {"alpha": args.alpha}))
         rows.append(r)
         amps = "  ".join(f"{k[2:]}: {100 * v:.1f} %" for k, v in r.items() if k.startswith("A_"))
         print(f"ny = {r['ny']:3d} gap = {1000 * r['gap_m']:4.1f} mm α = {r['alpha']:g}  {r['particles']} particles, "
