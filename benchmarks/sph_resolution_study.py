@@ -125,7 +125,7 @@ def main():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(8, 4))
     xd = np.array(args.gauges) / 0.3
     for r in rows:
         ax.plot(xd, [100 * r[f"A_{g:.2f}m"] for g in args.gauges], "o-",
@@ -140,7 +140,7 @@ def main():
             ax.plot([80], [100 - lost], mark, color="k", mfc="none", label=f"seed ny = {ny_seed} at 80d")
     ax.set_xlabel("x / d")
     ax.set_ylabel("crest height / target A [%]")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.set_title("WCSPH twin: Rayleigh GM, d = 0.3 m, ε = 0.3")
     fig.tight_layout()
     fig.savefig(OUT / f"{name}.tmp.png", dpi=100)
