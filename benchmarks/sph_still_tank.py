@@ -23,7 +23,7 @@ import numpy as np
 
 from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.twin.sph import SPHOptions, Simulation
-from labwave.twin.sph.geometry import tank_layout
+from labwave.twin.sph.geometry import tank_layout, wall_layers
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "validation"
 
@@ -35,7 +35,7 @@ def main():
     args = ap.parse_args()
     d, L = 0.3, 1.0
     c_s = 10 * np.sqrt(GRAVITY * d)
-    sim = Simulation(tank_layout(L, d, args.ny, c_s=c_s), SPHOptions(), c_s)
+    sim = Simulation(tank_layout(L, d, args.ny, c_s=c_s, layers=wall_layers(SPHOptions.h_factor)), SPHOptions(), c_s)
     gx = np.array([0.25, 0.5, 0.75]) * L
     px, py = (a.ravel() for a in np.meshgrid(gx, np.linspace(0.2 * d, 0.8 * d, 5)))
     lam = sim.dp

@@ -8,7 +8,8 @@ The last line reads ``pairs_per_s=… force_evals_per_s=… particles=…``.
 
 Anchor (issue 5): DualSPHysics v5.4 CPU, 2 threads, 2-D piston solitary-wave
 flume at d/32: ≈ 3.35 M force evaluations/s, ≈ 65 M pair interactions/s
-(~20 neighbours at h = 1.41 λ); labwave runs at h = 1.5 λ (~28 neighbours).
+(~20 neighbours at h = 1.41 λ). The case runs at the seed's h = 1.5 λ (~28 neighbours),
+as the issue asks (the twin's default); ``--h-factor 2`` measures h = 2 λ (~50 neighbours).
 
 Usage: ``python benchmarks/sph_throughput.py [--ny 32] [--steps 200] [--variants]``.
 The machine is shared: numbers vary by tens of percent with the load (see
@@ -124,6 +125,7 @@ def main():
     ap.add_argument("--ny", type=int, default=32)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--variants", action="store_true", help="also C1 = 0 and one cell per 2h")
+    ap.add_argument("--h-factor", type=float, default=1.5, help="h / λ (default: the seed's 1.5)")
     args = ap.parse_args()
     print(f"numba {numba.__version__}, threads {numba.get_num_threads()} "
           f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else ''}), "
@@ -131,10 +133,10 @@ def main():
     if args.variants:
         for label, opts in (("C1 = 1, gradient in a pass of its own", dict(lagged_gradient=False)),
                             ("one cell per 2h (9 cells)", dict(cells_per_support=1))):
-            report(measure(args.ny, args.steps, **opts), label)
-    res = measure(args.ny, args.steps)
-    pairs_s, evals_s = report(res, "default (C1 = 1 lagged gradient, cells of h)")
-    print(f"\nanchor DualSPHysics v5.4 CPU 2 threads: 65 M pairs/s, 3.35 M force evaluations/s")
+            report(measure(args.ny, args.steps, h_factor=args.h_factor, **opts), label)
+    res = measure(args.ny, args.steps, h_factor=args.h_factor)
+    pairs_s, evals_s = report(res, f"h = {args.h_factor:g} λ, C1 = 1 lagged gradient, cells of h")
+    print("\nanchor DualSPHysics v5.4 CPU 2 threads: 65 M pairs/s, 3.35 M force evaluations/s")
     print(f"pairs_per_s={pairs_s:.4g} force_evals_per_s={evals_s:.4g} particles={res['sim'].n_particles}")
 
 

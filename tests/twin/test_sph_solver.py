@@ -7,6 +7,7 @@ import pytest
 
 from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.errors import SimulationError
+from labwave.flume import load_flume
 from labwave.gauges.schema import validate_gauge_dataset
 from labwave.twin.scene import make_scene
 from labwave.twin.sph import SPHOptions, Simulation, run_sph
@@ -118,3 +119,17 @@ def test_paddle_faster_than_the_sound_speed_allows_is_detected(tiny_scene):
     with pytest.raises(SimulationError, match="density out of range") as err:
         run_sph(tiny_scene, progress=False, ny=8, c_s=0.8 * u_paddle)
     assert err.value.partial.sizes["time"] >= 1
+
+
+def test_walls_cover_the_kernel_support():
+    """Three wall layers at the seed's h = 1.5 λ (support 3 λ); a wider kernel gets more."""
+    from labwave.twin.sph.geometry import wall_layers
+    from labwave.twin.sph.solver import build_flume
+
+    assert [wall_layers(f) for f in (1.2, 1.5, 1.6, 2.0)] == [3, 3, 4, 4]
+    scene = make_scene(load_flume("iitb_hr_wallingford"), "rayleigh", "gm", 0.1, 0.2, gauges=[("g", 0.3)])
+    for h_factor, layers in ((1.5, 3), (2.0, 4)):
+        sim, ny = build_flume(scene, SPHOptions(ny=8, h_factor=h_factor))
+        assert sim.layout.piston_thickness == pytest.approx(layers * sim.dp)
+        # the bed: its lowest particles sit layers − ½ spacings below the bed face
+        assert sim.S[1].min() == pytest.approx(-(layers - 0.5) * sim.dp)

@@ -8,6 +8,7 @@ volume λ², so the still surface starts exactly at y = d (bed at y = 0).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,12 @@ from labwave.twin.sph.integrate import MASS, NVAR, RHO, XREF, X, Y
 from labwave.twin.sph.kernels import hydrostatic_density
 
 LAYERS = 3
-"""Wall thickness in particle layers (seed §5)."""
+"""Wall thickness in particle layers at the seed's h = 1.5 λ (seed §5: three layers)."""
+
+
+def wall_layers(h_factor: float) -> int:
+    """Wall layers that cover the kernel support 2h = 2 h_factor λ (at least :data:`LAYERS`)."""
+    return max(LAYERS, int(math.ceil(2.0 * h_factor - 1e-9)))
 
 
 @dataclass(frozen=True)
@@ -83,7 +89,7 @@ def _assemble(parts, depth, dp, rho0, c_s, g, bounds, faces, x_piston0=float("na
                   piston_y0=piston_y0, piston_thickness=piston_thickness, faces=faces)
 
 
-def tank_layout(length, depth, ny, *, wall_height=None, rho0=1000.0, c_s=20.0, g=9.81):
+def tank_layout(length, depth, ny, *, wall_height=None, rho0=1000.0, c_s=20.0, g=9.81, layers=LAYERS):
     """A closed rectangular tank of still water, walls on both sides (still tank, standing wave).
 
     Parameters
@@ -98,22 +104,24 @@ def tank_layout(length, depth, ny, *, wall_height=None, rho0=1000.0, c_s=20.0, g
         Height of the side walls [m] (default 2d).
     rho0, c_s, g : float
         Reference density [kg/m³], sound speed [m/s], gravity [m/s²] (initial hydrostatic density).
+    layers : int
+        Wall thickness in particle layers (:func:`wall_layers` of the run's h / λ).
     """
     dp = depth / ny
     nx = int(round(length / dp))
     length = nx * dp
     nh = int(np.ceil((wall_height if wall_height else 2.0 * depth) / dp))
     parts = [(*_block(0.0, nx, 0.0, ny, dp), FLUID),
-             (*_block(-LAYERS * dp, LAYERS, 0.0, nh, dp), WALL),
-             (*_block(length, LAYERS, 0.0, nh, dp), WALL),
-             (*_block(-LAYERS * dp, nx + 2 * LAYERS, -LAYERS * dp, LAYERS, dp), WALL)]
+             (*_block(-layers * dp, layers, 0.0, nh, dp), WALL),
+             (*_block(length, layers, 0.0, nh, dp), WALL),
+             (*_block(-layers * dp, nx + 2 * layers, -layers * dp, layers, dp), WALL)]
     m = 2.0 * 1.5 * dp
-    bounds = (-LAYERS * dp - m, length + LAYERS * dp + m, -LAYERS * dp - m, nh * dp + m)
+    bounds = (-layers * dp - m, length + layers * dp + m, -layers * dp - m, nh * dp + m)
     return _assemble(parts, depth, dp, rho0, c_s, g, bounds, (0.0, length, 0.0))
 
 
 def flume_layout(x_piston0, x_end, depth, ny, *, stroke, gap=0.0, behind=None, wall_height=None,
-                 rho0=1000.0, c_s=20.0, g=9.81):
+                 rho0=1000.0, c_s=20.0, g=9.81, layers=LAYERS):
     """The numerical flume: piston at ``x_piston0``, water to the far wall at ``x_end``.
 
     Parameters
@@ -136,6 +144,8 @@ def flume_layout(x_piston0, x_end, depth, ny, *, stroke, gap=0.0, behind=None, w
         Length of the reservoir behind the piston [m] (default max(1 m, 2 × stroke)); only with a gap.
     wall_height : float, optional
         Height of piston and walls [m] (default 2d).
+    layers : int
+        Wall and piston thickness in particle layers (:func:`wall_layers` of the run's h / λ).
     """
     dp = depth / ny
     nx = int(np.floor((x_end - x_piston0) / dp + 1e-9))
@@ -143,26 +153,26 @@ def flume_layout(x_piston0, x_end, depth, ny, *, stroke, gap=0.0, behind=None, w
     height = wall_height if wall_height else 2.0 * depth
     nh = int(np.ceil(height / dp))
     parts = [(*_block(x_piston0, nx, 0.0, ny, dp), FLUID),
-             (*_block(x_far, LAYERS, 0.0, nh, dp), WALL)]
-    # piston: three layers behind its face, from the gap up
+             (*_block(x_far, layers, 0.0, nh, dp), WALL)]
+    # piston: its layers behind its face, from the gap up
     n_gap = int(np.floor(gap / dp + 1e-9))          # whole fluid rows that fit under the piston
-    xp, yp = _block(x_piston0 - LAYERS * dp, LAYERS, gap, int(np.ceil((height - gap) / dp)), dp)
+    xp, yp = _block(x_piston0 - layers * dp, layers, gap, int(np.ceil((height - gap) / dp)), dp)
     parts.append((xp, yp, PISTON, xp - x_piston0))
-    x_back = x_piston0 - LAYERS * dp
+    x_back = x_piston0 - layers * dp
     if gap > 0.0:
         behind = float(behind) if behind is not None else max(1.0, 2.0 * stroke)
         n_behind = int(np.ceil(behind / dp))
-        x_back = x_piston0 - LAYERS * dp - n_behind * dp
+        x_back = x_piston0 - layers * dp - n_behind * dp
         parts.append((*_block(x_back, n_behind, 0.0, ny, dp), FLUID))
-        parts.append((*_block(x_piston0 - LAYERS * dp, LAYERS, 0.0, n_gap, dp), FLUID))
-        parts.append((*_block(x_back - LAYERS * dp, LAYERS, 0.0, nh, dp), WALL))
-        x_bed0 = x_back - LAYERS * dp
+        parts.append((*_block(x_piston0 - layers * dp, layers, 0.0, n_gap, dp), FLUID))
+        parts.append((*_block(x_back - layers * dp, layers, 0.0, nh, dp), WALL))
+        x_bed0 = x_back - layers * dp
     else:
-        x_bed0 = x_back - LAYERS * dp
-    n_bed = int(round((x_far + LAYERS * dp - x_bed0) / dp))
-    parts.append((*_block(x_bed0, n_bed, -LAYERS * dp, LAYERS, dp), WALL))
+        x_bed0 = x_back - layers * dp
+    n_bed = int(round((x_far + layers * dp - x_bed0) / dp))
+    parts.append((*_block(x_bed0, n_bed, -layers * dp, layers, dp), WALL))
     m = 2.0 * 1.5 * dp
-    bounds = (x_bed0 - m, x_far + LAYERS * dp + m, -LAYERS * dp - m, nh * dp + m)
+    bounds = (x_bed0 - m, x_far + layers * dp + m, -layers * dp - m, nh * dp + m)
     faces = (x_back if gap > 0.0 else -np.inf, x_far, 0.0)
     return _assemble(parts, depth, dp, rho0, c_s, g, bounds, faces, x_piston0=x_piston0, piston_y0=gap,
-                     piston_thickness=LAYERS * dp)
+                     piston_thickness=layers * dp)

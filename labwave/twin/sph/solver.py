@@ -25,7 +25,7 @@ from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID, PISTON, Grid, Physics
-from labwave.twin.sph.geometry import Layout, flume_layout
+from labwave.twin.sph.geometry import Layout, flume_layout, wall_layers
 from labwave.twin.sph.kernels import GAMMA, wendland_alpha
 from labwave.twin.sph.surface import surface_heights
 
@@ -33,8 +33,8 @@ DEFAULT_NY = 16
 """Particles over the depth when neither the scene nor the options give one."""
 
 MIN_NY = 6
-"""Fewest particles over the depth the twin accepts: the kernel support (2h = 3λ) must fit
-twice into the water column, or the free surface and the bed interact directly."""
+"""Fewest particles over the depth the twin accepts: the water column must hold more than
+one kernel support (2h = 3λ at the seed's h = 1.5λ), or free surface and bed interact directly."""
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,12 @@ class SPHOptions:
     ny : int or None
         Particles over the depth (None: the scene's resolution, else :data:`DEFAULT_NY`).
     h_factor : float
-        h / λ [-] (seed: 1.5).
+        h / λ [-] (seed: 1.5, the default). At 2.0 the solitary wave converges where it does
+        not at 1.5 (crest within about 2 % of the target at 10d and celerity within 0.7 % at
+        ny = 16 and 24, against a crest 5–10 % low and 4–6 % fast at 1.5), but the still
+        tank's interior pressure is then 4.5 % off hydrostatic at ny = 24 (limit 2 %), so it
+        is not the default (docs/validation/sph_validation.md). Walls get enough layers to
+        cover the kernel support (:func:`~labwave.twin.sph.geometry.wall_layers`).
     cs_factor : float
         Sound speed as a multiple of the expected largest flow speed [-] (seed: 10).
     cs_floor : float
@@ -359,14 +364,15 @@ def build_flume(scene, options: SPHOptions):
     """(Simulation, ny) for a scene: layout of :func:`~labwave.twin.sph.geometry.flume_layout`."""
     ny = options.ny or scene.resolution or DEFAULT_NY
     if int(ny) < MIN_NY:
-        raise SimulationError(f"too few particles over the depth: ny = {ny} < {MIN_NY} (the kernel "
-                              f"support 2h = {2 * options.h_factor:.1f} λ must fit twice into the water "
-                              f"column)", step=0, time=0.0)
+        raise SimulationError(f"too few particles over the depth: ny = {ny} < {MIN_NY} (the water "
+                              f"column must hold more than one kernel support, 2h = "
+                              f"{2 * options.h_factor:.1f} λ)", step=0, time=0.0)
     c_s = sound_speed(scene, options)
     tr = scene.trajectory
     layout = flume_layout(float(tr.x_start), float(scene.tank_length), scene.depth, int(ny),
                           stroke=float(tr.x_end - tr.x_start), gap=float(scene.gap), behind=options.behind,
-                          wall_height=options.wall_height_factor * scene.depth, c_s=c_s)
+                          wall_height=options.wall_height_factor * scene.depth, c_s=c_s,
+                          layers=wall_layers(options.h_factor))
     return Simulation(layout, options, c_s, trajectory=tr), int(ny)
 
 
