@@ -33,7 +33,7 @@ from labwave.constants import GRAVITY
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID
-from labwave.twin.sph.geometry import tank_layout
+from labwave.twin.sph.geometry import tank_layout, wall_layers
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "validation"
 
@@ -58,7 +58,9 @@ def main():
     omega = np.sqrt(g * k * np.tanh(k * d))
     T = 2 * np.pi / omega
     c_s = 10 * np.sqrt(g * d)
-    sim = Simulation(tank_layout(L, d, args.ny, wall_height=1.5 * d, c_s=c_s), SPHOptions(alpha=args.alpha, p_floor=args.p_floor, **extra), c_s)
+    options = SPHOptions(alpha=args.alpha, p_floor=args.p_floor, **extra)
+    sim = Simulation(tank_layout(L, d, args.ny, wall_height=1.5 * d, c_s=c_s, layers=wall_layers(options.h_factor)),
+                     options, c_s)
     fl = sim.kind == FLUID
     x, yb = sim.S[itg.X, fl], sim.S[itg.Y, fl]
     amp = A * g * k / omega / np.cosh(k * d)

@@ -6,15 +6,16 @@ relative error, particles 0.2 d above the bed to 0.2 d below the surface, and
 15 kernel-averaged pressure probes there),
 the surface read by the gauge method at three stations against d (at t = 0:
 the method's own error on the lattice; later: drift), and the largest speed.
-Writes docs/validation/sph_still_tank.{csv,png}.
+Writes docs/validation/sph_still_tank.{csv,png} (with ``--opt``, a suffix naming the options).
 
-Usage: ``python benchmarks/sph_still_tank.py [--ny 24] [--time 10]``.
+Usage: ``python benchmarks/sph_still_tank.py [--ny 24] [--time 10] [--opt h_factor=2.0 wall_hydrostatic=false]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
 import time
 from pathlib import Path
@@ -32,10 +33,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ny", type=int, default=24)
     ap.add_argument("--time", type=float, default=10.0)
+    ap.add_argument("--opt", nargs="*", default=[], help="SPH options as key=value (JSON values)")
     args = ap.parse_args()
+    extra = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
+    options = SPHOptions(**extra)
+    name = "sph_still_tank" + "".join(f"_{k}{v}" for k, v in sorted(extra.items()))
     d, L = 0.3, 1.0
     c_s = 10 * np.sqrt(GRAVITY * d)
-    sim = Simulation(tank_layout(L, d, args.ny, c_s=c_s, layers=wall_layers(SPHOptions.h_factor)), SPHOptions(), c_s)
+    sim = Simulation(tank_layout(L, d, args.ny, c_s=c_s, layers=wall_layers(options.h_factor)), options, c_s)
     gx = np.array([0.25, 0.5, 0.75]) * L
     px, py = (a.ravel() for a in np.meshgrid(gx, np.linspace(0.2 * d, 0.8 * d, 5)))
     lam = sim.dp
@@ -53,12 +58,12 @@ def main():
                          eta_max_over_lambda=np.max(np.abs(eta)) / lam, vmax=sim.vmax))
     wall = time.perf_counter() - t0
     OUT.mkdir(parents=True, exist_ok=True)
-    tmp = OUT / "sph_still_tank.csv.tmp"
+    tmp = OUT / f"{name}.csv.tmp"
     with open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    os.replace(tmp, OUT / "sph_still_tank.csv")
+    os.replace(tmp, OUT / f"{name}.csv")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -76,8 +81,8 @@ def main():
     ax[1].set_xlabel("t [s]")
     ax[1].legend()
     fig.suptitle(f"WCSPH still tank, d = {d} m, ny = {args.ny} ({sim.n_particles} particles)")
-    fig.savefig(OUT / "sph_still_tank.png.tmp.png", dpi=100)
-    os.replace(OUT / "sph_still_tank.png.tmp.png", OUT / "sph_still_tank.png")
+    fig.savefig(OUT / f"{name}.tmp.png", dpi=100)
+    os.replace(OUT / f"{name}.tmp.png", OUT / f"{name}.png")
     plt.close(fig)
     late = [r for r in rows if r["t"] >= 1.0]
     print(f"still tank d = {d} m, L = {L} m, ny = {args.ny}: {sim.n_particles} particles, "

@@ -122,13 +122,13 @@ def test_paddle_faster_than_the_sound_speed_allows_is_detected(tiny_scene):
 
 
 def test_walls_cover_the_kernel_support():
-    """Three wall layers at the seed's h = 1.5 λ (support 3 λ); a wider kernel gets more."""
+    """Three wall layers up to h = 2 λ (layer k is k λ from the nearest fluid particle); a wider kernel gets more."""
     from labwave.twin.sph.geometry import wall_layers
     from labwave.twin.sph.solver import build_flume
 
-    assert [wall_layers(f) for f in (1.2, 1.5, 1.6, 2.0)] == [3, 3, 4, 4]
+    assert [wall_layers(f) for f in (1.2, 1.5, 2.0, 2.2, 2.5, 2.6)] == [3, 3, 3, 4, 4, 5]
     scene = make_scene(load_flume("iitb_hr_wallingford"), "rayleigh", "gm", 0.1, 0.2, gauges=[("g", 0.3)])
-    for h_factor, layers in ((1.5, 3), (2.0, 4)):
+    for h_factor, layers in ((1.5, 3), (2.5, 4)):
         sim, ny = build_flume(scene, SPHOptions(ny=8, h_factor=h_factor))
         assert sim.layout.piston_thickness == pytest.approx(layers * sim.dp)
         # the bed: its lowest particles sit layers − ½ spacings below the bed face

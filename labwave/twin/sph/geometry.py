@@ -22,8 +22,13 @@ LAYERS = 3
 
 
 def wall_layers(h_factor: float) -> int:
-    """Wall layers that cover the kernel support 2h = 2 h_factor λ (at least :data:`LAYERS`)."""
-    return max(LAYERS, int(math.ceil(2.0 * h_factor - 1e-9)))
+    """Wall layers that cover the kernel support 2h = 2 h_factor λ (at least :data:`LAYERS`).
+
+    The fluid particle nearest a wall sits λ/2 from its face, so wall layer k (k = 1, 2, …)
+    is k λ from it and inside the support while k < 2 h_factor: three layers cover
+    h ≤ 2 λ, four h ≤ 2.5 λ.
+    """
+    return max(LAYERS, int(math.ceil(2.0 * h_factor - 1e-9)) - 1)
 
 
 @dataclass(frozen=True)
