@@ -18,7 +18,7 @@ from labwave.twin.sph.integrate import MASS, NVAR, RHO, XREF, X, Y
 from labwave.twin.sph.kernels import hydrostatic_density
 
 LAYERS = 3
-"""Wall thickness in particle layers at the seed's h = 1.5 λ (seed §5: three layers)."""
+"""Wall thickness in particle layers (seed §5: three; enough for h ≤ 2 λ, see :func:`wall_layers`)."""
 
 
 def wall_layers(h_factor: float) -> int:

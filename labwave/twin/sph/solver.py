@@ -48,10 +48,12 @@ class SPHOptions:
     h_factor : float
         h / λ [-] (seed: 1.5, the default). At 2.0 the solitary wave converges where it does
         not at 1.5 (crest within about 2 % of the target at 10d and celerity within 0.7 % at
-        ny = 16 and 24, against a crest 5–10 % low and 4–6 % fast at 1.5), but the still
-        tank's interior pressure is then 4.5 % off hydrostatic at ny = 24 (limit 2 %), so it
-        is not the default (docs/validation/sph_validation.md). Walls get enough layers to
-        cover the kernel support (:func:`~labwave.twin.sph.geometry.wall_layers`).
+        ny = 16 and 24, against a crest 5–10 % low and 4–6 % fast at 1.5), but there the
+        water column's acoustic mode (c_s/4d) grows with ``wall_hydrostatic`` and the still
+        tank's pressure is 4.5 % off hydrostatic within 10 s (limit 2 %); without that term
+        the walls let a particle through at the piston's foot. So 1.5 stays the default
+        (docs/validation/sph_validation.md). Walls get enough layers for the kernel
+        support (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
     cs_factor : float
         Sound speed as a multiple of the expected largest flow speed [-] (seed: 10).
     cs_floor : float
