@@ -153,3 +153,27 @@ def test_lattice_kernel_sums_are_consistent():
     gx = (V * w_grad_factor_np(r, h) * (x[a] - x)).sum()
     assert abs(gx) < 1e-9 / lay.dp
     assert 24 <= np.count_nonzero((r < 2 * h) & (r > 0)) <= 30   # ~28 neighbours at h = 1.5 λ
+
+
+def test_numba_cache_is_dropped_when_any_source_changes(tmp_path):
+    """numba does not notice that a kernel called from a cached kernel changed; _jit does."""
+    from labwave.twin.sph._jit import purge_stale_cache
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 2\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+
+    def fake_cache():
+        for name in ("a.advance-1.py311.nbi", "a.advance-1.py311.1.nbc"):
+            (cache / name).write_bytes(b"old machine code")
+
+    fake_cache()
+    assert purge_stale_cache(tmp_path)                    # no stamp yet: dropped, stamp written
+    assert not list(cache.glob("*.nb?"))
+    fake_cache()
+    assert not purge_stale_cache(tmp_path)                # nothing changed: kept
+    assert len(list(cache.glob("*.nb?"))) == 2
+    (tmp_path / "b.py").write_text("y = 3\n")             # the *other* module changed
+    assert purge_stale_cache(tmp_path)
+    assert not list(cache.glob("*.nb?"))

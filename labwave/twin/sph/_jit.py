@@ -4,12 +4,15 @@ Every kernel module imports :data:`njit` (serial) or :data:`pjit`
 (``parallel=True``, for the pair loops under ``prange``) from here, so the
 compilation options (``cache=True``: compiled once, reused by later processes;
 no ``fastmath``: float64 results are reproducible and match the numpy
-reference path) are set once.
+reference path) are set once. Importing it also drops the package's numba cache
+when any of its sources changed (:func:`purge_stale_cache`).
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+from pathlib import Path
 
 # On a machine shared with other jobs, spinning OpenMP threads steal the CPU
 # their partner needs at the next barrier; passive waiting is much faster there
@@ -23,6 +26,49 @@ from numba.np.ufunc import parallel as _parallel  # noqa: E402
 # threading layer's symbols (allocate_sched, ...) registered before it is
 # loaded; start the layer at import so a fresh process can use the cache.
 _parallel._launch_threads()
+
+
+def purge_stale_cache(folder: Path) -> bool:
+    """Drop the numba cache in ``folder/__pycache__`` when a source in ``folder`` changed.
+
+    numba keys a cached function on its own file only, so a cached kernel that calls
+    kernels of other modules (``integrate.advance`` calls the pair loops of ``forces``)
+    keeps their old machine code after they change. This compares a hash of every
+    ``*.py`` in ``folder`` with the one stored beside the cache and, when they differ,
+    removes the cache files (``*.nbi``, ``*.nbc``) so that everything recompiles once.
+    (A cache that numba keeps elsewhere — ``NUMBA_CACHE_DIR``, or a user cache for a
+    read-only install, which is rewritten with the package anyway — is not touched.)
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The package folder.
+
+    Returns
+    -------
+    bool
+        True when a stale cache was removed (or there was no stamp yet).
+    """
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(folder.glob("*.py")))).hexdigest()
+    cache = folder / "__pycache__"
+    stamp = cache / "numba-sources.sha256"
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for path in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+            path.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only install: numba caches elsewhere
+        pass
+    return True
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    purge_stale_cache(Path(__file__).resolve().parent)
 
 #: options shared by every SPH kernel
 OPTIONS = dict(cache=True, nogil=True, error_model="numpy")
