@@ -24,15 +24,16 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import csv
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from labwave._io import atomic_write
 from labwave.errors import SimulationError
 from labwave.flume import load_flume
+from labwave.plots import save_figure
 from labwave.twin.scene import make_scene
 from labwave.twin.sph import run_sph
 
@@ -115,13 +116,7 @@ def main():
               f"{r['steps']} steps, {r['wall_s']} s wall   kept {amps}   celerity {r['celerity']:.3f} m/s "
               f"(target {r['exact_celerity']:.3f}) {('FAILED: ' + r['failed']) if r['failed'] else ''}",
               flush=True)
-    OUT.mkdir(parents=True, exist_ok=True)
-    tmp = OUT / f"{name}.csv.tmp"
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, OUT / f"{name}.csv")
+    atomic_write(OUT / f"{name}.csv", lambda tmp: pd.DataFrame(rows).to_csv(tmp, index=False), force=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -143,8 +138,7 @@ def main():
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.set_title("WCSPH twin: Rayleigh GM, d = 0.3 m, ε = 0.3")
     fig.tight_layout()
-    fig.savefig(OUT / f"{name}.tmp.png", dpi=100)
-    os.replace(OUT / f"{name}.tmp.png", OUT / f"{name}.png")
+    save_figure(fig, OUT / f"{name}.png", dpi=100)
     plt.close(fig)
 
 

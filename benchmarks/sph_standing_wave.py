@@ -21,15 +21,16 @@ Usage: ``python benchmarks/sph_standing_wave.py [--ny 40] [--periods 10] [--alph
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from labwave._io import atomic_write
 from labwave.constants import GRAVITY
+from labwave.plots import save_figure
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID
@@ -90,16 +91,12 @@ def main():
     ref = second_order_centre(ts, A, k, omega)
     m2 = ts <= 2 * T
     rms2 = float(np.sqrt(np.mean((eta[m2] - ref[m2]) ** 2)))
-    OUT.mkdir(parents=True, exist_ok=True)
-    tmp = OUT / "sph_standing_wave.csv.tmp"
-    with open(tmp, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["t_s", "eta_centre_sph_m", "eta_centre_second_order_m"])
-        w.writerows(zip(np.round(ts, 6), np.round(eta, 6), np.round(ref, 6)))
     suffix = ("" if args.alpha == SPHOptions.alpha else f"_alpha{args.alpha:g}") + (
         "" if args.p_floor is None else f"_pfloor{args.p_floor:g}") + "".join(
         f"_{k}{v}" for k, v in sorted(extra.items()))
-    os.replace(tmp, OUT / f"sph_standing_wave{suffix}.csv")
+    table = pd.DataFrame({"t_s": np.round(ts, 6), "eta_centre_sph_m": np.round(eta, 6),
+                          "eta_centre_second_order_m": np.round(ref, 6)})
+    atomic_write(OUT / f"sph_standing_wave{suffix}.csv", lambda tmp: table.to_csv(tmp, index=False), force=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -112,8 +109,7 @@ def main():
     ax.set_title(f"Standing wave L = {L} m, d = {d} m, A = {A} m: T_sph/T = {T_sph / T:.4f}, "
                  f"decay {100 * decay:.2f} %/period")
     fig.tight_layout()
-    fig.savefig(OUT / "sph_standing_wave.tmp.png", dpi=100)
-    os.replace(OUT / "sph_standing_wave.tmp.png", OUT / f"sph_standing_wave{suffix}.png")
+    save_figure(fig, OUT / f"sph_standing_wave{suffix}.png", dpi=100)
     plt.close(fig)
     print(f"standing wave L = {L} m, d = {d} m, A = {A} m, ny = {args.ny}, α = {args.alpha} {extra or ''} "
           f"(ν = α h c_s/8 = {sim.nu:.2e} m²/s, viscous decay exp(−2νk²T) = "

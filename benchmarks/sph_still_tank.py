@@ -14,15 +14,16 @@ Usage: ``python benchmarks/sph_still_tank.py [--ny 24] [--time 10] [--opt h_fact
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from labwave._io import atomic_write
 from labwave.constants import GRAVITY, WATER_DENSITY
+from labwave.plots import save_figure
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph.geometry import tank_layout, wall_layers
 
@@ -57,13 +58,7 @@ def main():
                          p_err_max=np.max(np.abs(rel)), p_err_rms=np.sqrt(np.mean(rel ** 2)),
                          eta_max_over_lambda=np.max(np.abs(eta)) / lam, vmax=sim.vmax))
     wall = time.perf_counter() - t0
-    OUT.mkdir(parents=True, exist_ok=True)
-    tmp = OUT / f"{name}.csv.tmp"
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(tmp, OUT / f"{name}.csv")
+    atomic_write(OUT / f"{name}.csv", lambda tmp: pd.DataFrame(rows).to_csv(tmp, index=False), force=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -81,8 +76,7 @@ def main():
     ax[1].set_xlabel("t [s]")
     ax[1].legend()
     fig.suptitle(f"WCSPH still tank, d = {d} m, ny = {args.ny} ({sim.n_particles} particles)")
-    fig.savefig(OUT / f"{name}.tmp.png", dpi=100)
-    os.replace(OUT / f"{name}.tmp.png", OUT / f"{name}.png")
+    save_figure(fig, OUT / f"{name}.png", dpi=100)
     plt.close(fig)
     late = [r for r in rows if r["t"] >= 1.0]
     print(f"still tank d = {d} m, L = {L} m, ny = {args.ny}: {sim.n_particles} particles, "
