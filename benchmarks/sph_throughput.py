@@ -78,8 +78,9 @@ def measure(ny, steps, repeat=3, **options):
         "fluid pair loop (eqs. 23-27 + gradient)": lambda: fo.fluid_pass(
             S[0], S[1], Wk[itg.W_UX], Wk[itg.W_UY], Wk[itg.W_RH], Wk[itg.W_PR], Wk[itg.W_V], k, w["cell"],
             w["cell_start"], g, ph, Wk[itg.W_GX], Wk[itg.W_GY], Wk[itg.W_AX], Wk[itg.W_AY], Wk[itg.W_DR],
-            Wk[itg.W_GNX], Wk[itg.W_GNY]),
-        "kick + drift": lambda: itg._kick_drift(S.copy(), k, Wk, 0.0, 0.0, 0.0, ph.piston_y0, ph.piston_thickness),
+            Wk[itg.W_GNX], Wk[itg.W_GNY], 0.0),
+        "kick + drift": lambda: itg._kick_drift(S.copy(), k, Wk, 0.0, 0.0, 0.0, ph.piston_y0, ph.piston_thickness,
+                                               (ph.face_x_lo, ph.face_x_hi, ph.face_y_lo)),
         "checks": lambda: itg._check(S, k, 0.0, 1e9),
         "gauge sampling (per sample, 4 gauges)": lambda: sim.surface(scene.gauge_x),
     }

@@ -88,11 +88,12 @@ def test_particle_outside_the_grid_is_reported():
     assert nb.bin_particles(x, np.array([0.1, np.nan, 0.1]), 0.0, 0.0, 10.0, 50, 5, cell) == 1
 
 
-def _sorted_perturbed_tank(seed=0, piston=False, wall_slip=False):
+def _sorted_perturbed_tank(seed=0, piston=False, wall_slip=False, wall_own_velocity=True):
     """A few hundred particles of a small tank, jittered and sorted by cell, with random
     velocities and densities."""
     lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=10.0)
-    sim = Simulation(lay, SPHOptions(c1=1, viscosity=1e-3, wall_slip=wall_slip), c_s=10.0)
+    sim = Simulation(lay, SPHOptions(c1=1, viscosity=1e-3, wall_slip=wall_slip,
+                                     wall_own_velocity=wall_own_velocity), c_s=10.0)
     rng = np.random.default_rng(seed)
     S, kind, w = sim.S, sim.kind, sim.work
     fl = kind == fo.FLUID
@@ -111,9 +112,10 @@ def _sorted_perturbed_tank(seed=0, piston=False, wall_slip=False):
     return sim, ux, uy, rh, p
 
 
-@pytest.mark.parametrize("piston, wall_slip", [(False, False), (True, False), (True, True)])
-def test_pair_loops_match_the_numpy_reference(piston, wall_slip):
-    sim, ux, uy, rh, p = _sorted_perturbed_tank(piston=piston, wall_slip=wall_slip)
+@pytest.mark.parametrize("piston, wall_slip, own", [(False, False, True), (True, False, True), (True, True, True),
+                                                    (True, True, False)])
+def test_pair_loops_match_the_numpy_reference(piston, wall_slip, own):
+    sim, ux, uy, rh, p = _sorted_perturbed_tank(piston=piston, wall_slip=wall_slip, wall_own_velocity=own)
     S, kind, ph, w = sim.S, sim.kind, sim.phys, sim.work
     assert np.all(np.diff(w["cell"]) >= 0)
     x, y, mass = S[itg.X].copy(), S[itg.Y].copy(), S[itg.MASS].copy()
@@ -131,8 +133,8 @@ def test_pair_loops_match_the_numpy_reference(piston, wall_slip):
     assert np.any(gx != 0) and np.any(np_[kind != fo.FLUID] > 0)
     ax, ay, dr, gnx, gny = (np.zeros_like(x) for _ in range(5))
     fo.fluid_pass(x, y, nux, nuy, nrh, pr, vol, kind, w["cell"], w["cell_start"], sim.grid, ph,
-                  gx, gy, ax, ay, dr, gnx, gny)
-    rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy)
+                  gx, gy, ax, ay, dr, gnx, gny, pu)
+    rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy, pu)
     for a, b in ((ax, rax), (ay, ray), (dr, rdr)):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
     # the gradient the fluid pass makes for the next step (lagged C1 = 1) is the same one
@@ -177,3 +179,29 @@ def test_numba_cache_is_dropped_when_any_source_changes(tmp_path):
     (tmp_path / "b.py").write_text("y = 3\n")             # the *other* module changed
     assert purge_stale_cache(tmp_path)
     assert not list(cache.glob("*.nb?"))
+
+
+@pytest.mark.parametrize("guard", [True, False])
+def test_wall_guard_mirrors_a_particle_that_crosses_a_fixed_face(guard):
+    """A fluid particle that one step would carry through the bed face (y = 0) or the far wall's
+    face comes back mirrored, moving away from the wall; with the guard off it crosses."""
+    lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=10.0)
+    sim = Simulation(lay, SPHOptions(wall_guard=guard), c_s=10.0)
+    S, kind, Wk, ph = sim.S.copy(), sim.kind, sim.work["Wk"], sim.phys
+    fl = np.flatnonzero(kind == fo.FLUID)
+    low, right = fl[np.argmin(S[itg.Y, fl])], fl[np.argmax(S[itg.X, fl])]
+    dt = 1e-3
+    Wk[:] = 0.0
+    S[itg.VX, fl] = 0.0
+    S[itg.VY, fl] = 0.0
+    y_low, x_right = S[itg.Y, low], S[itg.X, right]
+    # speeds that take them 0.002 m past the face in half a step (the drift after the kick)
+    S[itg.VY, low] = -(y_low + 0.002) / (0.5 * dt)
+    S[itg.VX, right] = (lay.faces[1] - x_right + 0.002) / (0.5 * dt)
+    itg._kick_drift(S, kind, Wk, dt, 0.0, 0.0, ph.piston_y0, ph.piston_thickness,
+                    (ph.face_x_lo, ph.face_x_hi, ph.face_y_lo) if guard else (-np.inf, np.inf, -np.inf))
+    if guard:
+        assert S[itg.Y, low] == pytest.approx(0.002) and S[itg.VY, low] > 0
+        assert S[itg.X, right] == pytest.approx(lay.faces[1] - 0.002) and S[itg.VX, right] < 0
+    else:
+        assert S[itg.Y, low] == pytest.approx(-0.002) and S[itg.X, right] == pytest.approx(lay.faces[1] + 0.002)

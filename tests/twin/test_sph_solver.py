@@ -27,9 +27,12 @@ def still_tank():
 
 
 def test_still_tank_keeps_hydrostatic_pressure(still_tank):
-    """Pressure probes in the interior (0.2d-0.8d above the bed) within 2 % of ρ g (d − y)."""
+    """Pressure probes in the interior (0.2d-0.8d above the bed, and at least one kernel support
+    2h from the bed and the surface, so that a probe's support holds no surface or wall layer)
+    within 2 % of ρ g (d − y); single particles in 0.2d-0.8d within 5 % (RMS 2 %)."""
     sim, _, _, d = still_tank
-    px, py = np.meshgrid([0.15, 0.3, 0.45], np.linspace(0.2 * d, 0.8 * d, 5))
+    reach = 2 * sim.h
+    px, py = np.meshgrid([0.15, 0.3, 0.45], np.linspace(max(0.2 * d, reach), min(0.8 * d, d - reach), 5))
     p_hydro = WATER_DENSITY * GRAVITY * (d - py.ravel())
     assert np.max(np.abs(sim.pressure_at(px.ravel(), py.ravel()) / p_hydro - 1)) < 0.02
     # single particles are noisier, but stay close

@@ -36,7 +36,10 @@ updated (a), ``s_`` its neighbour (j):
      never pulls, so slightly tensile free-surface particles are not sucked
      into the wall layers (p_b ≥ 0 already).
 
-``V_j = m_j / ρ_j``; v of a wall particle is its v_w; all in float64.
+``V_j = m_j / ρ_j``; v of a wall particle is its v_w in the viscous term, and (option
+``wall_own_velocity``, the default) its own velocity — 0, or the piston's — in the continuity
+equation: with v_w there the water column's quarter-wave acoustic mode grew at h = 2 λ.
+All in float64.
 """
 
 from __future__ import annotations
@@ -66,6 +69,9 @@ Physics = namedtuple("Physics", [
     "piston_y0",         # height of the piston's lower edge (the gap) [m]
     "piston_thickness",  # thickness of the piston's particle layers [m] (NaN: no piston)
     "wall_slip",         # 1.0: free-slip walls (v_w keeps the fluid's tangential velocity); 0.0: no-slip, eq. 30
+    "wall_own_velocity",  # 1.0: continuity sees a wall particle's own velocity; 0.0: its v_w of eq. 30
+    "wall_guard",        # 1.0: a fluid particle that crosses a fixed wall's face is mirrored back
+    "face_x_lo", "face_x_hi", "face_y_lo",  # faces of the fixed walls [m] (±inf: none)
 ])
 
 #: the cell grid (see :mod:`labwave.twin.sph.neighbours`)
@@ -215,7 +221,7 @@ def wall_and_gradient_pass(x, y, ux, uy, rh, p, pr, vol, mass, kind, cell, cell_
 
 @pjit
 def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
-               gradx, grady, ax, ay, drho, gnx, gny):
+               gradx, grady, ax, ay, drho, gnx, gny, piston_u):
     """Continuity with δ-SPH diffusion (eqs. 23–24) and momentum (eqs. 25–27) for every fluid particle.
 
     Parameters
@@ -239,6 +245,8 @@ def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
         Output: the renormalised density gradient of this state, from the same
         pairs (the formula of :func:`wall_and_gradient_pass`), for the *next*
         step's diffusion term when the gradient is lagged (saves a pair loop).
+    piston_u : float
+        The piston's velocity [m/s] (along x): the own velocity of its particles.
     """
     h = phys.h
     ad = phys.alpha_d
@@ -291,8 +299,13 @@ def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
                 dvx = uxa - ux[j]
                 dvy = uya - uy[j]
                 vr = dvx * dx + dvy * dy
-                # eq. 23, first term: ρ_a V_j v_aj·∇_a W
-                div += vj * vr * f
+                # eq. 23, first term: ρ_a V_j v_aj·∇_a W; against a wall particle, with
+                # ``wall_own_velocity``, the wall's own velocity (0, or the piston's) instead of v_w
+                if kind[j] != FLUID and phys.wall_own_velocity != 0.0:
+                    ubx = piston_u if kind[j] == PISTON else 0.0
+                    div += vj * ((uxa - ubx) * dx + uya * dy) * f
+                else:
+                    div += vj * vr * f
                 if kind[j] == FLUID:
                     # eqs. 23-24: ζ ψ_ja (r_ja·∇_aW)/|r|² V_j, with (r_ja·∇_aW)/|r|² = −f
                     drj = rhj - rha

@@ -75,16 +75,17 @@ def _predict(S, kind, Wk, dt, rho0, b_coef, p_floor):
 
 
 @pjit
-def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness):
+def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
     """Step 6: update fluid velocity, density, position; place the piston at the step's end.
 
     No-penetration guard of the moving wall: the interpolated wall pressure of
     eqs. 29–30 is not stiff enough to stop a slow particle at the bed corner
     that the piston runs into, so a fluid particle found inside the piston's
     layers (above its lower edge) is put back on the nearer face with at least
-    (front) or at most (back) the piston's velocity. (The same guard on the
-    fixed walls was tried and did not cure the free-surface/wall-corner
-    instability at α ≤ 0.005, so it is not used.)
+    (front) or at most (back) the piston's velocity. With ``faces`` = (x_lo,
+    x_hi, y_lo) of the fixed walls (option ``wall_guard``; ±inf: none), a fluid
+    particle carried through a face is mirrored back with its normal velocity
+    turned away from the wall.
     """
     half = 0.5 * dt
     for i in prange(S.shape[1]):
@@ -103,6 +104,15 @@ def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness):
                     else:
                         xn = xp_end - piston_thickness
                         vx = min(vx, up_end)
+            if yn < faces[2]:
+                yn = 2.0 * faces[2] - yn
+                vy = abs(vy)
+            if xn > faces[1]:
+                xn = 2.0 * faces[1] - xn
+                vx = -abs(vx)
+            elif xn < faces[0]:
+                xn = 2.0 * faces[0] - xn
+                vx = abs(vx)
             S[VX, i] = vx
             S[VY, i] = vy
             S[RHO, i] += dt * Wk[W_DR, i]
@@ -239,9 +249,11 @@ def advance(S, kind, Wk, buf, kbuf, cell, cell_start, order, grid, phys, dt,
             gxs = Wk[W_GX]
             gys = Wk[W_GY]
         fluid_pass(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, cell,
-                   cell_start, grid, phys, gxs, gys, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY])
+                   cell_start, grid, phys, gxs, gys, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY], up_half[k])
         # 6.
-        _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness)
+        _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
+                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo) if phys.wall_guard != 0.0
+                    else (-math.inf, math.inf, -math.inf))
         # 7.
         status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
         if status != OK:

@@ -14,7 +14,8 @@ in ℝ² and ℝ³, a fourth-degree polynomial — hence "fourth order"):
     W(q) = α_D (1 − q/2)⁴ (2q + 1),  q = r/h ∈ [0, 2],  α_D = 7 / (4π h²),
 
 whose gradient is ∇_a W_aj = F(r) r_aj with F = −5 α_D (1 − q/2)³ / h².
-With h = 1.5 λ a particle in the bulk has about 28 neighbours.
+With the seed's h = 1.5 λ a particle in the bulk has about 28 neighbours; with labwave's
+default h = 2 λ (``SPHOptions.h_factor``: why) about 50.
 
 Equation of state
 -----------------

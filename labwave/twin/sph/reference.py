@@ -68,8 +68,9 @@ def wall_and_gradient_np(x, y, ux, uy, rh, p, mass, kind, phys, piston_u, piston
     return ux_new, uy_new, rh_new, p_new, gradx, grady
 
 
-def fluid_derivatives_np(x, y, ux, uy, rh, p, mass, kind, phys, gradx, grady):
-    """(ax, ay, drho) of eqs. 23–27 for the fluid particles (zero elsewhere)."""
+def fluid_derivatives_np(x, y, ux, uy, rh, p, mass, kind, phys, gradx, grady, piston_u=0.0):
+    """(ax, ay, drho) of eqs. 23–27 for the fluid particles (zero elsewhere); ``piston_u`` [m/s]
+    is the own velocity of the piston's particles (continuity, with ``phys.wall_own_velocity``)."""
     h = phys.h
     dx, dy, r, inside = _pairs(x, y, h)
     fluid = kind == FLUID
@@ -78,7 +79,15 @@ def fluid_derivatives_np(x, y, ux, uy, rh, p, mass, kind, phys, gradx, grady):
     V = (mass / rh)[None, :]
     vx = ux[:, None] - ux[None, :]
     vy = uy[:, None] - uy[None, :]
-    div = rh * (V * (vx * gWx + vy * gWy)).sum(1)
+    if phys.wall_own_velocity:
+        # against a wall particle the continuity sees the wall's own velocity (0 or the piston's)
+        own_x = np.where(kind == FLUID, ux, np.where(kind == PISTON, piston_u, 0.0))
+        own_y = np.where(kind == FLUID, uy, 0.0)
+        cvx = ux[:, None] - own_x[None, :]
+        cvy = uy[:, None] - own_y[None, :]
+    else:
+        cvx, cvy = vx, vy
+    div = rh * (V * (cvx * gWx + cvy * gWy)).sum(1)
     # ψ_ja with r_ja = r_j − r_a = −(dx, dy)
     psi = (rh[None, :] - rh[:, None]) - 0.5 * phys.c1 * (
         (gradx[None, :] + gradx[:, None]) * (-dx) + (grady[None, :] + grady[:, None]) * (-dy))

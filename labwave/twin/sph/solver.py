@@ -34,7 +34,8 @@ DEFAULT_NY = 16
 
 MIN_NY = 6
 """Fewest particles over the depth the twin accepts: the water column must hold more than
-one kernel support (2h = 3λ at the seed's h = 1.5λ), or free surface and bed interact directly."""
+one kernel support (2h = 4λ at the default h = 2λ, 3λ at the seed's 1.5λ), or free surface and
+bed interact directly."""
 
 
 @dataclass(frozen=True)
@@ -46,14 +47,14 @@ class SPHOptions:
     ny : int or None
         Particles over the depth (None: the scene's resolution, else :data:`DEFAULT_NY`).
     h_factor : float
-        h / λ [-] (seed: 1.5, the default). At 2.0 the solitary wave converges where it does
-        not at 1.5 (crest within about 2 % of the target at 10d and celerity within 0.7 % at
-        ny = 16 and 24, against a crest 5–10 % low and 4–6 % fast at 1.5), but there the
-        water column's acoustic mode (c_s/4d) grows with ``wall_hydrostatic`` and the still
-        tank's pressure is 4.5 % off hydrostatic within 10 s (limit 2 %); without that term
-        the walls let a particle through at the piston's foot. So 1.5 stays the default
-        (docs/validation/sph_validation.md). Walls get enough layers for the kernel
-        support (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
+        h / λ [-]. Default 2.0; the seed's is 1.5. At 1.5 a solitary wave placed in a
+        tank or made by the piston does not converge: its crest falls and runs 4–6 % fast,
+        more so at higher ny (0.2–0.8 λ of kernel support is too little for the free
+        surface's pressure field). At 2.0 the crest stays within about 2 % of the target at
+        10d and its celerity within 0.7 % at ny = 16 and 24, for about 1.4 times the work per
+        simulated second (about 50 neighbours instead of 28, and a 1.33 times longer Δt).
+        docs/validation/sph_validation.md has the measurements. Walls get enough layers for
+        the kernel support (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
     cs_factor : float
         Sound speed as a multiple of the expected largest flow speed [-] (seed: 10).
     cs_floor : float
@@ -91,6 +92,18 @@ class SPHOptions:
         wave far more than a flume's bed does, and whose piston–bed corner broke
         runs at ny = 20 and 32 (docs/validation/sph_validation.md). The bed friction
         of the real flume is Keulegan's (labwave.analysis.damping).
+    wall_own_velocity : bool
+        In the continuity equation (eq. 23) a wall particle counts with its own
+        velocity (0 for the fixed walls, the piston's for the paddle; default), not
+        with the interpolated v_w of eq. 30, which the viscous term keeps. With v_w
+        there (False), the still tank's quarter-wave acoustic mode (c_s/4d) grew at
+        h = 2 λ (probe error 4.5 % after 10 s; 0.9 % with the wall's own velocity).
+    wall_guard : bool
+        No-penetration guard of the fixed walls (default): a fluid particle that a step
+        carries through the bed's face or a fixed side wall's face is mirrored back with
+        its normal velocity turned away from the wall. Without it, the seed's scene at
+        ny = 8, h = 2 λ stopped at t = 18.8 s with a particle 2 λ inside the bed at the
+        piston's foot; with it the run completes.
     density_limit : float
         Largest |ρ/ρ₀ − 1| allowed before the run is stopped [-].
     p_floor : float or None
@@ -107,7 +120,7 @@ class SPHOptions:
     """
 
     ny: int | None = None
-    h_factor: float = 1.5
+    h_factor: float = 2.0
     cs_factor: float = 10.0
     cs_floor: float = 10.0
     c_s: float | None = None
@@ -122,6 +135,8 @@ class SPHOptions:
     cells_per_support: int = 2
     wall_hydrostatic: bool = True
     wall_slip: bool = True
+    wall_own_velocity: bool = True
+    wall_guard: bool = True
     density_limit: float = 0.1
     p_floor: float | None = None
     behind: float | None = None
@@ -177,7 +192,11 @@ class Simulation:
                             p_floor=-np.inf if options.p_floor is None else float(options.p_floor),
                             piston_y0=float(layout.piston_y0),
                             piston_thickness=float(layout.piston_thickness),
-                            wall_slip=1.0 if options.wall_slip else 0.0)
+                            wall_slip=1.0 if options.wall_slip else 0.0,
+                            wall_own_velocity=1.0 if options.wall_own_velocity else 0.0,
+                            wall_guard=1.0 if options.wall_guard else 0.0,
+                            face_x_lo=float(layout.faces[0]), face_x_hi=float(layout.faces[1]),
+                            face_y_lo=float(layout.faces[2]))
         x0, x1, y0, y1 = layout.bounds
         cell = 2.0 * self.h / options.cells_per_support
         ncx = int(math.ceil((x1 - x0) / cell))
@@ -294,7 +313,14 @@ class Simulation:
         return out
 
     def pressure_at(self, px, py) -> np.ndarray:
-        """Pressure probes: Shepard-interpolated fluid pressure Σ p_j V_j W / Σ V_j W at points [Pa].
+        """Pressure probes [Pa]: the fluid pressure at points, by a linear moving-least-squares fit.
+
+        p ≈ a + b·(r_j − r₀) fitted to the fluid particles within 2h of the probe r₀ with the
+        weights W(|r_j − r₀|) V_j; the probe reads a. Unlike the Shepard average
+        Σ p_j V_j W / Σ V_j W it reads a linear field (hydrostatic pressure) exactly also where
+        the free surface or a wall cuts the kernel's support (the Shepard average is biased
+        there by ∇p times the offset of the cut support's centroid). Where fewer than three
+        particles or no two-dimensional spread are found, the Shepard average is returned.
 
         Parameters
         ----------
@@ -309,9 +335,16 @@ class Simulation:
         out = np.full(px.size, np.nan)
         for i, (x0, y0) in enumerate(zip(px, py)):
             near = (np.abs(f["x"] - x0) < 2 * self.h) & (np.abs(f["y"] - y0) < 2 * self.h)
-            w = w_value_np(np.hypot(f["x"][near] - x0, f["y"][near] - y0), self.h) * vol[near]
-            if w.sum() > 0:
-                out[i] = np.sum(w * f["p"][near]) / w.sum()
+            dx, dy = f["x"][near] - x0, f["y"][near] - y0
+            w = w_value_np(np.hypot(dx, dy), self.h) * vol[near]
+            if not w.sum() > 0:
+                continue
+            p = f["p"][near]
+            out[i] = np.sum(w * p) / w.sum()
+            basis = np.stack([np.ones_like(dx), dx, dy])          # (3, n)
+            moment = (basis * w) @ basis.T
+            if np.count_nonzero(w) >= 3 and np.linalg.cond(moment) < 1e8:
+                out[i] = np.linalg.solve(moment, (basis * w) @ p)[0]
         return out
 
     def fluid(self) -> dict:
