@@ -3,7 +3,7 @@
 A 1 m × 0.3 m tank of still water (d = 0.3 m, the seed's depth) at ny particles
 over the depth: prints the interior pressure against ρ g (d − y) (max and RMS
 relative error, particles 0.2 d above the bed to 0.2 d below the surface, and
-15 kernel-averaged pressure probes there),
+15 pressure probes there: `Simulation.pressure_at`, a linear moving-least-squares fit),
 the surface read by the gauge method at three stations against d (at t = 0:
 the method's own error on the lattice; later: drift), and the largest speed.
 Writes docs/validation/sph_still_tank.{csv,png} (with ``--opt``, a suffix naming the options).
@@ -82,7 +82,7 @@ def main():
     print(f"still tank d = {d} m, L = {L} m, ny = {args.ny}: {sim.n_particles} particles, "
           f"{sim.steps} steps, {wall:.1f} s wall")
     print(f"surface reading at t = 0 (method error on the lattice): {rows[0]['eta_max_over_lambda']:.4f} λ")
-    print(f"interior pressure (0.2d-0.8d) after 1 s: 15 kernel-averaged probes max error "
+    print(f"interior pressure (0.2d-0.8d) after 1 s: 15 MLS probes max error "
           f"{100 * max(r['probe_err_max'] for r in late):.2f} % (limit 2 %); single particles max "
           f"{100 * max(r['p_err_max'] for r in late):.2f} %, RMS {100 * max(r['p_err_rms'] for r in late):.2f} %")
     print(f"surface drift over {args.time:g} s: max {max(r['eta_max_over_lambda'] for r in rows):.4f} λ "

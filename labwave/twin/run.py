@@ -198,9 +198,13 @@ def _size(model, tolerance, scene, laws):
         text = head + (f"tolerance {tolerance:g} not reachable up to ny = {MAX_SPH_NY} (seed Fig. 10): "
                        f"capped there")
     else:
+        finest = law.get("beta_dx_min_fitted")
+        beyond = finest is not None and beta_d / resolution < float(finest) * (1.0 - 1e-9)
         text = head + (f"coarsest resolution within tolerance {tolerance:g}"
                        + (" (clamped to the coarsest resolution measured)"
-                          if beta_dx == float(law["beta_dx_max"]) else ""))
+                          if beta_dx == float(law["beta_dx_max"]) else "")
+                       + (f" (extrapolated: the finest run measured had {beta_d / float(finest):.3g})"
+                          if beyond else ""))
     return resolution, text, predicted
 
 
