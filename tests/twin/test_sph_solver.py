@@ -12,6 +12,7 @@ from labwave.gauges.schema import validate_gauge_dataset
 from labwave.twin.scene import make_scene
 from labwave.twin.sph import SPHOptions, Simulation, run_sph
 from labwave.twin.sph.geometry import tank_layout
+from labwave.twin.sph.kernels import w_value_np
 
 
 @pytest.fixture(scope="module")
@@ -136,3 +137,20 @@ def test_walls_cover_the_kernel_support():
         assert sim.layout.piston_thickness == pytest.approx(layers * sim.dp)
         # the bed: its lowest particles sit layers − ½ spacings below the bed face
         assert sim.S[1].min() == pytest.approx(-(layers - 0.5) * sim.dp)
+
+
+def test_pressure_probe_reads_a_linear_field_where_the_surface_cuts_its_support():
+    """On the initial lattice the pressure is hydrostatic, ρ₀ g (d − y): the linear MLS probe reads
+    it exactly also one spacing below the surface, where the Shepard average (the check on the
+    side) is biased high by the cut support."""
+    d, ny = 0.2, 12
+    c_s = 10 * np.sqrt(GRAVITY * d)
+    sim = Simulation(tank_layout(0.6, d, ny, c_s=c_s), SPHOptions(), c_s)
+    py = d - np.array([1.0, 2.0, 4.0]) * sim.dp
+    px = np.full(py.size, 0.3)
+    p_hydro = WATER_DENSITY * GRAVITY * (d - py)
+    assert np.allclose(sim.pressure_at(px, py), p_hydro, rtol=1e-9)
+    f = sim.fluid()
+    w = w_value_np(np.hypot(f["x"] - px[0], f["y"] - py[0]), sim.h)
+    shepard = np.sum(w * f["p"]) / np.sum(w)
+    assert shepard > 1.1 * p_hydro[0]

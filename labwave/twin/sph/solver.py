@@ -49,12 +49,13 @@ class SPHOptions:
     h_factor : float
         h / λ [-]. Default 2.0; the seed's is 1.5. At 1.5 a solitary wave placed in a
         tank or made by the piston does not converge: its crest falls and runs 4–6 % fast,
-        more so at higher ny (0.2–0.8 λ of kernel support is too little for the free
-        surface's pressure field). At 2.0 the crest stays within about 2 % of the target at
-        10d and its celerity within 0.7 % at ny = 16 and 24, for about 1.4 times the work per
-        simulated second (about 50 neighbours instead of 28, and a 1.33 times longer Δt).
-        docs/validation/sph_validation.md has the measurements. Walls get enough layers for
-        the kernel support (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
+        more so at higher ny (the cause is not pinned down; the wider kernel removes it). At
+        2.0 the crest stays within about 2 % of the target at 10d and its celerity within
+        0.8 % at ny = 6 to 24, and the seed's scene converges to 80d, for about 1.2 times the
+        work per simulated second (44 neighbours instead of 25 per fluid particle, and a
+        1.33 times longer Δt; benchmarks/sph_throughput.py). docs/validation/sph_validation.md
+        has the measurements. Walls get enough layers for the kernel support
+        (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
     cs_factor : float
         Sound speed as a multiple of the expected largest flow speed [-] (seed: 10).
     cs_floor : float
