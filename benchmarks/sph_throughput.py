@@ -8,8 +8,8 @@ The last line reads ``pairs_per_s=… force_evals_per_s=… particles=…``.
 
 Anchor (issue 5): DualSPHysics v5.4 CPU, 2 threads, 2-D piston solitary-wave
 flume at d/32: ≈ 3.35 M force evaluations/s, ≈ 65 M pair interactions/s
-(~20 neighbours at h = 1.41 λ). The case runs at the seed's h = 1.5 λ (~28 neighbours),
-as the issue asks (the twin's default); ``--h-factor 2`` measures h = 2 λ (~50 neighbours).
+(~20 neighbours at h = 1.41 λ). The case runs at the seed's h = 1.5 λ (~28 neighbours in
+the bulk), as the issue asks; ``--h-factor 2`` measures the twin's default h = 2 λ (~50).
 
 Usage: ``python benchmarks/sph_throughput.py [--ny 32] [--steps 200] [--variants]``.
 The machine is shared: numbers vary by tens of percent with the load (see
