@@ -199,7 +199,7 @@ def test_wall_guard_mirrors_a_particle_that_crosses_a_fixed_face(guard):
     S[itg.VY, low] = -(y_low + 0.002) / (0.5 * dt)
     S[itg.VX, right] = (lay.faces[1] - x_right + 0.002) / (0.5 * dt)
     itg._kick_drift(S, kind, Wk, dt, 0.0, 0.0, ph.piston_y0, ph.piston_thickness,
-                    (ph.face_x_lo, ph.face_x_hi, ph.face_y_lo) if guard else (-np.inf, np.inf, -np.inf))
+                    (ph.face_x_lo, ph.face_x_hi, ph.face_y_lo))
     if guard:
         assert S[itg.Y, low] == pytest.approx(0.002) and S[itg.VY, low] > 0
         assert S[itg.X, right] == pytest.approx(lay.faces[1] - 0.002) and S[itg.VX, right] < 0

@@ -70,8 +70,8 @@ Physics = namedtuple("Physics", [
     "piston_thickness",  # thickness of the piston's particle layers [m] (NaN: no piston)
     "wall_slip",         # 1.0: free-slip walls (v_w keeps the fluid's tangential velocity); 0.0: no-slip, eq. 30
     "wall_own_velocity",  # 1.0: continuity sees a wall particle's own velocity; 0.0: its v_w of eq. 30
-    "wall_guard",        # 1.0: a fluid particle that crosses a fixed wall's face is mirrored back
-    "face_x_lo", "face_x_hi", "face_y_lo",  # faces of the fixed walls [m] (±inf: none)
+    "face_x_lo", "face_x_hi", "face_y_lo",  # faces of the fixed walls that the guard keeps fluid out of
+                                            # [m] (±inf: no such wall, or option wall_guard off)
 ])
 
 #: the cell grid (see :mod:`labwave.twin.sph.neighbours`)

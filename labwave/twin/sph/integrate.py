@@ -252,8 +252,7 @@ def advance(S, kind, Wk, buf, kbuf, cell, cell_start, order, grid, phys, dt,
                    cell_start, grid, phys, gxs, gys, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY], up_half[k])
         # 6.
         _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
-                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo) if phys.wall_guard != 0.0
-                    else (-math.inf, math.inf, -math.inf))
+                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
         # 7.
         status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
         if status != OK:

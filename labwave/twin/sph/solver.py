@@ -195,9 +195,9 @@ class Simulation:
                             piston_thickness=float(layout.piston_thickness),
                             wall_slip=1.0 if options.wall_slip else 0.0,
                             wall_own_velocity=1.0 if options.wall_own_velocity else 0.0,
-                            wall_guard=1.0 if options.wall_guard else 0.0,
-                            face_x_lo=float(layout.faces[0]), face_x_hi=float(layout.faces[1]),
-                            face_y_lo=float(layout.faces[2]))
+                            face_x_lo=float(layout.faces[0]) if options.wall_guard else -math.inf,
+                            face_x_hi=float(layout.faces[1]) if options.wall_guard else math.inf,
+                            face_y_lo=float(layout.faces[2]) if options.wall_guard else -math.inf)
         x0, x1, y0, y1 = layout.bounds
         cell = 2.0 * self.h / options.cells_per_support
         ncx = int(math.ceil((x1 - x0) / cell))
