@@ -56,7 +56,9 @@ DEFAULT_SPH_NY = 16
 
 MAX_SPH_NY = 64
 """Most particles over the depth the sizing asks for: the seed's Fig. 10 finds ny ≥ 64 gives
-acceptable dissipation; beyond it a run of the seed's scene takes days on a workstation."""
+acceptable dissipation; beyond it a run of the seed's scene takes days on a workstation.
+Below it, the sizing asks for no finer SPH run than the finest its stored law was measured
+with (``beta_dx_min_fitted``), and says so when the tolerance would need more."""
 
 
 @lru_cache(maxsize=4)
@@ -185,20 +187,29 @@ def _size(model, tolerance, scene, laws):
     beta_dx = (tolerance / c) ** (1.0 / p)
     beta_dx = min(beta_dx, float(law["beta_dx_max"]))
     resolution = beta_d / beta_dx
+    finest = law.get("beta_dx_min_fitted")
     capped = False
     if model == "sph":
         resolution = float(math.ceil(resolution))
-        if resolution > MAX_SPH_NY:
-            resolution, capped = float(MAX_SPH_NY), True
+        wanted = resolution
+        # an SPH run finer than the finest one measured is both outside the law and, on a
+        # small machine, hours long: size to the finest measured and say what was asked
+        limit = MAX_SPH_NY if finest is None else min(MAX_SPH_NY, math.ceil(beta_d / float(finest) - 1e-9))
+        if resolution > limit:
+            resolution, capped = float(limit), True
     else:
         resolution = float(math.ceil(resolution * 4.0) / 4.0)
     predicted = c * (beta_d / resolution) ** p
     head = f"{law['metric']} ≈ {c:.3g} (βΔx)^{p:.2f}, measured by {law['measured_by']} ({law['date']}); "
-    if capped:
+    if capped and resolution == MAX_SPH_NY:
         text = head + (f"tolerance {tolerance:g} not reachable up to ny = {MAX_SPH_NY} (seed Fig. 10): "
                        f"capped there")
+    elif capped:
+        text = head + (f"tolerance {tolerance:g} would need ny = {wanted:g}, finer than the finest run "
+                       f"measured: ny = {resolution:g} used "
+                       + (f"(give --ny {wanted:g} to run the finer one)" if wanted <= MAX_SPH_NY
+                          else f"(and beyond ny = {MAX_SPH_NY}, seed Fig. 10)"))
     else:
-        finest = law.get("beta_dx_min_fitted")
         beyond = finest is not None and beta_d / resolution < float(finest) * (1.0 - 1e-9)
         text = head + (f"coarsest resolution within tolerance {tolerance:g}"
                        + (" (clamped to the coarsest resolution measured)"

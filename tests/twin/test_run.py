@@ -130,3 +130,18 @@ def test_sph_sizing_from_a_law_is_capped(seed_scene):
     from labwave.twin.run import DEFAULT_SPH_NY, _size
     res, text, pred = _size("sph", 0.01, seed_scene, {})
     assert res == DEFAULT_SPH_NY and pred is None and "no measured SPH" in text
+
+
+def test_sph_sizing_stops_at_the_finest_run_its_law_measured(seed_scene):
+    """A tolerance the stored law would meet only beyond its finest run is sized to that run, and
+    the sizing says what the tolerance would need; a looser one gets the law's own answer."""
+    from labwave.twin.run import _size
+    law = {"sph": {"metric": "m", "C": 0.5, "p": 1.0, "beta_d": 0.832, "beta_dx_max": 0.2,
+                   "beta_dx_min_fitted": 0.05, "measured_by": "test", "date": "today"}}
+    beta_d = seed_scene.wave.decay * seed_scene.depth
+    finest = math.ceil(beta_d / 0.05)
+    res, text, pred = _size("sph", 0.01, seed_scene, law)      # would need βΔx = 0.02
+    assert res == finest and f"would need ny = {math.ceil(beta_d / 0.02)}" in text
+    assert pred == pytest.approx(0.5 * beta_d / finest)
+    res, text, _ = _size("sph", 0.05, seed_scene, law)         # βΔx = 0.1: inside the measured range
+    assert res == math.ceil(beta_d / 0.1) and "within tolerance" in text
