@@ -1,7 +1,7 @@
 """Speed against accuracy: the seed's scene in both twins at several resolutions, on one chart.
 
-    nice python benchmarks/speed_accuracy.py                  # SGN 2…24 cells/d, SPH ny = 6, 8 (≈ 7 min)
-    nice python benchmarks/speed_accuracy.py --sph-ny 6,8,10  # more SPH (ny = 10 ≈ 7 min more)
+    nice python benchmarks/speed_accuracy.py                  # SGN 2…24 cells/d, SPH ny = 6, 8 (≈ 5 min)
+    nice python benchmarks/speed_accuracy.py --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 28 min)
     nice python benchmarks/speed_accuracy.py --sph-ny ""      # SGN only
 
 The scene: the bundled flume iitb_hr_wallingford, Rayleigh by GM, d = 0.3 m,
