@@ -37,6 +37,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from labwave._io import atomic_write_text  # noqa: E402
 from labwave.flume import load_flume  # noqa: E402
 from labwave.plots import save_figure  # noqa: E402
 from labwave.theory.rayleigh import Rayleigh  # noqa: E402
@@ -181,10 +182,7 @@ def scene_study(flume):
     }
     old = json.loads(LAW.read_text()) if LAW.exists() else {}
     old.update(law)
-    LAW.parent.mkdir(parents=True, exist_ok=True)
-    tmp = LAW.with_suffix(".tmp")
-    tmp.write_text(json.dumps(old, indent=2) + "\n")
-    tmp.replace(LAW)
+    atomic_write_text(LAW, json.dumps(old, indent=2) + "\n", force=True)
 
     from matplotlib.figure import Figure
     fig = Figure(figsize=(6.4, 4.4))

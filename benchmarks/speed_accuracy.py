@@ -41,6 +41,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from labwave._io import atomic_write_text  # noqa: E402
 from labwave.errors import SimulationError  # noqa: E402
 from labwave.flume import load_flume  # noqa: E402
 from labwave.plots import save_figure  # noqa: E402
@@ -212,9 +213,7 @@ def fit_sph_law(df, scene):
         "measured_by": "benchmarks/speed_accuracy.py", "date": date.today().isoformat(),
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
     }
-    tmp = LAW.with_suffix(".tmp")
-    tmp.write_text(json.dumps(law, indent=2) + "\n")
-    tmp.replace(LAW)
+    atomic_write_text(LAW, json.dumps(law, indent=2) + "\n", force=True)
     print(f"SPH law stored: error ≈ {law['sph']['C']:.3g} (βΔx)^{slope:.2f}")
 
 

@@ -341,11 +341,12 @@ class Simulation:
             if not w.sum() > 0:
                 continue
             p = f["p"][near]
-            out[i] = np.sum(w * p) / w.sum()
             basis = np.stack([np.ones_like(dx), dx, dy])          # (3, n)
             moment = (basis * w) @ basis.T
             if np.count_nonzero(w) >= 3 and np.linalg.cond(moment) < 1e8:
                 out[i] = np.linalg.solve(moment, (basis * w) @ p)[0]
+            else:
+                out[i] = np.sum(w * p) / w.sum()
         return out
 
     def fluid(self) -> dict:
