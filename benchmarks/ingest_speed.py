@@ -13,18 +13,21 @@ the order of the three rotated from round to round (the same read_csv call was
 measured about 10 % slower in CPU time when it came third, after two others, than
 second; a fixed order would charge that to the same variant every time).
 
-It prints the best of N runs of each, in wall-clock and in CPU time (all
-threads; pandas' parser is multi-threaded), and the speed ratios
-pandas_time / labwave_time (the target is ≥ 0.8). On a shared, loaded 2-core
-machine the wall-clock figures swing by a factor of two between runs; the CPU
-times (work done, whatever the load) are the steadier figure.
+It prints the best and the median of N runs of each, in wall-clock and in CPU
+time (all threads: pandas' parser and labwave's channel passes use both cores),
+and two speed ratios pandas_time / labwave_time (the target is ≥ 0.8), each
+against the faster pandas call: best against best, and the median of the
+rounds' own ratios (each round's three reads ran back to back, so the load
+they met was about the same). On the shared 2-core machine the wall-clock
+figures swing by up to a factor of two between runs; the ratios much less.
+The figures go to ``docs/benchmarks/ingest_speed.csv``.
 
 After the timed rounds (and apart from them) it prints a per-stage breakdown
-of labwave's read: the CPU time of each stage (the reader's parse, the kernels,
-the dataset), best of N, from wrappers put around those functions for that
-part only.
+of labwave's read, in one thread: the CPU time of each stage (the reader's
+parse, the kernels, the dataset), best of N, from wrappers put around those
+functions for that part only.
 
-Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1]``
+Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--csv PATH]``
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from labwave._io import atomic_write_text
 from labwave.errors import LabwaveWarning
 from labwave.gauges import _kernels, ingest, readers
 from labwave.gauges.ingest import read_gauge_file
@@ -77,7 +81,8 @@ STAGES = [
     (ingest, "_calibration", "calibration table"), (ingest, "_time_axis", "time axis"),
     (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan"),
     (ingest, "_windows", "quiet windows"), (ingest, "_still_water", "still-water levels"),
-    (_kernels, "calibrate", "kernel: calibrate (eta)"), (ingest, "make_gauge_dataset", "dataset"),
+    (_kernels, "calibrate", "kernel: calibrate (eta)"), (_kernels, "good_mean", "kernel: window means"),
+    (ingest, "make_gauge_dataset", "dataset"),
 ]
 
 
@@ -100,6 +105,8 @@ def stage_breakdown(path, repeat):
         originals.append((module, name, fn))
         setattr(module, name, wrapper)
     best = {}
+    threads_for = ingest._threads_for
+    ingest._threads_for = lambda m, n: 1  # one thread: CPU time is the process's, all threads together
     try:
         for _ in range(repeat):
             spent.clear()
@@ -109,6 +116,7 @@ def stage_breakdown(path, repeat):
             for key, value in spent.items():
                 best[key] = min(best.get(key, np.inf), value)
     finally:
+        ingest._threads_for = threads_for
         for module, name, fn in originals:
             setattr(module, name, fn)
     return best
@@ -125,6 +133,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--hours", type=float, default=1.0)
+    parser.add_argument("--csv", type=Path, default=Path(__file__).resolve().parent.parent / "docs" / "benchmarks"
+                        / "ingest_speed.csv", help="where to write the figures ('' for nowhere)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "hour.txt"
@@ -149,16 +159,31 @@ def main(argv=None):
             print(f"{name:20s} wall best {min(wall):.3f} s (median {np.median(wall):.3f}), "
                   f"CPU best {min(cpu):.3f} s (median {np.median(cpu):.3f}), of {len(times)}")
         ratios = {}
+        comment, skip, ours_t = (np.array(results[k]) for k in ("pandas comment='#'", "pandas skiprows", "labwave"))
         for k, label in ((0, "wall"), (1, "CPU")):
-            base = min(min(t[k] for t in results["pandas comment='#'"]),
-                       min(t[k] for t in results["pandas skiprows"]))
-            ratios[label] = base / min(t[k] for t in results["labwave"])
-        print(f"speed ratio pandas/labwave: wall {ratios['wall']:.2f}, CPU {ratios['CPU']:.2f} "
-              f"(target >= 0.8; 1.0 = as fast as pandas alone)")
+            pandas_best = np.minimum(comment[:, k], skip[:, k])  # per round, the faster pandas call
+            ratios[f"{label}_best"] = pandas_best.min() / ours_t[:, k].min()
+            ratios[f"{label}_median"] = float(np.median(pandas_best / ours_t[:, k]))
+        print(f"speed ratio pandas/labwave (target >= 0.8; 1.0 = as fast as pandas alone):\n"
+              f"  best of {args.repeat} against best: wall {ratios['wall_best']:.2f}, CPU {ratios['CPU_best']:.2f}\n"
+              f"  median of the rounds' ratios:     wall {ratios['wall_median']:.2f}, CPU {ratios['CPU_median']:.2f}")
+        if str(args.csv):
+            rows_out = []
+            for name, times in results.items():
+                t = np.array(times)
+                rows_out.append({"quantity": f"{name} best [s]", "wall": t[:, 0].min(), "cpu": t[:, 1].min()})
+                rows_out.append({"quantity": f"{name} median [s]", "wall": np.median(t[:, 0]),
+                                 "cpu": np.median(t[:, 1])})
+            rows_out.append({"quantity": "ratio pandas/labwave, best against best", "wall": ratios["wall_best"],
+                             "cpu": ratios["CPU_best"]})
+            rows_out.append({"quantity": "ratio pandas/labwave, median of the rounds",
+                             "wall": ratios["wall_median"], "cpu": ratios["CPU_median"]})
+            atomic_write_text(args.csv, pd.DataFrame(rows_out).to_csv(index=False, float_format="%.4g"), force=True)
+            print(f"wrote {args.csv}")
         best = stage_breakdown(path, args.repeat)
         total = best.pop("TOTAL")
-        print(f"labwave stages, CPU best of {args.repeat} (untimed above; each stage's best, so they need "
-              f"not add up):")
+        print(f"labwave stages in one thread, CPU best of {args.repeat} (untimed above; each stage's best, "
+              f"so they need not add up):")
         for label, value in best.items():
             print(f"  {label:28s} {value * 1e3:7.1f} ms")
         print(f"  {'rest (total - stages)':28s} {(total - sum(best.values())) * 1e3:7.1f} ms")

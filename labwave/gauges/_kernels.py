@@ -1,16 +1,19 @@
 """numba kernels of the ingest: passes over channel-major arrays.
 
 Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
-(``_scan_numpy``, ``_calibrated_numpy``, ``_first_departure_numpy``) that the
-tests compare it with.
+(``_scan_numpy``, ``_calibrated_numpy``, ``_first_departure_numpy``,
+``_time_steps_numpy``; :func:`good_mean` a mean of ``_calibrated_numpy``) that
+the tests compare it with.
 
-The ingest makes two passes over the raw values (one thread: spreading the
-channels over two threads with ``prange`` saved no wall time on the one-hour
-benchmark file and cost 20 % more CPU time). :func:`scan` reads them
-only: flags, counts, whether the channel varies at all, and the wave's arrival
-(from which the still-water window and level follow). :func:`calibrate` then
-writes η = clip(gain · raw + offset) − still water once, into the array that
-the dataset keeps. Arrays and scalars only; ``cache=True``.
+The ingest makes two passes over each channel's raw values: :func:`scan` reads
+them only (flags, counts, whether the channel varies at all, and the wave's
+arrival, from which the still-water window and level follow), then
+:func:`calibrate` writes η = clip(gain · raw + offset) − still water once, into
+the array that the dataset keeps. The kernels release the GIL (``nogil=True``):
+:func:`labwave.gauges.ingest.read_gauge_file` does a long record's channels in
+as many Python threads as it has CPUs (numba's own ``prange`` had been tried
+first and saved no wall time on the one-hour benchmark file). Arrays and
+scalars only; ``cache=True``.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ MISSING = 1
 CLIPPED = 2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
     """Per channel, the first block ≤ stop[j] whose mean |η_cal − base| (missing as 0) exceeds
     threshold[j] (−1: none); η_cal = clip(gain · raw + offset, lo, hi)."""
@@ -50,7 +53,7 @@ def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
     return first
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak):
     """One read-only pass over the raw values: flag, count, and find the largest departure.
 
@@ -169,7 +172,7 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
         peak[j, 1] = best_k
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def calibrate(values, gain, offset, lo, hi, level, out):
     """out = clip(gain · raw + offset, lo, hi) − level per channel [m], NaN where raw is not finite.
 
@@ -201,7 +204,22 @@ def calibrate(values, gain, offset, lo, hi, level, out):
             row[i] = x - w if abs(v) < math.inf else math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
+def good_mean(raw, gain, offset, lo, hi, flags):
+    """Mean of clip(gain · raw + offset, lo, hi) [m] over the samples whose ``flags`` are 0, and
+    their number (NaN and 0 when there are none); one channel: ``raw`` and ``flags`` 1-D."""
+    total = 0.0
+    count = 0
+    for i in range(raw.size):
+        if flags[i] == 0:
+            c = gain * raw[i] + offset
+            x = c if c >= lo else lo
+            total += x if x <= hi else hi
+            count += 1
+    return (total / count if count else math.nan), count
+
+
+@njit(cache=True, nogil=True)
 def time_steps(t, rate, gap_tol, near_tol):
     """One pass over a time column: the first backward step, the irregular steps, the regular ones.
 
@@ -225,17 +243,27 @@ def time_steps(t, rate, gap_tol, near_tol):
         Number of regular steps.
     """
     n = t.size
-    back = -1
+    # counts first, in a branch-free loop the compiler vectorises; the indices only where there are any
+    irregular = 0
     near = 0
-    count = 0
-    gaps = np.empty(max(n - 1, 0), dtype=np.int64)
+    backward = 0
     for i in range(1, n):
         d = t[i] - t[i - 1]
-        if d <= 0 and back < 0:
-            back = i
         off = abs(d * rate - 1.0)
-        if off > gap_tol:
-            gaps[count] = i
-            count += 1
+        irregular += off > gap_tol
         near += off <= near_tol
-    return back, gaps[:count].copy(), near
+        backward += d <= 0
+    back = -1
+    if backward:
+        for i in range(1, n):
+            if t[i] - t[i - 1] <= 0:
+                back = i
+                break
+    gaps = np.empty(irregular, dtype=np.int64)
+    if irregular:
+        count = 0
+        for i in range(1, n):
+            if abs((t[i] - t[i - 1]) * rate - 1.0) > gap_tol:
+                gaps[count] = i
+                count += 1
+    return back, gaps, near

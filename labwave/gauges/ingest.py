@@ -19,6 +19,8 @@ exact in values, dtypes and attributes).
 from __future__ import annotations
 
 import math
+import os
+import threading
 import warnings
 from pathlib import Path
 
@@ -120,7 +122,7 @@ def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) 
     if rec.time is None:
         return np.arange(n) / rate
     t = rec.time
-    bad = ~np.isfinite(t)
+    bad = rec.time_unreadable if rec.time_unreadable is not None else ~np.isfinite(t)
     if bad.all():
         raise IngestError("the time column has no readable value: expected seconds on the logging clock",
                           path=path, line=rec.first_line)
@@ -318,29 +320,69 @@ def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
     return np.where(count > 0, out, np.nan)
 
 
-def _still_water(j, time, flags, w0, w1, window_source, dead, cal, channels, notes) -> float:
+def _still_water(j, time, flags, w0, w1, window_source, dead, cal, good_mean, channels, notes) -> float:
     """Still-water level of channel j [m]: the mean of its good calibrated samples in the window
-    [w0[j], w1[j]] (the window is set here when a fallback is used; ``notes`` says so)."""
+    [w0[j], w1[j]] (the window is set here when a fallback is used; ``notes`` says so).
+    ``good_mean(j, a, b)`` gives the mean of the good calibrated samples a:b and their number."""
     n = time.size
     if np.isfinite(w0[j]):
         a, b = np.searchsorted(time, w0[j], "left"), np.searchsorted(time, w1[j], "right")
-        sel = flags[a:b] == 0
-        if sel.sum() >= 2:
-            return float(np.mean(cal(j, a, b)[sel]))
+        level, count = good_mean(j, a, b)
+        if count >= 2:
+            return level
     if not np.isfinite(w0[j]) and window_source == "automatic" and not dead:
         k = min(max(10, n // 10), n)
-        sel = flags[:k] == 0
-        if sel.any():
+        level, count = good_mean(j, 0, k)
+        if count:
             w0[j], w1[j] = time[0], time[k - 1]
             notes.append(f"{channels[j]}: no quiet window found before the wave; still water from the "
                          f"first tenth of the record")
-            return float(np.mean(cal(j, 0, k)[sel]))
+            return level
     row = cal(j)
     good = flags == 0
     fallback = row[good] if good.any() else row[np.isfinite(row)]
     notes.append(f"{channels[j]}: still-water window held no good sample; still water from the median "
                  f"of the channel")
     return float(np.median(fallback)) if fallback.size else 0.0
+
+
+#: a record of at least this many samples (all channels) has its channels done in several threads
+THREADED_SAMPLES = 1_000_000
+
+
+def _threads_for(m: int, n: int) -> int:
+    """Threads for the passes over a record of m channels and n samples: one per CPU this process
+    may use (at most one per channel) for a record of at least :data:`THREADED_SAMPLES` samples."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return min(cpus, m) if m * n >= THREADED_SAMPLES else 1
+
+
+def _each_channel(fn, m: int, threads: int) -> None:
+    """``fn(j)`` for every channel j < m, the channels split into ``threads`` runs of consecutive
+    channels done side by side, the first in this thread (the kernels release the GIL); ``fn``
+    writes only channel j's rows and items. The first error raised is raised here."""
+    bounds = np.linspace(0, m, max(threads, 1) + 1).round().astype(int)
+    errors = []
+
+    def run(a, b):
+        try:
+            for j in range(a, b):
+                fn(j)
+        except BaseException as exc:  # raised again below, in the caller's thread
+            errors.append(exc)
+
+    others = [threading.Thread(target=run, args=(int(a), int(b)), daemon=True)
+              for a, b in zip(bounds[1:-1], bounds[2:])]
+    for thread in others:
+        thread.start()
+    run(int(bounds[0]), int(bounds[1]))
+    for thread in others:
+        thread.join()
+    if errors:
+        raise errors[0]
 
 
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
@@ -406,7 +448,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         trigger = 0.0
         if rec.reader != "csv":
             notes.append("no trigger_s in the header: time measured from the logging clock's zero")
-    time = t_log - trigger
+    time = t_log - trigger if trigger else t_log  # (no copy of the logging clock when it is the trigger's)
 
     lo = np.where(np.isfinite(ranges), -0.5 * ranges, -np.inf)
     hi = np.where(np.isfinite(ranges), 0.5 * ranges, np.inf)
@@ -450,10 +492,23 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         _kernels.calibrate(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k], np.zeros(1), out)
         return out[0]
 
-    # channel by channel, so that a channel's raw values are still in cache for the second pass:
-    # first a read-only pass (flags, counts, spread, the wave's arrival), then the still-water
-    # level from the quiet window, then eta written once
-    for j in range(m):
+    def good_mean(j, a, b):
+        """Mean of channel j's good calibrated samples a:b [m] and their number."""
+        k = slice(j, j + 1)
+        if USE_NUMBA:
+            level, count = _kernels.good_mean(values[j, a:b], eff_gain[j], offsets[j], lo[j], hi[j], quality[j, a:b])
+            return float(level), int(count)
+        good = quality[j, a:b] == 0
+        count = int(np.count_nonzero(good))
+        return (float(np.mean(_calibrated_numpy(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k])[0][good]))
+                if count else math.nan), count
+
+    channel_notes = [[] for _ in range(m)]  # per channel, so that the threads keep the channels' order
+
+    def one_channel(j):
+        """Channel j: a read-only pass (flags, counts, spread, the wave's arrival), the quiet window
+        and the still-water level, then eta written once, the raw values still in cache. The passes
+        are kernels that release the GIL, so that channels in other threads go on meanwhile."""
         k = slice(j, j + 1)
         scan(values[k], eff_gain[k], offsets[k], lo[k], hi[k], tol[k], base[k], floor[k], ARRIVAL_BLOCK,
              quality[k], stats[k], peak[k])
@@ -464,11 +519,15 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         if window_source == "automatic":
             w0[k], w1[k] = _windows(time, values[k], eff_gain[k], offsets[k], lo[k], hi[k], base[k], noise[k],
                                     peak[k, 0], peak[k, 1], rec.sample_rate_hz, resolution)
-        swl[j] = _still_water(j, time, quality[j], w0, w1, window_source, dead[j], cal, rec.channels, notes)
+        swl[j] = _still_water(j, time, quality[j], w0, w1, window_source, dead[j], cal, good_mean, rec.channels,
+                              channel_notes[j])
         if USE_NUMBA:
             _kernels.calibrate(values[k], eff_gain[k], offsets[k], lo[k], hi[k], swl[k], eta[k])
         else:
             np.subtract(_calibrated_numpy(values[k], eff_gain[k], offsets[k], lo[k], hi[k]), swl[j], out=eta[k])
+
+    _each_channel(one_channel, m, _threads_for(m, n))
+    notes.extend(note for channel in channel_notes for note in channel)
 
     # flag counts without another pass: missing and clipped counted in the first pass, the
     # others flag whole samples (time) or whole channels (dead); a test recounts them from ``quality``

@@ -247,25 +247,27 @@ def _read_table(path: Path, skiprows: int, names: list[str] | None, sep: str,
     return df
 
 
-def _rows_of_one_block(arrays: list) -> np.ndarray | None:
-    """``arrays`` as the rows of one matrix without a copy, when they are consecutive rows of one
-    C-contiguous 2-D array (a single-block DataFrame; a single array counts), else None."""
-    first = arrays[0]
-    if len(arrays) == 1:
+def _buffer_of(a: np.ndarray) -> np.ndarray:
+    """The array that owns the memory ``a`` views."""
+    while isinstance(a.base, np.ndarray):
+        a = a.base
+    return a
+
+
+def _channel_rows(df: pd.DataFrame, locs: list[int]) -> np.ndarray | None:
+    """The float64 columns ``locs`` (consecutive, ascending) as the rows of one channel-major matrix
+    without a copy, when pandas holds them in one 2-D block, else None."""
+    if locs != list(range(locs[0], locs[0] + len(locs))):
+        return None  # columns not in the channels' order: rows of a copy instead
+    first = df.iloc[:, locs[0]].to_numpy(copy=False)
+    if len(locs) == 1:
         return first[None, :] if first.flags.c_contiguous else None
-    root = first.base
-    while isinstance(root, np.ndarray) and not (root.ndim == 2 and root.flags.c_contiguous
-                                                and root.shape[1] == first.size):
-        root = root.base
-    if not isinstance(root, np.ndarray) or root.dtype != np.float64:
+    if _buffer_of(first) is not _buffer_of(df.iloc[:, locs[-1]].to_numpy(copy=False)):
+        return None  # not one block (DataFrame.to_numpy would copy the whole frame)
+    whole = df.to_numpy(copy=False).T  # one block: a transposed view of it (columns as C rows)
+    if not (whole.flags.c_contiguous and np.shares_memory(whole, first)):
         return None
-    row = root.strides[0]
-    r0, rem = divmod(first.ctypes.data - root.ctypes.data, row)
-    if rem or r0 < 0 or r0 + len(arrays) > root.shape[0]:
-        return None
-    if any(a.ctypes.data != root.ctypes.data + (r0 + j) * row or a.strides != (8,) for j, a in enumerate(arrays)):
-        return None
-    return root[r0: r0 + len(arrays)]
+    return whole[locs[0]: locs[0] + len(locs)]
 
 
 def _numeric(df: pd.DataFrame, columns: list[str], path: Path, first_line: int):
@@ -276,17 +278,16 @@ def _numeric(df: pd.DataFrame, columns: list[str], path: Path, first_line: int):
     if all(pd.api.types.is_float_dtype(t) for t in df.dtypes):
         # the usual case, all numbers: no cell unreadable (a read-only all-False view, no memory)
         unreadable = np.broadcast_to(np.False_, (len(columns), n))
-        arrays = [df.iloc[:, k].to_numpy(copy=False) for k in locs]
-        if all(a.dtype == np.float64 for a in arrays):
-            block = _rows_of_one_block(arrays)
+        if all(t == np.float64 for t in df.dtypes):
+            block = _channel_rows(df, locs)
             if block is not None:  # pandas holds one 2-D block: the channels as a view (no copy)
                 return block, unreadable, listed
-            # one array per column (pandas made several blocks): one copy, column by column,
-            # into the channel-major matrix (DataFrame.to_numpy would interleave row by row)
-            values = np.empty((len(arrays), n))
-            for j, a in enumerate(arrays):
-                values[j] = a
-            return values, unreadable, listed
+        # one array per column (pandas made several blocks): one copy, column by column,
+        # into the channel-major matrix (DataFrame.to_numpy would interleave row by row)
+        values = np.empty((len(locs), n))
+        for j, k in enumerate(locs):
+            values[j] = df.iloc[:, k].to_numpy(dtype=float)
+        return values, unreadable, listed
     unreadable = np.zeros((len(columns), n), dtype=bool)
     values = np.empty((len(columns), n), dtype=float)
     for j, col in enumerate(columns):

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import xarray as xr
+
+from labwave.errors import IngestError
 
 from labwave.gauges import _kernels, ingest
 from labwave.gauges.schema import QUALITY_FLAGS
@@ -119,6 +122,21 @@ def test_first_departure_kernel_matches_numpy():
     assert a[2] == -1 and a[0] > 0
 
 
+def test_good_mean_kernel_matches_numpy():
+    values, gain, offset, lo, hi, _, _ = inputs(4, n=2000)
+    flags = np.zeros(values.shape, dtype=np.int16)
+    flags[~np.isfinite(values)] = QUALITY_FLAGS["missing"]
+    flags[:, 500:520] |= QUALITY_FLAGS["time_gap"]
+    for j in range(values.shape[0]):
+        level, count = _kernels.good_mean(values[j], gain[j], offset[j], lo[j], hi[j], flags[j])
+        good = flags[j] == 0
+        cal = ingest._calibrated_numpy(values[j:j + 1], gain[j:j + 1], offset[j:j + 1], lo[j:j + 1], hi[j:j + 1])[0]
+        assert count == np.count_nonzero(good)
+        assert level == pytest.approx(np.mean(cal[good]), rel=1e-12)
+    level, count = _kernels.good_mean(values[0], gain[0], offset[0], lo[0], hi[0], np.ones(values.shape[1], np.int16))
+    assert count == 0 and np.isnan(level)
+
+
 def test_whole_ingest_same_with_and_without_numba(monkeypatch, synthetic_files):
     path, _ = synthetic_files[0]
     fast = ingest.read_gauge_file(path, "iitb_hr_wallingford")
@@ -141,3 +159,43 @@ def test_flag_counts_are_a_recount_of_quality(tmp_path, small_text):
     recount = ingest._flag_counts_numpy(ds["quality"].values, list(QUALITY_FLAGS.values()))
     np.testing.assert_array_equal(ds["quality_count"].values, recount)
     assert recount.sum() >= 6
+
+
+@pytest.mark.parametrize("threads", [2, 3, 5])
+def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthetic_files, small_text, threads):
+    """Channels done side by side in threads give exactly the dataset of one thread, notes in the
+    channels' order included (a flagged file with fallbacks, and a synthetic recording)."""
+    from .test_bad_input import FIRST_DATA_LINE, lines_of
+
+    lines = lines_of(small_text)
+    lines[FIRST_DATA_LINE - 1 + 3] = "0.3,,400.0"
+    flagged = tmp_path / "flagged.txt"
+    flagged.write_text("\n".join(lines).rstrip("\n")[:-2])  # a blank cell, one at the limit, a truncated line
+    for path, flume in [(flagged, "iitb_hr_wallingford"), (synthetic_files[0][0], "iitb_hr_wallingford")]:
+        monkeypatch.setattr(ingest, "_threads_for", lambda m, n: 1)
+        one = ingest.read_gauge_file(path, flume)
+        monkeypatch.setattr(ingest, "_threads_for", lambda m, n: min(threads, m))
+        many = ingest.read_gauge_file(path, flume)
+        xr.testing.assert_identical(one, many)
+        assert one.attrs["notes"] == many.attrs["notes"]
+
+
+def test_channels_in_threads_raise_a_threads_error():
+    done = []
+
+    def fn(j):
+        if j == 5:
+            raise IngestError("channel 5 failed", path="x.txt", line=3)
+        done.append(j)
+
+    with pytest.raises(IngestError, match="channel 5 failed"):
+        ingest._each_channel(fn, 8, 2)
+    assert sorted(done)[:5] == [0, 1, 2, 3, 4]  # the other thread's channels were done; 6, 7 were not reached
+    assert 5 not in done
+
+
+def test_records_of_a_million_samples_are_threaded(monkeypatch):
+    monkeypatch.setattr(ingest.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    assert ingest._threads_for(16, 288000) == 4
+    assert ingest._threads_for(2, 600000) == 2  # at most one thread per channel
+    assert ingest._threads_for(16, 100) == 1  # small: one thread

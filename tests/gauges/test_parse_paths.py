@@ -54,12 +54,22 @@ def test_a_file_pandas_may_read_in_parallel(tmp_path, bad_row):
             assert err.value.line == header_lines + bad_row + 1
 
 
-def test_rows_of_one_block():
-    block = np.arange(12.0).reshape(3, 4).copy()  # owns its 2-D buffer, as a pandas block does
-    rows = [block[1], block[2]]
-    view = readers._rows_of_one_block(rows)
-    assert view is not None and np.shares_memory(view, block) and np.array_equal(view, block[1:])
-    assert readers._rows_of_one_block([block[2], block[1]]) is None  # not in order
-    assert readers._rows_of_one_block([block[0], np.arange(4.0)]) is None  # not one array
-    assert readers._rows_of_one_block([block[0], block[2]]) is None  # not consecutive
-    assert readers._rows_of_one_block([block[:, 1]]) is None  # not contiguous
+def test_channel_rows_view_pandas_block_or_refuse():
+    """The channels come as a view of pandas' one 2-D block, else None (the caller copies)."""
+    values = np.arange(15.0).reshape(5, 3)
+    one_block = pd.DataFrame(values, columns=["time", "a", "b"])
+    view = readers._channel_rows(one_block, [1, 2])
+    assert view is not None and np.array_equal(view, values[:, 1:].T)
+    assert np.shares_memory(view, one_block.iloc[:, 1].to_numpy())
+    assert readers._channel_rows(one_block, [2, 1]) is None  # not in the frame's order
+    assert readers._channel_rows(one_block, [0, 2]) is None  # not consecutive
+    blocks = pd.DataFrame(values[:, :2].copy(), columns=["time", "a"])
+    blocks["b"] = values[:, 2].copy()  # a column added later: a block of its own
+    assert readers._buffer_of(blocks.iloc[:, 1].to_numpy()) is not readers._buffer_of(blocks.iloc[:, 2].to_numpy())
+    assert readers._channel_rows(blocks, [1, 2]) is None
+    single = readers._channel_rows(blocks, [2])
+    assert single is not None and np.array_equal(single[0], values[:, 2])
+    # and the reader's matrix is the same either way (a copy where no view is possible)
+    for frame in (one_block, blocks):
+        matrix, unreadable, listed = readers._numeric(frame, ["a", "b"], None, 1)
+        assert np.array_equal(matrix, values[:, 1:].T) and not unreadable.any() and not listed
