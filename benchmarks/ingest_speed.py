@@ -1,17 +1,21 @@
 """Ingest speed: one hour of 16 channels at 80 Hz, labwave's reader against pandas.read_csv.
 
-Writes a lab text file (header block, time column, 16 channels in mm with one
-decimal: 288 000 rows, about 27 MB) to a temporary folder, then times, in the
+Writes a lab text file (header block, time column, 16 channels in mm with four
+decimals: 288 000 rows, about 35 MB) to a temporary folder, then times, in the
 same process and on the same file, alternately:
 
 * ``pandas.read_csv`` alone (the baseline: the faster of ``comment="#"`` and
-  ``skiprows=<header lines>``), and
+  ``skiprows=<header lines>``),
 * ``labwave.gauges.read_gauge_file`` (parse with pandas' C parser, calibrate,
-  flag, still water, build and validate the GaugeDataset),
+  flag, still water, build and validate the GaugeDataset), and, to show where
+  its time goes, two parts of it: labwave's reader alone (the header, pandas'
+  parse, the checks of the end of the file) and the reader followed by one
+  write of an eta array (what any ingest that keeps the raw values beside eta
+  must at least do),
 
-the order of the three rotated from round to round (the same read_csv call was
-measured about 10 % slower in CPU time when it came third, after two others, than
-second; a fixed order would charge that to the same variant every time).
+the order rotated from round to round (the same read_csv call was measured about
+10 % slower in CPU time when it came third, after two others, than second; a
+fixed order would charge that to the same variant every time).
 
 It prints the best and the median of N runs of each, in wall-clock and in CPU
 time (all threads: pandas' parser and labwave's channel passes use both cores),
@@ -122,6 +126,25 @@ def stage_breakdown(path, repeat):
     return best
 
 
+def reader_and_eta(path):
+    """The floor of any ingest that keeps the raw values and writes eta beside them: labwave's reader,
+    then one array of eta written (calibration only, channel by channel in the ingest's threads)."""
+    rec = readers.READERS["labtext"].read(path, None)
+    values = rec.values
+    m = values.shape[0]
+    gain, offset, level = np.full(m, 1e-3), np.zeros(m), np.zeros(m)
+    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+    eta = np.empty(values.shape)
+    quality = np.zeros(values.shape, dtype=np.int16)
+
+    def one(j):
+        k = slice(j, j + 1)
+        _kernels.calibrate(values[k], gain[k], offset[k], lo[k], hi[k], level[k], eta[k])
+
+    ingest._each_channel(one, m, ingest._threads_for(*values.shape))
+    return eta, quality
+
+
 def timed(fn):
     """(wall-clock, CPU) seconds of one call."""
     w, c = time.perf_counter(), time.process_time()
@@ -146,12 +169,14 @@ def main(argv=None):
         ours = lambda: read_gauge_file(path, None)  # noqa: E731
         ds = ours()
         assert ds.sizes["time"] == rows and ds.sizes["gauge"] == CHANNELS
-        results = {"pandas comment='#'": [], "pandas skiprows": [], "labwave": []}
-        variants = [("pandas comment='#'", pd_comment), ("pandas skiprows", pd_skip), ("labwave", ours)]
+        variants = [("pandas comment='#'", pd_comment), ("pandas skiprows", pd_skip), ("labwave", ours),
+                    ("  reader only", lambda: readers.READERS["labtext"].read(path, None)),
+                    ("  reader + eta write", lambda: reader_and_eta(path))]
+        results = {name: [] for name, _ in variants}
         for r in range(args.repeat):
             # interleaved so that machine load hits all alike, and the order rotated each round
-            # so that no variant always takes the slower third place
-            for name, fn in variants[r % 3:] + variants[: r % 3]:
+            # so that no variant always takes the slower place after the others
+            for name, fn in variants[r % len(variants):] + variants[: r % len(variants)]:
                 results[name].append(timed(fn))
         for name, times in results.items():
             wall = [w for w, _ in times]
@@ -167,6 +192,11 @@ def main(argv=None):
         print(f"speed ratio pandas/labwave (target >= 0.8; 1.0 = as fast as pandas alone):\n"
               f"  best of {args.repeat} against best: wall {ratios['wall_best']:.2f}, CPU {ratios['CPU_best']:.2f}\n"
               f"  median of the rounds' ratios:     wall {ratios['wall_median']:.2f}, CPU {ratios['CPU_median']:.2f}")
+        pandas_wall = np.minimum(comment[:, 0], skip[:, 0])
+        for name in ("  reader only", "  reader + eta write"):
+            part = np.array(results[name])[:, 0]
+            print(f"  {name.strip()}, for comparison: wall {pandas_wall.min() / part.min():.2f} (best), "
+                  f"{np.median(pandas_wall / part):.2f} (median)")
         if str(args.csv):
             rows_out = []
             for name, times in results.items():
