@@ -24,14 +24,14 @@ against the faster pandas call: best against best, and the median of the
 rounds' own ratios (each round's three reads ran back to back, so the load
 they met was about the same). On the shared 2-core machine the wall-clock
 figures swing by up to a factor of two between runs; the ratios much less.
-The figures go to ``docs/benchmarks/ingest_speed.csv``.
+The figures of the default run go to ``docs/benchmarks/ingest_speed.csv``.
 
 After the timed rounds (and apart from them) it prints a per-stage breakdown
 of labwave's read, in one thread: the CPU time of each stage (the reader's
 parse, the kernels, the dataset), best of N, from wrappers put around those
 functions for that part only.
 
-Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--csv PATH]``
+Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--threads N] [--csv PATH]``
 """
 
 from __future__ import annotations
@@ -85,8 +85,7 @@ STAGES = [
     (ingest, "_calibration", "calibration table"), (ingest, "_time_axis", "time axis"),
     (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan"),
     (ingest, "_windows", "quiet windows"), (ingest, "_still_water", "still-water levels"),
-    (_kernels, "calibrate", "kernel: calibrate (eta)"), (_kernels, "good_mean", "kernel: window means"),
-    (ingest, "make_gauge_dataset", "dataset"),
+    (_kernels, "calibrate", "kernel: calibrate (eta)"), (ingest, "make_gauge_dataset", "dataset"),
 ]
 
 
@@ -156,9 +155,15 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--hours", type=float, default=1.0)
-    parser.add_argument("--csv", type=Path, default=Path(__file__).resolve().parent.parent / "docs" / "benchmarks"
-                        / "ingest_speed.csv", help="where to write the figures ('' for nowhere)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="labwave.gauges.ingest.MAX_THREADS for the run (default: one per CPU)")
+    parser.add_argument("--csv", type=Path, default=None,
+                        help="where to write the figures (default: docs/benchmarks/ingest_speed.csv for the "
+                             "one-hour run with the default threads, nowhere otherwise)")
     args = parser.parse_args(argv)
+    ingest.MAX_THREADS = args.threads
+    if args.csv is None and args.hours == 1.0 and args.threads is None:
+        args.csv = Path(__file__).resolve().parent.parent / "docs" / "benchmarks" / "ingest_speed.csv"
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "hour.txt"
         rows, header_lines, size = write_file(path, args.hours)
@@ -197,12 +202,12 @@ def main(argv=None):
             part = np.array(results[name])[:, 0]
             print(f"  {name.strip()}, for comparison: wall {pandas_wall.min() / part.min():.2f} (best), "
                   f"{np.median(pandas_wall / part):.2f} (median)")
-        if str(args.csv):
+        if args.csv is not None:
             rows_out = []
             for name, times in results.items():
                 t = np.array(times)
-                rows_out.append({"quantity": f"{name} best [s]", "wall": t[:, 0].min(), "cpu": t[:, 1].min()})
-                rows_out.append({"quantity": f"{name} median [s]", "wall": np.median(t[:, 0]),
+                rows_out.append({"quantity": f"{name.strip()} best [s]", "wall": t[:, 0].min(), "cpu": t[:, 1].min()})
+                rows_out.append({"quantity": f"{name.strip()} median [s]", "wall": np.median(t[:, 0]),
                                  "cpu": np.median(t[:, 1])})
             rows_out.append({"quantity": "ratio pandas/labwave, best against best", "wall": ratios["wall_best"],
                              "cpu": ratios["CPU_best"]})

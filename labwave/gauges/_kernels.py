@@ -263,7 +263,7 @@ def time_steps(t, rate, gap_tol, near_tol):
     if irregular:
         count = 0
         for i in range(1, n):
-            if abs((t[i] - t[i - 1]) * rate - 1.0) > gap_tol:
+            if abs((t[i] - t[i - 1]) * rate - 1.0) > gap_tol and count < irregular:
                 gaps[count] = i
                 count += 1
     return back, gaps, near

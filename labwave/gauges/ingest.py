@@ -24,6 +24,7 @@ import threading
 import warnings
 from pathlib import Path
 
+import numba
 import numpy as np
 import xarray as xr
 
@@ -122,7 +123,7 @@ def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) 
     if rec.time is None:
         return np.arange(n) / rate
     t = rec.time
-    bad = rec.time_unreadable if rec.time_unreadable is not None else ~np.isfinite(t)
+    bad = ~np.isfinite(t)
     if bad.all():
         raise IngestError("the time column has no readable value: expected seconds on the logging clock",
                           path=path, line=rec.first_line)
@@ -348,31 +349,40 @@ def _still_water(j, time, flags, w0, w1, window_source, dead, cal, good_mean, ch
 
 #: a record of at least this many samples (all channels) has its channels done in several threads
 THREADED_SAMPLES = 1_000_000
+#: the most threads for those channels (None: one per CPU this process may use)
+MAX_THREADS: int | None = None
 
 
 def _threads_for(m: int, n: int) -> int:
     """Threads for the passes over a record of m channels and n samples: one per CPU this process
-    may use (at most one per channel) for a record of at least :data:`THREADED_SAMPLES` samples."""
+    may use, at most numba's configured thread count (``NUMBA_NUM_THREADS``, which
+    :mod:`labwave.sweep` sets per worker process), :data:`MAX_THREADS` and one per channel, for a
+    record of at least :data:`THREADED_SAMPLES` samples; else 1."""
+    if m * n < THREADED_SAMPLES:
+        return 1
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         cpus = os.cpu_count() or 1
-    return min(cpus, m) if m * n >= THREADED_SAMPLES else 1
+    cap = cpus if MAX_THREADS is None else MAX_THREADS
+    return max(1, min(cpus, numba.config.NUMBA_NUM_THREADS, m, cap))
 
 
 def _each_channel(fn, m: int, threads: int) -> None:
     """``fn(j)`` for every channel j < m, the channels split into ``threads`` runs of consecutive
     channels done side by side, the first in this thread (the kernels release the GIL); ``fn``
-    writes only channel j's rows and items. The first error raised is raised here."""
+    writes only channel j's rows and items. A run stops at its first error; the error of the
+    lowest channel is raised here (the same one whatever the threads' timing)."""
     bounds = np.linspace(0, m, max(threads, 1) + 1).round().astype(int)
     errors = []
 
     def run(a, b):
-        try:
-            for j in range(a, b):
+        for j in range(a, b):
+            try:
                 fn(j)
-        except BaseException as exc:  # raised again below, in the caller's thread
-            errors.append(exc)
+            except BaseException as exc:  # raised again below, in the caller's thread
+                errors.append((j, exc))
+                return
 
     others = [threading.Thread(target=run, args=(int(a), int(b)), daemon=True)
               for a, b in zip(bounds[1:-1], bounds[2:])]
@@ -382,7 +392,7 @@ def _each_channel(fn, m: int, threads: int) -> None:
     for thread in others:
         thread.join()
     if errors:
-        raise errors[0]
+        raise min(errors, key=lambda item: item[0])[1]
 
 
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
@@ -493,15 +503,14 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         return out[0]
 
     def good_mean(j, a, b):
-        """Mean of channel j's good calibrated samples a:b [m] and their number."""
-        k = slice(j, j + 1)
+        """Mean of channel j's good calibrated samples a:b [m] and their number (the kernel sums in
+        order where numpy's mean sums pairwise: the two differ in the last bits)."""
         if USE_NUMBA:
             level, count = _kernels.good_mean(values[j, a:b], eff_gain[j], offsets[j], lo[j], hi[j], quality[j, a:b])
             return float(level), int(count)
         good = quality[j, a:b] == 0
         count = int(np.count_nonzero(good))
-        return (float(np.mean(_calibrated_numpy(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k])[0][good]))
-                if count else math.nan), count
+        return (float(np.mean(cal(j, a, b)[good])) if count else math.nan), count
 
     channel_notes = [[] for _ in range(m)]  # per channel, so that the threads keep the channels' order
 

@@ -87,7 +87,7 @@ def test_calibrate_kernel_matches_numpy(seed):
     assert np.nanmax(out[1]) == pytest.approx(0.3 - level[1])  # clipped at the range limit
 
 
-@pytest.mark.parametrize("case", ["regular", "gaps", "backward", "slow", "two"])
+@pytest.mark.parametrize("case", ["regular", "gaps", "backward", "slow", "two", "one", "none", "not finite"])
 def test_time_steps_kernel_matches_numpy(case):
     rng = np.random.default_rng(3)
     t = np.arange(5000) / 80.0 + rng.normal(0, 1e-5, 5000)
@@ -100,12 +100,20 @@ def test_time_steps_kernel_matches_numpy(case):
         t = np.arange(5000) / 40.0
     elif case == "two":
         t = t[:2]
+    elif case == "one":
+        t = t[:1]
+    elif case == "none":
+        t = t[:0]
+    elif case == "not finite":  # the ingest fills these before; the kernel must still agree
+        t[[10, 400]] = np.nan
+        t[900] = np.inf
     a = _kernels.time_steps(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
     b = ingest._time_steps_numpy(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
     assert a[0] == b[0] and a[2] == b[2]
     np.testing.assert_array_equal(a[1], b[1])
     dt = np.diff(t)
-    assert a[0] == (int(np.flatnonzero(dt <= 0)[0]) + 1 if (dt <= 0).any() else -1)
+    with np.errstate(invalid="ignore"):
+        assert a[0] == (int(np.flatnonzero(dt <= 0)[0]) + 1 if (dt <= 0).any() else -1)
     if case == "gaps":
         assert a[1].tolist() == [1000, 3000]
 
@@ -163,8 +171,8 @@ def test_flag_counts_are_a_recount_of_quality(tmp_path, small_text):
 
 @pytest.mark.parametrize("threads", [2, 3, 5])
 def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthetic_files, small_text, threads):
-    """Channels done side by side in threads give exactly the dataset of one thread, notes in the
-    channels' order included (a flagged file with fallbacks, and a synthetic recording)."""
+    """Channels done side by side in threads give exactly the dataset of one thread (a flagged file,
+    and a synthetic recording)."""
     from .test_bad_input import FIRST_DATA_LINE, lines_of
 
     lines = lines_of(small_text)
@@ -177,25 +185,59 @@ def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthe
         monkeypatch.setattr(ingest, "_threads_for", lambda m, n: min(threads, m))
         many = ingest.read_gauge_file(path, flume)
         xr.testing.assert_identical(one, many)
-        assert one.attrs["notes"] == many.attrs["notes"]
 
 
-def test_channels_in_threads_raise_a_threads_error():
+def test_channels_in_threads_keep_their_notes_in_order(monkeypatch, tmp_path):
+    """Each channel's notes come in the channels' order even when a later channel's thread finishes
+    first (channel 0, in the caller's thread, is held back)."""
+    import time
+
+    rows = [f"{i / 10:.1f},{5.0 + (40.0 if 1 <= i <= 5 else 0.0) + 0.1 * (i % 3):.1f},"
+            f"{5.0 + (35.0 if 2 <= i <= 6 else 0.0) + 0.1 * (i % 2):.1f}" for i in range(60)]
+    from .conftest import SMALL_HEADER
+    path = tmp_path / "early.txt"  # both bumps at the start: no quiet window before either, two fallbacks
+    path.write_text(SMALL_HEADER + "\n".join(rows) + "\n")
+    still_water = ingest._still_water
+
+    def held_back(j, *args):
+        if j == 0:
+            time.sleep(0.2)
+        return still_water(j, *args)
+
+    monkeypatch.setattr(ingest, "_still_water", held_back)
+    monkeypatch.setattr(ingest, "_threads_for", lambda m, n: 2)
+    notes = ingest.read_gauge_file(path, "iitb_hr_wallingford").attrs["notes"].splitlines()
+    fallbacks = [note for note in notes if "no quiet window" in note]
+    assert [note.split(":")[0] for note in fallbacks] == ["WG1", "WG2"]
+
+
+def test_channels_in_threads_raise_the_lowest_channels_error():
     done = []
 
     def fn(j):
-        if j == 5:
-            raise IngestError("channel 5 failed", path="x.txt", line=3)
+        if j in failing:
+            raise IngestError(f"channel {j} failed", path="x.txt", line=3)
         done.append(j)
 
+    failing = {5}  # in the second thread's run
     with pytest.raises(IngestError, match="channel 5 failed"):
         ingest._each_channel(fn, 8, 2)
-    assert sorted(done)[:5] == [0, 1, 2, 3, 4]  # the other thread's channels were done; 6, 7 were not reached
-    assert 5 not in done
+    assert sorted(done) == [0, 1, 2, 3, 4]  # the caller's run was done; the failing run stopped at 5
+    for failing in ({1}, {1, 6}, {6, 1}):  # in the caller's own run, and in both
+        done.clear()
+        with pytest.raises(IngestError, match="channel 1 failed"):
+            ingest._each_channel(fn, 8, 2)
 
 
 def test_records_of_a_million_samples_are_threaded(monkeypatch):
     monkeypatch.setattr(ingest.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    monkeypatch.setattr(ingest.numba.config, "NUMBA_NUM_THREADS", 4)
     assert ingest._threads_for(16, 288000) == 4
     assert ingest._threads_for(2, 600000) == 2  # at most one thread per channel
     assert ingest._threads_for(16, 100) == 1  # small: one thread
+    monkeypatch.setattr(ingest.numba.config, "NUMBA_NUM_THREADS", 3)  # as a sweep's worker sets it
+    assert ingest._threads_for(16, 288000) == 3
+    monkeypatch.setattr(ingest, "MAX_THREADS", 2)
+    assert ingest._threads_for(16, 288000) == 2
+    monkeypatch.setattr(ingest, "MAX_THREADS", 0)
+    assert ingest._threads_for(16, 288000) == 1

@@ -73,3 +73,12 @@ def test_channel_rows_view_pandas_block_or_refuse():
     for frame in (one_block, blocks):
         matrix, unreadable, listed = readers._numeric(frame, ["a", "b"], None, 1)
         assert np.array_equal(matrix, values[:, 1:].T) and not unreadable.any() and not listed
+
+
+def test_numeric_of_a_float32_frame_is_float64_rows():
+    """A frame of other float columns (no float64 block to view) gives the same channel-major rows."""
+    values = np.arange(12.0).reshape(4, 3)
+    frame = pd.DataFrame(values.astype(np.float32), columns=["time", "a", "b"])
+    matrix, unreadable, listed = readers._numeric(frame, ["b", "a"], None, 1)
+    assert matrix.dtype == np.float64 and np.array_equal(matrix, values[:, [2, 1]].T)
+    assert not unreadable.any() and not listed
