@@ -11,9 +11,9 @@ arrival, from which the still-water window and level follow), then
 :func:`calibrate` writes η = clip(gain · raw + offset) − still water once, into
 the array that the dataset keeps. The kernels release the GIL (``nogil=True``):
 :func:`labwave.gauges.ingest.read_gauge_file` does a long record's channels in
-as many Python threads as it has CPUs (numba's own ``prange`` had been tried
-first and saved no wall time on the one-hour benchmark file). Arrays and
-scalars only; ``cache=True``.
+one Python thread per CPU (``ingest._threads_for`` says how many; numba's own
+``prange`` had been tried first and saved no wall time on the one-hour
+benchmark file). Arrays and scalars only; ``cache=True``.
 """
 
 from __future__ import annotations
