@@ -189,19 +189,19 @@ def main(argv=None):
             print(f"{name:20s} wall best {min(wall):.3f} s (median {np.median(wall):.3f}), "
                   f"CPU best {min(cpu):.3f} s (median {np.median(cpu):.3f}), of {len(times)}")
         ratios = {}
-        comment, skip, ours_t = (np.array(results[k]) for k in ("pandas comment='#'", "pandas skiprows", "labwave"))
+        # per round, (wall, CPU) of the faster pandas call
+        pandas_t = np.minimum(np.array(results["pandas comment='#'"]), np.array(results["pandas skiprows"]))
+        ours_t = np.array(results["labwave"])
         for k, label in ((0, "wall"), (1, "CPU")):
-            pandas_best = np.minimum(comment[:, k], skip[:, k])  # per round, the faster pandas call
-            ratios[f"{label}_best"] = pandas_best.min() / ours_t[:, k].min()
-            ratios[f"{label}_median"] = float(np.median(pandas_best / ours_t[:, k]))
+            ratios[f"{label}_best"] = pandas_t[:, k].min() / ours_t[:, k].min()
+            ratios[f"{label}_median"] = float(np.median(pandas_t[:, k] / ours_t[:, k]))
         print(f"speed ratio pandas/labwave (target >= 0.8; 1.0 = as fast as pandas alone):\n"
               f"  best of {args.repeat} against best: wall {ratios['wall_best']:.2f}, CPU {ratios['CPU_best']:.2f}\n"
               f"  median of the rounds' ratios:     wall {ratios['wall_median']:.2f}, CPU {ratios['CPU_median']:.2f}")
-        pandas_wall = np.minimum(comment[:, 0], skip[:, 0])
         for name in ("  reader only", "  reader + eta write"):
             part = np.array(results[name])[:, 0]
-            print(f"  {name.strip()}, for comparison: wall {pandas_wall.min() / part.min():.2f} (best), "
-                  f"{np.median(pandas_wall / part):.2f} (median)")
+            print(f"  {name.strip()}, for comparison: wall {pandas_t[:, 0].min() / part.min():.2f} (best), "
+                  f"{np.median(pandas_t[:, 0] / part):.2f} (median)")
         if args.csv is not None:
             rows_out = []
             for name, times in results.items():

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 import xarray as xr
 
 from labwave.errors import IngestError
-
 from labwave.gauges import _kernels, ingest
 from labwave.gauges.schema import QUALITY_FLAGS
 
@@ -190,11 +191,10 @@ def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthe
 def test_channels_in_threads_keep_their_notes_in_order(monkeypatch, tmp_path):
     """Each channel's notes come in the channels' order even when a later channel's thread finishes
     first (channel 0, in the caller's thread, is held back)."""
-    import time
+    from .conftest import SMALL_HEADER
 
     rows = [f"{i / 10:.1f},{5.0 + (40.0 if 1 <= i <= 5 else 0.0) + 0.1 * (i % 3):.1f},"
             f"{5.0 + (35.0 if 2 <= i <= 6 else 0.0) + 0.1 * (i % 2):.1f}" for i in range(60)]
-    from .conftest import SMALL_HEADER
     path = tmp_path / "early.txt"  # both bumps at the start: no quiet window before either, two fallbacks
     path.write_text(SMALL_HEADER + "\n".join(rows) + "\n")
     still_water = ingest._still_water
