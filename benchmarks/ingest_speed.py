@@ -83,9 +83,9 @@ STAGES = [
     (readers, "_parse_header", "header block"), (readers, "_read_table", "parse (pandas read_csv)"),
     (readers, "_tail_info", "end of file"), (readers, "_numeric", "frame -> matrix"),
     (ingest, "_calibration", "calibration table"), (ingest, "_time_axis", "time axis"),
-    (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan"),
+    (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan (writes eta)"),
     (ingest, "_windows", "quiet windows"), (ingest, "_still_water", "still-water levels"),
-    (_kernels, "calibrate", "kernel: calibrate (eta)"), (ingest, "make_gauge_dataset", "dataset"),
+    (ingest, "make_gauge_dataset", "dataset"),
 ]
 
 
@@ -127,20 +127,16 @@ def stage_breakdown(path, repeat):
 
 def reader_and_eta(path):
     """The floor of any ingest that keeps the raw values and writes eta beside them: labwave's reader,
-    then one array of eta written (calibration only, channel by channel in the ingest's threads)."""
+    then one array of eta written (a gain only, channel by channel in the ingest's threads)."""
     rec = readers.READERS["labtext"].read(path, None)
     values = rec.values
-    m = values.shape[0]
-    gain, offset, level = np.full(m, 1e-3), np.zeros(m), np.zeros(m)
-    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
     eta = np.empty(values.shape)
     quality = np.zeros(values.shape, dtype=np.int16)
 
     def one(j):
-        k = slice(j, j + 1)
-        _kernels.calibrate(values[k], gain[k], offset[k], lo[k], hi[k], level[k], eta[k])
+        np.multiply(values[j], 1e-3, out=eta[j])
 
-    ingest._each_channel(one, m, ingest._threads_for(*values.shape))
+    ingest._each_channel(one, values.shape[0], ingest._threads_for(*values.shape))
     return eta, quality
 
 

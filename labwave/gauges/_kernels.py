@@ -1,19 +1,21 @@
 """numba kernels of the ingest: passes over channel-major arrays.
 
 Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
-(``_scan_numpy``, ``_calibrated_numpy``, ``_first_departure_numpy``,
-``_time_steps_numpy``; :func:`good_mean` a mean of ``_calibrated_numpy``) that
-the tests compare it with.
+(``_scan_numpy``, ``_first_departure_numpy``, ``_time_steps_numpy``;
+:func:`good_mean` the numpy mean in ``ingest._good_mean``) that the tests
+compare it with.
 
-The ingest makes two passes over each channel's raw values: :func:`scan` reads
-them only (flags, counts, whether the channel varies at all, and the wave's
-arrival, from which the still-water window and level follow), then
-:func:`calibrate` writes η = clip(gain · raw + offset) − still water once, into
-the array that the dataset keeps. The kernels release the GIL (``nogil=True``):
-:func:`labwave.gauges.ingest.read_gauge_file` does a long record's channels in
-one Python thread per CPU (``ingest._threads_for`` says how many; numba's own
-``prange`` had been tried first and saved no wall time on the one-hour
-benchmark file). Arrays and scalars only; ``cache=True``.
+The ingest makes one pass over each channel's raw values: :func:`scan` writes
+the calibrated values η_cal = clip(gain · raw + offset) into the array that the
+dataset keeps as ``eta``, and finds on the way the flags, the counts, whether
+the channel varies at all, and the wave's arrival, from which the still-water
+window follows. :func:`first_departure` and :func:`good_mean` then read η_cal
+(the window's start and the still-water level), and the ingest takes that level
+off in place while the row is still in cache. The kernels release the GIL
+(``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long
+record's channels in one Python thread per CPU (``ingest._threads_for`` says how
+many; numba's own ``prange`` had been tried first and saved no wall time on the
+one-hour benchmark file). Arrays and scalars only; ``cache=True``.
 """
 
 from __future__ import annotations
@@ -28,10 +30,10 @@ CLIPPED = 2
 
 
 @njit(cache=True, nogil=True)
-def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
-    """Per channel, the first block ≤ stop[j] whose mean |η_cal − base| (missing as 0) exceeds
-    threshold[j] (−1: none); η_cal = clip(gain · raw + offset, lo, hi)."""
-    m, n = values.shape
+def first_departure(cal, base, threshold, stop, block):
+    """Per channel, the first block ≤ stop[j] whose mean |cal − base| (NaN as 0) exceeds
+    threshold[j] (−1: none); ``cal`` calibrated values [m] (channel, sample)."""
+    m, n = cal.shape
     first = np.full(m, -1, dtype=np.int64)
     for j in range(m):
         b = base[j]
@@ -39,9 +41,9 @@ def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
         filled = 0
         k = 0
         for i in range(min((stop[j] + 1) * block, n)):
-            v = values[j, i]
-            if math.isfinite(v):
-                acc += abs(min(max(gain[j] * v + offset[j], lo[j]), hi[j]) - b)
+            v = cal[j, i]
+            if not math.isnan(v):  # NaN where the raw value was not finite
+                acc += abs(v - b)
             filled += 1
             if filled == block or i == n - 1:
                 if acc / filled > threshold[j]:
@@ -54,8 +56,8 @@ def first_departure(values, gain, offset, lo, hi, base, threshold, stop, block):
 
 
 @njit(cache=True, nogil=True)
-def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak):
-    """One read-only pass over the raw values: flag, count, and find the largest departure.
+def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak, cal):
+    """One pass over the raw values: calibrate, flag, count, and find the largest departure.
 
     Parameters
     ----------
@@ -80,6 +82,8 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
     peak : float64[:, 2]
         Per channel: the largest block mean of |η_cal − base| (missing samples count as 0;
         blocks of ``block`` samples from the first, the last one shorter) and its block index.
+    cal : float64[:, :]  (channel, sample)
+        Written once: η_cal = clip(gain · raw + offset, lo, hi) [m], NaN where raw is not finite.
 
     Each channel is done in stretches of whole blocks that stay in cache: a branch-free loop
     (one the compiler vectorises) for |η_cal − base| and the counts; the flags only in a
@@ -107,6 +111,7 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
         varies = False
         for s0 in range(0, n, per):
             raw = values[j, s0: s0 + per]
+            out = cal[j, s0: s0 + per]
             size = raw.size
             miss = 0
             clip = 0
@@ -116,6 +121,7 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
                 c = g * v + o
                 x = c if c >= lower else lower
                 x = x if x <= upper else upper
+                out[i] = x if fin else math.nan
                 dev[i] = abs(x - b) if fin else 0.0
                 miss += not fin
                 clip += fin & ((c >= top) | (c <= bottom))
@@ -173,48 +179,14 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
 
 
 @njit(cache=True, nogil=True)
-def calibrate(values, gain, offset, lo, hi, level, out):
-    """out = clip(gain · raw + offset, lo, hi) − level per channel [m], NaN where raw is not finite.
-
-    Parameters
-    ----------
-    values : float64[:, :]  (channel, sample)
-        Raw values (read only).
-    gain, offset, lo, hi : float64[:]
-        As for :func:`scan`.
-    level : float64[:]
-        Still-water level per channel [m], taken off.
-    out : float64[:, :]  (channel, sample)
-        Written once: η [m].
-    """
-    m, n = values.shape
-    for j in range(m):
-        g = gain[j]
-        o = offset[j]
-        upper = hi[j]
-        lower = lo[j]
-        w = level[j]
-        raw = values[j]
-        row = out[j]
-        for i in range(n):
-            v = raw[i]
-            c = g * v + o
-            x = c if c >= lower else lower
-            x = x if x <= upper else upper
-            row[i] = x - w if abs(v) < math.inf else math.nan
-
-
-@njit(cache=True, nogil=True)
-def good_mean(raw, gain, offset, lo, hi, flags):
-    """Mean of clip(gain · raw + offset, lo, hi) [m] over the samples whose ``flags`` are 0, and
-    their number (NaN and 0 when there are none); one channel: ``raw`` and ``flags`` 1-D."""
+def good_mean(cal, flags):
+    """Mean of ``cal`` [m] over the samples whose ``flags`` are 0, and their number (NaN and 0 when
+    there are none); one channel: ``cal`` and ``flags`` 1-D."""
     total = 0.0
     count = 0
-    for i in range(raw.size):
+    for i in range(cal.size):
         if flags[i] == 0:
-            c = gain * raw[i] + offset
-            x = c if c >= lo else lo
-            total += x if x <= hi else hi
+            total += cal[i]
             count += 1
     return (total / count if count else math.nan), count
 

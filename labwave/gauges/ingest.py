@@ -116,14 +116,17 @@ def _calibration(rec: RawRecording, flume: Flume | None, path: Path):
     return gains, offsets, positions, ranges, resolutions, sources
 
 
-def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) -> np.ndarray:
-    """Logging-clock time of each sample [s]; flags repaired or irregular samples ``time_gap``."""
+def _time_axis(rec: RawRecording, path: Path, notes: list) -> tuple[np.ndarray, np.ndarray]:
+    """Logging-clock time of each sample [s], and the samples (indices, ascending) to flag
+    ``time_gap``: those whose time was unreadable and repaired, and those after an irregular step."""
     n = rec.values.shape[1]
     rate = rec.sample_rate_hz
+    flagged = np.empty(0, dtype=np.int64)
     if rec.time is None:
-        return np.arange(n) / rate
+        return np.arange(n) / rate, flagged
     t = rec.time
-    bad = ~np.isfinite(t)
+    # a finite sum means every time is finite (the usual file: no mask needed); else look at each
+    bad = np.zeros(n, dtype=bool) if math.isfinite(float(np.sum(t))) else ~np.isfinite(t)
     if bad.all():
         raise IngestError("the time column has no readable value: expected seconds on the logging clock",
                           path=path, line=rec.first_line)
@@ -135,7 +138,7 @@ def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) 
         head, tail = idx < good[0], idx > good[-1]
         t[head] = t[good[0]] - (good[0] - idx[head]) / rate
         t[tail] = t[good[-1]] + (idx[tail] - good[-1]) / rate
-        quality[:, bad] |= QUALITY_FLAGS["time_gap"]
+        flagged = np.flatnonzero(bad)
         notes.append(f"{int(bad.sum())} unreadable time cells filled from their neighbours (flagged time_gap)")
     if n > 1:
         steps = _kernels.time_steps if USE_NUMBA else _time_steps_numpy
@@ -154,11 +157,11 @@ def _time_axis(rec: RawRecording, path: Path, quality: np.ndarray, notes: list) 
                                   f"disagrees with sample_rate_hz = {rate:g} (expected {1.0 / rate:.6g} s)",
                                   path=path, line=rec.first_line + 1)
         if gaps.size:
-            quality[:, gaps] |= QUALITY_FLAGS["time_gap"]
+            flagged = np.union1d(flagged, gaps)
             lines = ", ".join(str(rec.first_line + int(i)) for i in gaps[:10])
             notes.append(f"{gaps.size} time steps disagree with sample_rate_hz (flagged time_gap; lines {lines}"
                          f"{', ...' if gaps.size > 10 else ''})")
-    return t
+    return t, flagged
 
 
 def _time_steps_numpy(t, rate, gap_tol, near_tol):
@@ -183,15 +186,17 @@ def _calibrated_numpy(values, gain, offset, lo, hi):
     return np.minimum(np.maximum(cal, lo[:, None]), hi[:, None])
 
 
-def _scan_numpy(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak):
-    """numpy twin of :func:`labwave.gauges._kernels.scan`: flags, counts, spread and arrival."""
+def _scan_numpy(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak, cal_out):
+    """numpy twin of :func:`labwave.gauges._kernels.scan`: calibrated values, flags, counts, spread
+    and arrival."""
     bad = ~np.isfinite(values)
     quality[bad] |= QUALITY_FLAGS["missing"]
     raw_cal = np.where(bad, np.nan, values) * gain[:, None] + offset[:, None]
     with np.errstate(invalid="ignore"):
         at_limit = (raw_cal >= (hi - tol)[:, None]) | (raw_cal <= (lo + tol)[:, None])
     quality[at_limit] |= QUALITY_FLAGS["clipped"]
-    cal = np.minimum(np.maximum(raw_cal, lo[:, None]), hi[:, None])
+    cal = _calibrated_numpy(values, gain, offset, lo, hi)
+    cal_out[...] = cal
     finite = np.isfinite(cal)
     stats[:, 0] = finite.sum(axis=1)
     stats[:, 1] = bad.sum(axis=1)
@@ -222,11 +227,11 @@ def _block_departure_numpy(cal, base, block):
     return padded.reshape(m, k, block).sum(axis=2) / sizes
 
 
-def _first_departure_numpy(values, gain, offset, lo, hi, base, threshold, stop, block):
+def _first_departure_numpy(cal, base, threshold, stop, block):
     """numpy twin of :func:`labwave.gauges._kernels.first_departure`."""
-    smooth = _block_departure_numpy(_calibrated_numpy(values, gain, offset, lo, hi), base, block)
-    out = np.full(values.shape[0], -1, dtype=np.int64)
-    for j in range(values.shape[0]):
+    smooth = _block_departure_numpy(cal, base, block)
+    out = np.full(cal.shape[0], -1, dtype=np.int64)
+    for j in range(cal.shape[0]):
         above = np.flatnonzero(smooth[j, : stop[j] + 1] > threshold[j])
         if above.size:
             out[j] = above[0]
@@ -252,15 +257,15 @@ def _head_statistics(values, gain, offset):
     return base, noise
 
 
-def _windows(time, values, gain, offset, lo, hi, base, noise, peak, peak_i, sample_rate_hz, resolution):
-    """Still-water windows from the departure peaks (see :func:`quiet_window`)."""
-    m = values.shape[0]
+def _windows(time, cal, base, noise, peak, peak_i, sample_rate_hz, resolution):
+    """Still-water windows from the departure peaks of the calibrated values ``cal`` [m] (see
+    :func:`quiet_window`)."""
+    m = cal.shape[0]
     block = ARRIVAL_BLOCK
     # the noise of a block mean of |noise| is below the noise itself; 5 σ is well clear of it
     thr = np.maximum(np.maximum(0.2 * peak, 5.0 * noise), resolution)
     peak_i = peak_i.astype(np.int64)
-    first = (_kernels.first_departure if USE_NUMBA else _first_departure_numpy)(
-        values, gain, offset, lo, hi, base, thr, peak_i, block)
+    first = (_kernels.first_departure if USE_NUMBA else _first_departure_numpy)(cal, base, thr, peak_i, block)
     start = np.full(m, np.nan)
     end = np.full(m, np.nan)
     for j in range(m):
@@ -301,13 +306,11 @@ def quiet_window(time, values, sample_rate_hz, *, resolution=1e-4):
     """
     values = np.ascontiguousarray(values, dtype=float)
     m = values.shape[0]
-    ones, zeros, inf = np.ones(m), np.zeros(m), np.full(m, np.inf)
-    base, noise = _head_statistics(values, ones, zeros)
+    base, noise = _head_statistics(values, np.ones(m), np.zeros(m))
     smooth = _block_departure_numpy(values, base, ARRIVAL_BLOCK)
     peak_i = np.argmax(smooth, axis=1)
     peak = smooth[np.arange(m), peak_i]
-    return _windows(time, values, ones, zeros, -inf, inf, base, noise, peak, peak_i, sample_rate_hz,
-                    resolution)
+    return _windows(time, values, base, noise, peak, peak_i, sample_rate_hz, resolution)
 
 
 def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
@@ -321,27 +324,35 @@ def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
     return np.where(count > 0, out, np.nan)
 
 
-def _still_water(j, time, flags, w0, w1, window_source, dead, cal, good_mean, channels, notes) -> float:
-    """Still-water level of channel j [m]: the mean of its good calibrated samples in the window
-    [w0[j], w1[j]] (the window is set here when a fallback is used; ``notes`` says so).
-    ``good_mean(j, a, b)`` gives the mean of the good calibrated samples a:b and their number."""
+def _good_mean(cal, flags):
+    """Mean of the calibrated values ``cal`` [m] whose ``flags`` are 0, and their number (NaN, 0: none)."""
+    if USE_NUMBA:
+        level, count = _kernels.good_mean(cal, flags)
+        return float(level), int(count)
+    good = flags == 0
+    count = int(np.count_nonzero(good))
+    return (float(np.mean(cal[good])) if count else math.nan), count
+
+
+def _still_water(j, time, cal, flags, w0, w1, window_source, dead, channels, notes) -> float:
+    """Still-water level of channel j [m]: the mean of its good calibrated samples ``cal`` (flags
+    0) in the window [w0[j], w1[j]] (the window is set here when a fallback is used; ``notes`` says so)."""
     n = time.size
     if np.isfinite(w0[j]):
         a, b = np.searchsorted(time, w0[j], "left"), np.searchsorted(time, w1[j], "right")
-        level, count = good_mean(j, a, b)
+        level, count = _good_mean(cal[a:b], flags[a:b])
         if count >= 2:
             return level
     if not np.isfinite(w0[j]) and window_source == "automatic" and not dead:
         k = min(max(10, n // 10), n)
-        level, count = good_mean(j, 0, k)
+        level, count = _good_mean(cal[:k], flags[:k])
         if count:
             w0[j], w1[j] = time[0], time[k - 1]
             notes.append(f"{channels[j]}: no quiet window found before the wave; still water from the "
                          f"first tenth of the record")
             return level
-    row = cal(j)
     good = flags == 0
-    fallback = row[good] if good.any() else row[np.isfinite(row)]
+    fallback = cal[good] if good.any() else cal[np.isfinite(cal)]
     notes.append(f"{channels[j]}: still-water window held no good sample; still water from the median "
                  f"of the channel")
     return float(np.median(fallback)) if fallback.size else 0.0
@@ -448,10 +459,11 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     notes = list(rec.notes)
     values = rec.values  # (channel, sample)
     m, n = values.shape
-    quality = np.zeros((m, n), dtype=np.int16)
+    # written row by row in the channels' threads (zeroed there, then flagged)
+    quality = np.empty((m, n), dtype=np.int16)
 
     gains, offsets, positions, ranges, resolutions, sources = _calibration(rec, flume, path)
-    t_log = _time_axis(rec, path, quality, notes)
+    t_log, time_gaps = _time_axis(rec, path, notes)
     if "trigger_s" in header:
         trigger = float(header["trigger_s"])
     else:
@@ -469,7 +481,6 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     eff_gain = FILE_UNITS[rec.units] * gains
     base, noise = _head_statistics(values, eff_gain, offsets)
     if rec.truncated_row is not None:
-        quality[:, rec.truncated_row] |= QUALITY_FLAGS["truncated"]
         notes.append(f"the last line ({rec.first_line + rec.truncated_row}) is truncated: its sample is "
                      f"flagged truncated")
     if quiet is None and "quiet_window_s" in header:
@@ -493,54 +504,38 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     eta = np.empty(values.shape)
     scan = _kernels.scan if USE_NUMBA else _scan_numpy
 
-    def cal(j, a=0, b=n):
-        """Calibrated values of channel j, samples a:b, as the second pass computes them [m]."""
-        k = slice(j, j + 1)
-        if not USE_NUMBA:
-            return _calibrated_numpy(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k])[0]
-        out = np.empty((1, max(b - a, 0)))
-        _kernels.calibrate(values[k, a:b], eff_gain[k], offsets[k], lo[k], hi[k], np.zeros(1), out)
-        return out[0]
-
-    def good_mean(j, a, b):
-        """Mean of channel j's good calibrated samples a:b [m] and their number (the kernel sums in
-        order where numpy's mean sums pairwise: the two differ in the last bits)."""
-        if USE_NUMBA:
-            level, count = _kernels.good_mean(values[j, a:b], eff_gain[j], offsets[j], lo[j], hi[j], quality[j, a:b])
-            return float(level), int(count)
-        good = quality[j, a:b] == 0
-        count = int(np.count_nonzero(good))
-        return (float(np.mean(cal(j, a, b)[good])) if count else math.nan), count
-
     channel_notes = [[] for _ in range(m)]  # per channel, so that the threads keep the channels' order
 
     def one_channel(j):
-        """Channel j: a read-only pass (flags, counts, spread, the wave's arrival), the quiet window
-        and the still-water level, then eta written once, the raw values still in cache. The passes
-        are kernels that release the GIL, so that channels in other threads go on meanwhile."""
+        """Channel j: one pass over its raw values (calibrated values written into eta, flags,
+        counts, spread, the wave's arrival), the quiet window and the still-water level, then that
+        level taken off eta in place, the row still in cache. The passes release the GIL, so that
+        channels in other threads go on meanwhile."""
         k = slice(j, j + 1)
+        flags = quality[j]
+        flags[:] = 0
+        flags[time_gaps] |= QUALITY_FLAGS["time_gap"]
+        if rec.truncated_row is not None:
+            flags[rec.truncated_row] |= QUALITY_FLAGS["truncated"]
         scan(values[k], eff_gain[k], offsets[k], lo[k], hi[k], tol[k], base[k], floor[k], ARRIVAL_BLOCK,
-             quality[k], stats[k], peak[k])
+             quality[k], stats[k], peak[k], eta[k])
         # dead or constant: fewer than two samples, or all within one resolution step
         dead[j] = stats[j, 0] < 2 or stats[j, 3] == 0
         if dead[j]:
-            quality[j] |= QUALITY_FLAGS["dead_channel"]
+            flags |= QUALITY_FLAGS["dead_channel"]
         if window_source == "automatic":
-            w0[k], w1[k] = _windows(time, values[k], eff_gain[k], offsets[k], lo[k], hi[k], base[k], noise[k],
-                                    peak[k, 0], peak[k, 1], rec.sample_rate_hz, resolution)
-        swl[j] = _still_water(j, time, quality[j], w0, w1, window_source, dead[j], cal, good_mean, rec.channels,
+            w0[k], w1[k] = _windows(time, eta[k], base[k], noise[k], peak[k, 0], peak[k, 1], rec.sample_rate_hz,
+                                    resolution)
+        swl[j] = _still_water(j, time, eta[j], flags, w0, w1, window_source, dead[j], rec.channels,
                               channel_notes[j])
-        if USE_NUMBA:
-            _kernels.calibrate(values[k], eff_gain[k], offsets[k], lo[k], hi[k], swl[k], eta[k])
-        else:
-            np.subtract(_calibrated_numpy(values[k], eff_gain[k], offsets[k], lo[k], hi[k]), swl[j], out=eta[k])
+        np.subtract(eta[j], swl[j], out=eta[j])
 
     _each_channel(one_channel, m, _threads_for(m, n))
     notes.extend(note for channel in channel_notes for note in channel)
 
     # flag counts without another pass: missing and clipped counted in the first pass, the
     # others flag whole samples (time) or whole channels (dead); a test recounts them from ``quality``
-    gap_samples = int(np.count_nonzero(quality[0] & QUALITY_FLAGS["time_gap"])) if m else 0
+    gap_samples = time_gaps.size
     counts = np.zeros((m, len(QUALITY_FLAGS)), dtype=np.int64)
     names = list(QUALITY_FLAGS)
     counts[:, names.index("missing")] = stats[:, 1]

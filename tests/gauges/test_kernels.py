@@ -40,11 +40,16 @@ def test_scan_kernel_matches_numpy(seed, n):
     for fn in (_kernels.scan, ingest._scan_numpy):
         q = np.zeros((m, n), dtype=np.int16)
         q[:, 7] = QUALITY_FLAGS["time_gap"]
-        stats, peak = np.empty((m, 4)), np.empty((m, 2))
-        fn(values, gain, offset, lo, hi, tol, base, floor, 5, q, stats, peak)
-        outs.append((q, stats, peak))
-    (q1, s1, p1), (q2, s2, p2) = outs
+        stats, peak, cal = np.empty((m, 4)), np.empty((m, 2)), np.full((m, n), -99.0)
+        fn(values, gain, offset, lo, hi, tol, base, floor, 5, q, stats, peak, cal)
+        outs.append((q, stats, peak, cal))
+    (q1, s1, p1, c1), (q2, s2, p2, c2) = outs
     assert np.array_equal(q1, q2)
+    # the calibrated values: exactly numpy's clip(gain * raw + offset), NaN where raw is not finite
+    np.testing.assert_array_equal(c1, ingest._calibrated_numpy(values, gain, offset, lo, hi))
+    np.testing.assert_array_equal(c1, c2)
+    assert np.array_equal(np.isnan(c1), ~np.isfinite(values))
+    assert np.nanmax(c1[1]) == 0.3  # clipped at the range limit
     np.testing.assert_array_equal(s1, s2)
     np.testing.assert_allclose(p1[:, 0], p2[:, 0], rtol=1e-9)
     np.testing.assert_array_equal(p1[:, 1], p2[:, 1])
@@ -71,21 +76,10 @@ def test_scan_spread_reaches_floor_late_and_barely():
     lo, hi, tol, base, floor = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m), np.full(m, 5e-3), np.full(m, 1e-4)
     for fn in (_kernels.scan, ingest._scan_numpy):
         stats, peak = np.empty((m, 4)), np.empty((m, 2))
-        fn(values, gain, offset, lo, hi, tol, base, floor, 5, np.zeros((m, n), np.int16), stats, peak)
+        fn(values, gain, offset, lo, hi, tol, base, floor, 5, np.zeros((m, n), np.int16), stats, peak,
+           np.empty((m, n)))
         assert stats[:, 3].tolist() == [1.0, 0.0, 0.0]
         assert stats[2, :3].tolist() == [n - 2, 2, 0]
-
-
-@pytest.mark.parametrize("seed", [0, 1])
-def test_calibrate_kernel_matches_numpy(seed):
-    values, gain, offset, lo, hi, _, _ = inputs(seed, n=4001)
-    level = np.linspace(0.001, 0.006, values.shape[0])
-    out = np.full(values.shape, -99.0)
-    _kernels.calibrate(values, gain, offset, lo, hi, level, out)
-    # exactly the numpy clip(gain * raw + offset) - level, NaN where raw is not finite
-    np.testing.assert_array_equal(out, ingest._calibrated_numpy(values, gain, offset, lo, hi) - level[:, None])
-    assert np.array_equal(np.isnan(out), ~np.isfinite(values))
-    assert np.nanmax(out[1]) == pytest.approx(0.3 - level[1])  # clipped at the range limit
 
 
 @pytest.mark.parametrize("case", ["regular", "gaps", "backward", "slow", "two", "one", "none", "not finite"])
@@ -125,8 +119,8 @@ def test_first_departure_kernel_matches_numpy():
     base = np.nanmedian(cal[:, :200], axis=1)
     threshold = np.full(cal.shape[0], 0.01)
     stop = np.full(cal.shape[0], cal.shape[1] // 5, dtype=np.int64)
-    a = _kernels.first_departure(values, gain, offset, lo, hi, base, threshold, stop, 5)
-    b = ingest._first_departure_numpy(values, gain, offset, lo, hi, base, threshold, stop, 5)
+    a = _kernels.first_departure(cal, base, threshold, stop, 5)
+    b = ingest._first_departure_numpy(cal, base, threshold, stop, 5)
     np.testing.assert_array_equal(a, b)
     assert a[2] == -1 and a[0] > 0
 
@@ -136,13 +130,13 @@ def test_good_mean_kernel_matches_numpy():
     flags = np.zeros(values.shape, dtype=np.int16)
     flags[~np.isfinite(values)] = QUALITY_FLAGS["missing"]
     flags[:, 500:520] |= QUALITY_FLAGS["time_gap"]
+    cal = ingest._calibrated_numpy(values, gain, offset, lo, hi)
     for j in range(values.shape[0]):
-        level, count = _kernels.good_mean(values[j], gain[j], offset[j], lo[j], hi[j], flags[j])
+        level, count = _kernels.good_mean(cal[j], flags[j])
         good = flags[j] == 0
-        cal = ingest._calibrated_numpy(values[j:j + 1], gain[j:j + 1], offset[j:j + 1], lo[j:j + 1], hi[j:j + 1])[0]
         assert count == np.count_nonzero(good)
-        assert level == pytest.approx(np.mean(cal[good]), rel=1e-12)
-    level, count = _kernels.good_mean(values[0], gain[0], offset[0], lo[0], hi[0], np.ones(values.shape[1], np.int16))
+        assert level == pytest.approx(np.mean(cal[j][good]), rel=1e-12)
+    level, count = _kernels.good_mean(cal[0], np.ones(values.shape[1], np.int16))
     assert count == 0 and np.isnan(level)
 
 

@@ -162,3 +162,24 @@ def test_source_says_synthetic_only_for_generated_files(synthetic_files, tmp_pat
     path = tmp_path / "a.txt"
     path.write_text(small_text)
     assert read_gauge_file(path, "iitb_hr_wallingford").attrs["source"] == "lab"
+
+
+@pytest.mark.parametrize("cells", [None, ["NA", "N/A", "nan", "", "-NaN", "null"]])
+def test_numeric_rows_read_as_pandas_reads_them(tmp_path, cells):
+    """The reader's first read skips pandas' NA strings (faster); a clean file, or one with NA-like
+    cells (read again with them), gives exactly the frame of pandas' default read."""
+    import pandas as pd
+
+    from labwave.gauges import readers
+
+    rows = ["time,WG1,WG2"] + [f"{i / 80:.4f},{5 + 0.1 * i:.4f},{-2 - 0.01 * i:.4f}" for i in range(40)]
+    for k, cell in enumerate(cells or []):
+        fields = rows[5 + 3 * k].split(",")
+        fields[1 + k % 2] = cell
+        rows[5 + 3 * k] = ",".join(fields)
+    path = tmp_path / "rows.csv"
+    path.write_text("\n".join(rows) + "\n")
+    ours = readers._read_table(path, 0, None, ",", 2, 3)
+    pd.testing.assert_frame_equal(ours, pd.read_csv(path))
+    assert all(t == np.float64 for t in ours.dtypes)
+    assert ours.isna().to_numpy().sum() == len(cells or [])
