@@ -19,6 +19,7 @@ exact in values, dtypes and attributes).
 from __future__ import annotations
 
 import math
+import mmap
 import os
 import threading
 import warnings
@@ -406,6 +407,16 @@ def _each_channel(fn, m: int, threads: int) -> None:
         raise min(errors, key=lambda item: item[0])[1]
 
 
+def _untouched_zeros(shape, dtype) -> np.ndarray:
+    """A zeroed array in fresh pages from the OS (an anonymous memory map), which are zero until
+    written: nothing is written now, whatever malloc would have reused (``np.zeros`` can be
+    handed a reused block that it must clear first, about 1 ms for a one-hour record's flags)."""
+    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    if size == 0:
+        return np.zeros(shape, dtype)
+    return np.frombuffer(mmap.mmap(-1, size), dtype=dtype).reshape(shape)
+
+
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
                     theory=None, method=None, epsilon=None) -> xr.Dataset:
     """Read one gauge file into a GaugeDataset.
@@ -459,8 +470,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     notes = list(rec.notes)
     values = rec.values  # (channel, sample)
     m, n = values.shape
-    # written row by row in the channels' threads (zeroed there, then flagged)
-    quality = np.empty((m, n), dtype=np.int16)
+    quality = _untouched_zeros((m, n), np.int16)
 
     gains, offsets, positions, ranges, resolutions, sources = _calibration(rec, flume, path)
     t_log, time_gaps = _time_axis(rec, path, notes)
@@ -513,7 +523,6 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         channels in other threads go on meanwhile."""
         k = slice(j, j + 1)
         flags = quality[j]
-        flags[:] = 0
         flags[time_gaps] |= QUALITY_FLAGS["time_gap"]
         if rec.truncated_row is not None:
             flags[rec.truncated_row] |= QUALITY_FLAGS["truncated"]

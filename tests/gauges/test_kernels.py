@@ -30,8 +30,9 @@ def inputs(seed=0, m=5, n=3000):
     return values, gain, offset, lo, hi, tol, base
 
 
-@pytest.mark.parametrize("seed, n", [(0, 3000), (1, 3000), (2, 9013)])  # 9013: stretches and a short last block
-def test_scan_kernel_matches_numpy(seed, n):
+@pytest.mark.parametrize("seed, n, block", [(0, 3000, 5), (1, 3000, 5), (2, 9013, 5), (2, 9013, 7)])
+def test_scan_kernel_matches_numpy(seed, n, block):
+    """9013 samples: several stretches and a short last block; block 5 (the ingest's, its own loop) and 7."""
     values, gain, offset, lo, hi, tol, base = inputs(seed, n=n)
     values[3, -1] = np.nan  # in the short last block
     m = values.shape[0]
@@ -41,7 +42,7 @@ def test_scan_kernel_matches_numpy(seed, n):
         q = np.zeros((m, n), dtype=np.int16)
         q[:, 7] = QUALITY_FLAGS["time_gap"]
         stats, peak, cal = np.empty((m, 4)), np.empty((m, 2)), np.full((m, n), -99.0)
-        fn(values, gain, offset, lo, hi, tol, base, floor, 5, q, stats, peak, cal)
+        fn(values, gain, offset, lo, hi, tol, base, floor, block, q, stats, peak, cal)
         outs.append((q, stats, peak, cal))
     (q1, s1, p1, c1), (q2, s2, p2, c2) = outs
     assert np.array_equal(q1, q2)
