@@ -164,22 +164,41 @@ def test_source_says_synthetic_only_for_generated_files(synthetic_files, tmp_pat
     assert read_gauge_file(path, "iitb_hr_wallingford").attrs["source"] == "lab"
 
 
-@pytest.mark.parametrize("cells", [None, ["NA", "N/A", "nan", "", "-NaN", "null"]])
-def test_numeric_rows_read_as_pandas_reads_them(tmp_path, cells):
-    """The reader's first read skips pandas' NA strings (faster); a clean file, or one with NA-like
-    cells (read again with them), gives exactly the frame of pandas' default read."""
+def _rows_file(tmp_path, n=800, edit=None, newline="\n", sep=","):
+    rows = [sep.join(["time", "WG1", "WG2"])] + [
+        sep.join([f"{i / 80:.4f}", f"{5 + 0.1 * i:.4f}", f"{-2e-3 * i:.3e}"]) for i in range(n)]
+    if edit:
+        edit(rows)
+    path = tmp_path / "rows.csv"
+    path.write_bytes((newline.join(rows) + newline).encode())
+    return path
+
+
+@pytest.mark.parametrize("case, plain", [
+    ("clean", True), ("crlf", True), ("semicolons", True),
+    ("blank cell at the start", False), ("NaN at the end", False), ("short last line", False),
+    ("space after a comma", False), ("blank line at the end", False), ("NA in the middle", True)])
+def test_plain_numbers_guess_and_the_frame_read(tmp_path, case, plain):
+    """The guess looks at both ends of the rows only; whatever it says, the frame is pandas' default
+    read of the file (a cell it missed in the middle is caught by the read again)."""
     import pandas as pd
 
     from labwave.gauges import readers
 
-    rows = ["time,WG1,WG2"] + [f"{i / 80:.4f},{5 + 0.1 * i:.4f},{-2 - 0.01 * i:.4f}" for i in range(40)]
-    for k, cell in enumerate(cells or []):
-        fields = rows[5 + 3 * k].split(",")
-        fields[1 + k % 2] = cell
-        rows[5 + 3 * k] = ",".join(fields)
-    path = tmp_path / "rows.csv"
-    path.write_text("\n".join(rows) + "\n")
-    ours = readers._read_table(path, 0, None, ",", 2, 3)
-    pd.testing.assert_frame_equal(ours, pd.read_csv(path))
-    assert all(t == np.float64 for t in ours.dtypes)
-    assert ours.isna().to_numpy().sum() == len(cells or [])
+    def put(row, col, cell):
+        def edit(rows):
+            fields = rows[row].split(",")
+            fields[col] = cell
+            rows[row] = ",".join(fields)
+        return edit
+
+    edits = {"blank cell at the start": put(2, 1, ""), "NaN at the end": put(-1, 2, "NaN"),
+             "short last line": lambda rows: rows.__setitem__(-1, rows[-1].rsplit(",", 1)[0]),
+             "space after a comma": put(3, 2, " -1.0"), "blank line at the end": lambda rows: rows.append(""),
+             "NA in the middle": put(400, 1, "NA")}
+    sep = ";" if case == "semicolons" else ","
+    path = _rows_file(tmp_path, edit=edits.get(case), newline="\r\n" if case == "crlf" else "\n", sep=sep)
+    assert path.stat().st_size > 3 * readers.SNIFF_BYTES  # the middle row is beyond both samples
+    assert readers._plain_numbers(path, 1, sep, 3) is plain
+    ours = readers._read_table(path, 0, None, sep, 2, 3)
+    pd.testing.assert_frame_equal(ours, pd.read_csv(path, sep=sep, skip_blank_lines=False))
