@@ -31,7 +31,10 @@ of labwave's read, in one thread: the CPU time of each stage (the reader's
 parse, the kernels, the dataset), best of N, from wrappers put around those
 functions for that part only.
 
-Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--threads N] [--csv PATH]``
+``--dropout 0.005`` leaves that fraction of the cells blank (a recording with dropouts: the reader
+then has pandas look for NA strings).
+
+Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--dropout F] [--threads N] [--csv PATH]``
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ CHANNELS = 16
 RATE = 80.0
 
 
-def write_file(path: Path, hours: float, seed: int = 0) -> int:
+def write_file(path: Path, hours: float, dropout: float = 0.0, seed: int = 0) -> int:
     n = int(hours * 3600 * RATE)
     rng = np.random.default_rng(seed)
     t = np.arange(n) / RATE
@@ -65,6 +68,7 @@ def write_file(path: Path, hours: float, seed: int = 0) -> int:
         for start in np.arange(300.0, hours * 3600, 600.0):
             near = np.abs(t - start - 0.5 * k) < 20.0
             values[near, k] += 90.0 / np.cosh(1.5 * (t[near] - start - 0.5 * k)) ** 2
+    values[rng.random(values.shape) < dropout] = np.nan  # written as blank cells
     header = "\n".join([
         "# run: benchmark", "# start: 2026-01-01T09:00:00", f"# sample_rate_hz: {RATE:g}", "# units: mm",
         f"# channels: {', '.join(names)}",
@@ -151,18 +155,19 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--hours", type=float, default=1.0)
+    parser.add_argument("--dropout", type=float, default=0.0, help="fraction of the cells left blank")
     parser.add_argument("--threads", type=int, default=None,
                         help="labwave.gauges.ingest.MAX_THREADS for the run (default: one per CPU)")
     parser.add_argument("--csv", type=Path, default=None,
                         help="where to write the figures (default: docs/benchmarks/ingest_speed.csv for the "
-                             "one-hour run with the default threads, nowhere otherwise)")
+                             "one-hour run with the default threads and no dropout, nowhere otherwise)")
     args = parser.parse_args(argv)
     ingest.MAX_THREADS = args.threads
-    if args.csv is None and args.hours == 1.0 and args.threads is None:
+    if args.csv is None and args.hours == 1.0 and args.threads is None and args.dropout == 0.0:
         args.csv = Path(__file__).resolve().parent.parent / "docs" / "benchmarks" / "ingest_speed.csv"
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "hour.txt"
-        rows, header_lines, size = write_file(path, args.hours)
+        rows, header_lines, size = write_file(path, args.hours, args.dropout)
         print(f"file: {rows} rows x {CHANNELS} channels (+ time), {size / 1e6:.1f} MB")
         warnings.simplefilter("ignore", LabwaveWarning)
         pd_comment = lambda: pd.read_csv(path, comment="#")  # noqa: E731
