@@ -19,7 +19,6 @@ exact in values, dtypes and attributes).
 from __future__ import annotations
 
 import math
-import mmap
 import os
 import threading
 import warnings
@@ -407,16 +406,6 @@ def _each_channel(fn, m: int, threads: int) -> None:
         raise min(errors, key=lambda item: item[0])[1]
 
 
-def _untouched_zeros(shape, dtype) -> np.ndarray:
-    """A zeroed array in fresh pages from the OS (an anonymous memory map), which are zero until
-    written: nothing is written now, whatever malloc would have reused (``np.zeros`` can be
-    handed a reused block that it must clear first, about 1 ms for a one-hour record's flags)."""
-    size = int(np.prod(shape)) * np.dtype(dtype).itemsize
-    if size == 0:
-        return np.zeros(shape, dtype)
-    return np.frombuffer(mmap.mmap(-1, size), dtype=dtype).reshape(shape)
-
-
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
                     theory=None, method=None, epsilon=None) -> xr.Dataset:
     """Read one gauge file into a GaugeDataset.
@@ -470,7 +459,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     notes = list(rec.notes)
     values = rec.values  # (channel, sample)
     m, n = values.shape
-    quality = _untouched_zeros((m, n), np.int16)
+    quality = np.zeros((m, n), dtype=np.int16)
 
     gains, offsets, positions, ranges, resolutions, sources = _calibration(rec, flume, path)
     t_log, time_gaps = _time_axis(rec, path, notes)
