@@ -6,10 +6,10 @@ Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
 compare it with.
 
 The ingest makes one pass over each channel's raw values: :func:`scan` writes
-the calibrated values η_cal = clip(gain · raw + offset) into the array that the
-dataset keeps as ``eta``, and finds on the way the flags, the counts, whether
-the channel varies at all, and the wave's arrival, from which the still-water
-window follows. :func:`first_departure` and :func:`good_mean` then read η_cal
+the calibrated values η_cal = clip(gain · raw + offset, lo, hi) into the array
+that the dataset keeps as ``eta``, and finds on the way the flags, the counts,
+whether the channel varies at all, and the wave's arrival, from which the
+still-water window follows. :func:`first_departure` and :func:`good_mean` then read η_cal
 (the window's start and the still-water level), and the ingest takes that level
 off in place while the row is still in cache. The kernels release the GIL
 (``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long

@@ -286,7 +286,8 @@ def quiet_window(time, values, sample_rate_hz, *, resolution=1e-4):
     20 % of its largest value (and 5 times the noise); the window runs from the
     first sample to twice the rise time (arrival to largest departure), and at
     least 0.5 s, before that.
-    (:func:`read_gauge_file` does the same from its first, read-only pass over the raw values.)
+    (:func:`read_gauge_file` does the same from the calibrated values its one pass over the raw
+    values writes.)
 
     Parameters
     ----------
@@ -325,7 +326,8 @@ def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
 
 
 def _good_mean(cal, flags):
-    """Mean of the calibrated values ``cal`` [m] whose ``flags`` are 0, and their number (NaN, 0: none)."""
+    """Mean of the calibrated values ``cal`` [m] whose ``flags`` are 0, and their number (NaN, 0: none).
+    (The kernel sums in order where numpy's mean sums pairwise: the two differ in the last bits.)"""
     if USE_NUMBA:
         level, count = _kernels.good_mean(cal, flags)
         return float(level), int(count)
@@ -531,7 +533,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     _each_channel(one_channel, m, _threads_for(m, n))
     notes.extend(note for channel in channel_notes for note in channel)
 
-    # flag counts without another pass: missing and clipped counted in the first pass, the
+    # flag counts without another pass: missing and clipped counted in the scan, the
     # others flag whole samples (time) or whole channels (dead); a test recounts them from ``quality``
     gap_samples = time_gaps.size
     counts = np.zeros((m, len(QUALITY_FLAGS)), dtype=np.int64)

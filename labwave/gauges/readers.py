@@ -221,63 +221,14 @@ def _tail_info(path: Path, n_columns: int, sep: str) -> tuple[int, bool]:
     return blank, short or no_newline
 
 
-#: bytes of the numeric rows looked at, at each end, to choose how pandas reads them (_read_table)
-SNIFF_BYTES = 4096
-
-
-def _plain_numbers(path: Path, skip: int, sep: str, n_columns: int) -> bool:
-    """Whether the first and the last :data:`SNIFF_BYTES` of the rows after ``skip`` lines look like
-    plain numbers only: ``n_columns`` fields a line, none empty, no character but digits, sign,
-    point and exponent (so no NaN, NA, word, quote or space). Only a guess: it chooses how pandas
-    reads the rows, not what they are read as."""
-    size = path.stat().st_size
-    with open(path, "rb") as fh:
-        for _ in range(skip):
-            fh.readline()
-        start = fh.tell()
-        head = fh.read(SNIFF_BYTES)
-        fh.seek(max(start, size - SNIFF_BYTES))
-        tail = fh.read()
-    if len(head) == SNIFF_BYTES:
-        head = head[: head.rfind(b"\n") + 1]  # whole lines only
-    if size - SNIFF_BYTES > start:
-        tail = tail[tail.find(b"\n") + 1:]
-    d = sep.encode()
-    numbers_and_separators = b"0123456789eE+-.\n" + d
-    empty_field = re.compile(re.escape(d) + rb"[" + re.escape(d) + rb"\n]|\n[" + re.escape(d) + rb"\n]")
-    for chunk in (head, tail):
-        text = b"\n" + chunk.replace(b"\r\n", b"\n")  # each line after a newline
-        if text.endswith(b"\n"):
-            text = text[:-1]
-        if (text.count(d) != (n_columns - 1) * text.count(b"\n")
-                or text.translate(None, numbers_and_separators)  # what is left is something else
-                or empty_field.search(text) or text.endswith(d)):
-            return False
-    return True
-
-
 def _read_table(path: Path, skiprows: int, names: list[str] | None, sep: str,
                 first_line: int, n_columns: int) -> pd.DataFrame:
-    """The numeric rows with pandas' C parser; an IngestError naming the line on a malformed row.
-
-    When the rows look like plain numbers at both ends of the file (:func:`_plain_numbers`),
-    pandas reads them without searching every cell for its NA strings (``na_filter=False``: about
-    3 ms, 5 %, off a one-hour record), and reads them again with that search should a column come
-    out other than numeric after all (a blank, ``NaN`` or non-numeric cell in the middle). A file
-    of numbers gives the same values either way; a file with blanks or NaN at either end is read
-    once, with the search.
-    """
-    def read(na_filter):
-        return pd.read_csv(path, sep=sep, skiprows=skiprows, header=None if names else 0, names=names,
-                           skip_blank_lines=False, engine="c", index_col=False, na_filter=na_filter)
-
+    """The numeric rows with pandas' C parser; an IngestError naming the line on a malformed row."""
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", pd.errors.ParserWarning)
-            plain = _plain_numbers(path, skiprows + (0 if names else 1), sep, n_columns)
-            df = read(na_filter=not plain)
-            if plain and not all(pd.api.types.is_numeric_dtype(t) for t in df.dtypes):
-                df = read(na_filter=True)
+            df = pd.read_csv(path, sep=sep, skiprows=skiprows, header=None if names else 0, names=names,
+                             skip_blank_lines=False, engine="c", index_col=False)
         if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
             # pandas would drop the extra fields of the first row: refuse instead of losing them
             raise IngestError(f"expected {n_columns} fields (one per column), found more",
