@@ -9,9 +9,9 @@ The ingest makes one pass over each channel's raw values: :func:`scan` writes
 the calibrated values η_cal = clip(gain · raw + offset, lo, hi) into the array
 that the dataset keeps as ``eta``, and finds on the way the flags, the counts,
 whether the channel varies at all, and the wave's arrival, from which the
-still-water window follows. :func:`first_departure` and :func:`good_mean` then read η_cal
-(the window's start and the still-water level), and the ingest takes that level
-off in place while the row is still in cache. The kernels release the GIL
+still-water window follows. :func:`first_departure` and :func:`good_mean` then
+read η_cal (the window's start and the still-water level), and the ingest takes
+that level off in place while the row is still in cache. The kernels release the GIL
 (``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long
 record's channels in one Python thread per CPU (``ingest._threads_for`` says how
 many; numba's own ``prange`` had been tried first and saved no wall time on the
@@ -150,8 +150,8 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
                 varies = high - low >= floor[j]
             # block sums of |cal - base| (missing as 0), each block summed in file order, in a
             # branch-free loop (for the ingest's block of 5 without an inner loop, which the
-            # compiler vectorises: 20 % off the pass); then the mean, only for a sum that can beat
-            # the best mean so far
+            # compiler vectorises: the hour's 16 channels, in cache, 4.3 -> 3.4 ms); then the mean,
+            # only for a sum that can beat the best mean so far
             n_full = size // block
             if block == 5:
                 for k in range(n_full):
