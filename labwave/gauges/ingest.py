@@ -180,12 +180,6 @@ USE_NUMBA = True
 ARRIVAL_BLOCK = 5
 
 
-def _calibrated_numpy(values, gain, offset, lo, hi):
-    """clip(gain · raw + offset, lo, hi), NaN where raw is not finite [m]."""
-    cal = np.where(np.isfinite(values), values, np.nan) * gain[:, None] + offset[:, None]
-    return np.minimum(np.maximum(cal, lo[:, None]), hi[:, None])
-
-
 def _scan_numpy(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak, cal_out):
     """numpy twin of :func:`labwave.gauges._kernels.scan`: calibrated values, flags, counts, spread
     and arrival."""
@@ -195,7 +189,7 @@ def _scan_numpy(values, gain, offset, lo, hi, tol, base, floor, block, quality, 
     with np.errstate(invalid="ignore"):
         at_limit = (raw_cal >= (hi - tol)[:, None]) | (raw_cal <= (lo + tol)[:, None])
     quality[at_limit] |= QUALITY_FLAGS["clipped"]
-    cal = _calibrated_numpy(values, gain, offset, lo, hi)
+    cal = np.minimum(np.maximum(raw_cal, lo[:, None]), hi[:, None])
     cal_out[...] = cal
     finite = np.isfinite(cal)
     stats[:, 0] = finite.sum(axis=1)

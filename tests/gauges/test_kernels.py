@@ -13,6 +13,13 @@ from labwave.gauges import _kernels, ingest
 from labwave.gauges.schema import QUALITY_FLAGS
 
 
+def calibrated(values, gain, offset, lo, hi):
+    """clip(gain · raw + offset, lo, hi), NaN where raw is not finite [m]: the calibration, written
+    out here independently of the ingest's kernels and twins."""
+    cal = np.where(np.isfinite(values), values, np.nan) * gain[:, None] + offset[:, None]
+    return np.minimum(np.maximum(cal, lo[:, None]), hi[:, None])
+
+
 def inputs(seed=0, m=5, n=3000):
     rng = np.random.default_rng(seed)
     t = np.arange(n) / 80.0
@@ -47,7 +54,7 @@ def test_scan_kernel_matches_numpy(seed, n, block):
     (q1, s1, p1, c1), (q2, s2, p2, c2) = outs
     assert np.array_equal(q1, q2)
     # the calibrated values: exactly numpy's clip(gain * raw + offset), NaN where raw is not finite
-    np.testing.assert_array_equal(c1, ingest._calibrated_numpy(values, gain, offset, lo, hi))
+    np.testing.assert_array_equal(c1, calibrated(values, gain, offset, lo, hi))
     np.testing.assert_array_equal(c1, c2)
     assert np.array_equal(np.isnan(c1), ~np.isfinite(values))
     assert np.nanmax(c1[1]) == 0.3  # clipped at the range limit
@@ -116,7 +123,7 @@ def test_time_steps_kernel_matches_numpy(case):
 
 def test_first_departure_kernel_matches_numpy():
     values, gain, offset, lo, hi, _, _ = inputs(2)
-    cal = ingest._calibrated_numpy(values, gain, offset, lo, hi)
+    cal = calibrated(values, gain, offset, lo, hi)
     base = np.nanmedian(cal[:, :200], axis=1)
     threshold = np.full(cal.shape[0], 0.01)
     stop = np.full(cal.shape[0], cal.shape[1] // 5, dtype=np.int64)
@@ -131,7 +138,7 @@ def test_good_mean_kernel_matches_numpy():
     flags = np.zeros(values.shape, dtype=np.int16)
     flags[~np.isfinite(values)] = QUALITY_FLAGS["missing"]
     flags[:, 500:520] |= QUALITY_FLAGS["time_gap"]
-    cal = ingest._calibrated_numpy(values, gain, offset, lo, hi)
+    cal = calibrated(values, gain, offset, lo, hi)
     for j in range(values.shape[0]):
         level, count = _kernels.good_mean(cal[j], flags[j])
         good = flags[j] == 0
