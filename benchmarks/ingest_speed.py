@@ -21,7 +21,7 @@ It prints the best and the median of N runs of each, in wall-clock and in CPU
 time (all threads: pandas' parser and labwave's channel passes use both cores),
 and two speed ratios pandas_time / labwave_time (the target is ≥ 0.8), each
 against the faster pandas call: best against best, and the median of the
-rounds' own ratios (each round's three reads ran back to back, so the load
+rounds' own ratios (each round's reads ran back to back, so the load
 they met was about the same). On the shared 2-core machine the wall-clock
 figures swing by up to a factor of two between runs; the ratios much less.
 The figures of the default run go to ``docs/benchmarks/ingest_speed.csv``.
@@ -31,8 +31,7 @@ of labwave's read, in one thread: the CPU time of each stage (the reader's
 parse, the kernels, the dataset), best of N, from wrappers put around those
 functions for that part only.
 
-``--dropout 0.005`` leaves that fraction of the cells blank (a recording with dropouts: the reader
-then has pandas look for NA strings).
+``--dropout 0.005`` leaves that fraction of the cells blank (a recording with dropouts).
 
 Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--dropout F] [--threads N] [--csv PATH]``
 """
