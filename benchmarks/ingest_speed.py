@@ -51,6 +51,7 @@ from labwave._io import atomic_write_text
 from labwave.errors import LabwaveWarning
 from labwave.gauges import _kernels, ingest, readers
 from labwave.gauges.ingest import read_gauge_file
+from labwave.gauges.schema import ETA_DTYPE
 
 CHANNELS = 16
 RATE = 80.0
@@ -130,10 +131,11 @@ def stage_breakdown(path, repeat):
 
 def reader_and_eta(path):
     """The floor of any ingest that keeps the raw values and writes eta beside them: labwave's reader,
-    then one array of eta written (a gain only, channel by channel in the ingest's threads)."""
+    then one array of eta written (float32, as the dataset's; a gain only, channel by channel in the
+    ingest's threads)."""
     rec = readers.READERS["labtext"].read(path, None)
     values = rec.values
-    eta = np.empty(values.shape)
+    eta = np.empty(values.shape, dtype=ETA_DTYPE)
     quality = np.zeros(values.shape, dtype=np.int16)
 
     def one(j):

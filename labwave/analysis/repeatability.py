@@ -31,7 +31,7 @@ def repeatability(ds: xr.Dataset) -> dict:
         n = ds.sizes["gauge"]
         return {"amplitude_pct": np.full(n, np.nan), "profile_pct": np.full(n, np.nan)}
     t = ds.time.values
-    eta = ds["eta"].transpose("run", "gauge", "time").values
+    eta = ds["eta"].transpose("run", "gauge", "time").values.astype(float)  # float64 sums (eta is float32)
     n_run, n_gauge, _ = eta.shape
     amp = np.full(n_gauge, np.nan)
     prof = np.full(n_gauge, np.nan)

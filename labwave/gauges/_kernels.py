@@ -32,7 +32,7 @@ CLIPPED = 2
 @njit(cache=True, nogil=True)
 def first_departure(cal, base, threshold, stop, block):
     """Per channel, the first block ≤ stop[j] whose mean |cal − base| (NaN as 0) exceeds
-    threshold[j] (−1: none); ``cal`` calibrated values [m] (channel, sample)."""
+    threshold[j] (−1: none); ``cal`` calibrated values [m] (channel, sample), float32 or float64."""
     m, n = cal.shape
     first = np.full(m, -1, dtype=np.int64)
     for j in range(m):
@@ -82,8 +82,9 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
     peak : float64[:, 2]
         Per channel: the largest block mean of |η_cal − base| (missing samples count as 0;
         blocks of ``block`` samples from the first, the last one shorter) and its block index.
-    cal : float64[:, :]  (channel, sample)
-        Written once: η_cal = clip(gain · raw + offset, lo, hi) [m], NaN where raw is not finite.
+    cal : float32[:, :] or float64[:, :]  (channel, sample)
+        Written once: η_cal = clip(gain · raw + offset, lo, hi) [m] (computed in float64, stored in
+        ``cal``'s dtype: the ingest's is float32, the dataset's ``eta``), NaN where raw is not finite.
 
     Each channel is done in stretches of whole blocks that stay in cache: a branch-free loop
     (one the compiler vectorises) for |η_cal − base| and the counts; the flags only in a
@@ -191,7 +192,7 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
 @njit(cache=True, nogil=True)
 def good_mean(cal, flags):
     """Mean of ``cal`` [m] over the samples whose ``flags`` are 0, and their number (NaN and 0 when
-    there are none); one channel: ``cal`` and ``flags`` 1-D."""
+    there are none); one channel: ``cal`` (float32 or float64, summed in float64) and ``flags`` 1-D."""
     total = 0.0
     count = 0
     for i in range(cal.size):

@@ -33,7 +33,7 @@ from labwave.errors import ConfigError, IngestError, LabwaveWarning
 from labwave.gauges import _kernels
 from labwave.flume import Flume, _parse_gain, load_flume, parse_quantity
 from labwave.gauges.readers import FILE_UNITS, HEADER_KEYS, READERS, RawRecording, sniff_format
-from labwave.gauges.schema import QUALITY_FLAGS, make_gauge_dataset, validate_gauge_dataset
+from labwave.gauges.schema import ETA_DTYPE, QUALITY_FLAGS, make_gauge_dataset, validate_gauge_dataset
 
 #: relative disagreement between the time column's median spacing and 1/sample_rate_hz that is refused
 RATE_TOLERANCE = 0.01
@@ -320,14 +320,15 @@ def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
 
 
 def _good_mean(cal, flags):
-    """Mean of the calibrated values ``cal`` [m] whose ``flags`` are 0, and their number (NaN, 0: none).
-    (The kernel sums in order where numpy's mean sums pairwise: the two differ in the last bits.)"""
+    """Mean of the calibrated values ``cal`` [m] whose ``flags`` are 0, and their number (NaN, 0: none),
+    summed in float64. (The kernel sums in order where numpy's mean sums pairwise: the two differ in
+    the last bits.)"""
     if USE_NUMBA:
         level, count = _kernels.good_mean(cal, flags)
         return float(level), int(count)
     good = flags == 0
     count = int(np.count_nonzero(good))
-    return (float(np.mean(cal[good])) if count else math.nan), count
+    return (float(np.mean(cal[good], dtype=np.float64)) if count else math.nan), count
 
 
 def _still_water(j, time, cal, flags, w0, w1, window_source, dead, channels, notes) -> float:
@@ -496,7 +497,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     resolution = float(np.min(floor))
     dead = np.zeros(m, dtype=bool)
     swl = np.full(m, np.nan)
-    eta = np.empty(values.shape)
+    eta = np.empty(values.shape, dtype=ETA_DTYPE)  # the calibrated values, then eta
     scan = _kernels.scan if USE_NUMBA else _scan_numpy
 
     channel_notes = [[] for _ in range(m)]  # per channel, so that the threads keep the channels' order
@@ -522,7 +523,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
                                     resolution)
         swl[j] = _still_water(j, time, eta[j], flags, w0, w1, window_source, dead[j], rec.channels,
                               channel_notes[j])
-        np.subtract(eta[j], swl[j], out=eta[j])
+        np.subtract(eta[j], swl[j], out=eta[j])  # in float64 (swl), rounded once to eta's float32
 
     _each_channel(one_channel, m, _threads_for(m, n))
     notes.extend(note for channel in channel_notes for note in channel)
@@ -649,8 +650,8 @@ def stack_runs(datasets, *, names=None) -> xr.Dataset:
             shape = ds[var].shape[:-1] + (grid.size,)
             if var == "quality":
                 arr = np.full(shape, QUALITY_FLAGS["not_recorded"], dtype=np.int16)
-            else:
-                arr = np.full(shape, np.nan)
+            else:  # in the run's own dtype (eta float32, raw float64)
+                arr = np.full(shape, np.nan, dtype=ds[var].dtype)
             if exact:
                 arr[..., idx] = ds[var].values
             else:

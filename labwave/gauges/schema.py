@@ -1,6 +1,7 @@
 """The GaugeDataset: one xarray schema for lab, twin and synthetic recordings.
 
-dims ``(gauge, time)``; variable ``eta`` [m] (free surface above still water);
+dims ``(gauge, time)``; variable ``eta`` [m] (free surface above still water,
+float32: :data:`ETA_DTYPE`);
 coords ``time`` [s] from the paddle trigger, ``gauge`` (names), ``x`` [m]
 (distance from the paddle's mid-stroke, per gauge); optional ``paddle_x`` [m]
 over time, ``raw`` (channel values as read), ``quality`` (per-sample flags);
@@ -19,6 +20,12 @@ from labwave import __version__
 from labwave.errors import SchemaError
 
 SOURCES = ("lab", "sph", "sgn", "synthetic")
+
+#: dtype of ``eta`` as every labwave producer stores it. float32 spaces values at most 3e-8 m apart
+#: below 0.5 m, thousands of times finer than a resistance gauge resolves (0.1 mm) or a twin's
+#: accuracy; it halves the memory and disk of the largest array beside the float64 ``raw``.
+#: The analysis computes in float64. The validator accepts any float dtype (a dataset built elsewhere).
+ETA_DTYPE = np.float32
 
 #: bit flags of the per-sample ``quality`` variable (0 = good)
 QUALITY_FLAGS = {
@@ -42,7 +49,8 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
     Parameters
     ----------
     eta : array_like, shape (n_gauge, n_time)
-        Free-surface elevation above still water [m].
+        Free-surface elevation above still water [m]; stored as :data:`ETA_DTYPE` (no copy when it
+        already is).
     time : array_like, shape (n_time,)
         Time from the paddle trigger [s].
     gauge : sequence of str
@@ -77,7 +85,7 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
     -------
     xarray.Dataset
     """
-    eta = np.asarray(eta, dtype=float)
+    eta = np.asarray(eta, dtype=ETA_DTYPE)
     time = np.asarray(time, dtype=float)
     gauge = [str(g) for g in gauge]
     # one construction (a merge per variable added afterwards would align the indexes each time);
@@ -138,6 +146,8 @@ def validate_gauge_dataset(ds: xr.Dataset) -> xr.Dataset:
     dims = ds["eta"].dims
     if dims[-2:] != ("gauge", "time"):
         raise SchemaError(f"'eta' must have dims (..., 'gauge', 'time'), has {dims}")
+    if not np.issubdtype(ds["eta"].dtype, np.floating):
+        raise SchemaError(f"'eta' must be floating point (labwave stores float32), is {ds['eta'].dtype}")
     for coord in ("gauge", "time", "x"):
         if coord not in ds.coords:
             raise SchemaError(f"missing coordinate {coord!r}")

@@ -27,7 +27,8 @@ def test_negative_header_offset(tmp_path, small_text):
     shifted = tmp_path / "shifted.txt"
     shifted.write_text(small_text.replace("# depth_m: 0.3", "# depth_m: 0.3\n# offset: -2 mm, -2 mm"))
     a, b = read_gauge_file(base), read_gauge_file(shifted)
-    assert np.allclose(a["eta"].values, b["eta"].values, equal_nan=True, atol=1e-12)
+    # eta is float32: the calibrated values (about 5 mm here) are rounded to 2**-24 of their size first
+    assert np.allclose(a["eta"].values, b["eta"].values, equal_nan=True, rtol=0, atol=1e-9)
     assert np.allclose(b["still_water_level"].values - a["still_water_level"].values, -0.002)
 
 

@@ -154,7 +154,9 @@ def test_whole_ingest_same_with_and_without_numba(monkeypatch, synthetic_files):
     monkeypatch.setattr(ingest, "USE_NUMBA", False)
     slow = ingest.read_gauge_file(path, "iitb_hr_wallingford")
     np.testing.assert_array_equal(fast["quality"].values, slow["quality"].values)
-    np.testing.assert_allclose(fast["eta"].values, slow["eta"].values, rtol=0, atol=1e-15)
+    # the same float32 values, but for the still-water level's last float64 bits (summed in order by the
+    # kernel, pairwise by numpy), which can move eta's rounding by one unit in its last place
+    np.testing.assert_array_max_ulp(fast["eta"].values, slow["eta"].values, maxulp=1)
     assert fast.attrs["still_water_window_end_s"].tolist() == slow.attrs["still_water_window_end_s"].tolist()
 
 

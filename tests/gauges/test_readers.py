@@ -57,6 +57,26 @@ def test_volt_file_with_header_calibration(tmp_path):
     assert ds["raw"].attrs["units"] == "V" and ds["raw"].values[0, 32] == pytest.approx(0.9)
 
 
+def test_eta_is_float32_within_its_rounding_of_the_float64_calibration(synthetic_files):
+    """eta is stored as float32 (raw stays float64, as written): gain · raw + offset − still water, done
+    here in float64, agrees with it to float32 rounding (of the calibrated value, then of eta)."""
+    from labwave.gauges.readers import FILE_UNITS
+    from labwave.gauges.schema import ETA_DTYPE
+
+    path, _ = synthetic_files[0]
+    ds = read_gauge_file(path, "iitb_hr_wallingford")
+    assert ds["eta"].dtype == ETA_DTYPE == np.float32 and ds["raw"].dtype == np.float64
+    gain = ds["calibration_gain"].values[:, None] * FILE_UNITS[ds["raw"].attrs["units"]]
+    cal = gain * ds["raw"].values + ds["calibration_offset"].values[:, None]
+    expected = cal - ds["still_water_level"].values[:, None]
+    good = ds["quality"].values == 0
+    eta = ds["eta"].values.astype(float)
+    bound = np.spacing(np.abs(cal).astype(np.float32)) + np.spacing(np.abs(expected).astype(np.float32))
+    assert good.mean() > 0.9
+    assert np.all(np.abs(eta - expected)[good] <= bound[good])
+    assert np.abs(eta - expected)[good].max() > 0  # it is float32, not a float64 copy
+
+
 def test_gain_in_wrong_units_is_refused(tmp_path, small_text):
     path = tmp_path / "a.txt"
     path.write_text(small_text.replace("# depth_m: 0.3", "# depth_m: 0.3\n# gain: 50 mm/V, 50 mm/V"))
