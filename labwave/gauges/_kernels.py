@@ -2,16 +2,16 @@
 
 Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
 (``_scan_numpy``, ``_first_departure_numpy``, ``_time_steps_numpy``;
-:func:`good_mean` the numpy mean in ``ingest._good_mean``) that the tests
-compare it with.
+:func:`good_mean` the numpy mean in ``ingest._good_mean``, :func:`subtract_level`
+numpy's ``np.subtract``) that the tests compare it with.
 
 The ingest makes one pass over each channel's raw values: :func:`scan` writes
 the calibrated values η_cal = clip(gain · raw + offset, lo, hi) into the array
 that the dataset keeps as ``eta``, and finds on the way the flags, the counts,
 whether the channel varies at all, and the wave's arrival, from which the
 still-water window follows. :func:`first_departure` and :func:`good_mean` then
-read η_cal (the window's start and the still-water level), and the ingest takes
-that level off in place while the row is still in cache. The kernels release the GIL
+read η_cal (the window's start and the still-water level), and :func:`subtract_level`
+takes that level off in place while the row is still in cache. The kernels release the GIL
 (``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long
 record's channels in one Python thread per CPU (``ingest._threads_for`` says how
 many; numba's own ``prange`` had been tried first and saved no wall time on the
@@ -187,6 +187,15 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
         stats[j, 3] = 1.0 if varies else 0.0
         peak[j, 0] = best
         peak[j, 1] = best_k
+
+
+@njit(cache=True, nogil=True)
+def subtract_level(cal, level):
+    """``cal`` −= ``level`` in place (one channel, 1-D), in float64, stored in ``cal``'s dtype: numpy's
+    ``np.subtract(cal, level, out=cal)`` with a float64 level, without its buffered casts (float32
+    ``eta``: a quarter of the time)."""
+    for i in range(cal.size):
+        cal[i] = cal[i] - level
 
 
 @njit(cache=True, nogil=True)

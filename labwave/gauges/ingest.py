@@ -498,7 +498,13 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     dead = np.zeros(m, dtype=bool)
     swl = np.full(m, np.nan)
     eta = np.empty(values.shape, dtype=ETA_DTYPE)  # the calibrated values, then eta
-    scan = _kernels.scan if USE_NUMBA else _scan_numpy
+    if USE_NUMBA:
+        scan, subtract = _kernels.scan, _kernels.subtract_level
+    else:
+        scan = _scan_numpy
+
+        def subtract(row, level):
+            np.subtract(row, level, out=row)
 
     channel_notes = [[] for _ in range(m)]  # per channel, so that the threads keep the channels' order
 
@@ -523,7 +529,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
                                     resolution)
         swl[j] = _still_water(j, time, eta[j], flags, w0, w1, window_source, dead[j], rec.channels,
                               channel_notes[j])
-        np.subtract(eta[j], swl[j], out=eta[j])  # in float64 (swl), rounded once to eta's float32
+        subtract(eta[j], swl[j])  # in float64 (swl), rounded once to eta's float32
 
     _each_channel(one_channel, m, _threads_for(m, n))
     notes.extend(note for channel in channel_notes for note in channel)

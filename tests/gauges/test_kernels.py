@@ -70,6 +70,19 @@ def test_scan_kernel_matches_numpy(seed, n, block):
     assert (q1[0][np.isfinite(values[0])] & ~QUALITY_FLAGS["time_gap"] == 0).all()
 
 
+def test_subtract_level_is_numpys_float64_subtraction():
+    row = np.random.default_rng(2).normal(0.005, 0.01, 10_001).astype(np.float32)
+    row[17] = np.nan
+    level = 0.0051234567891
+    expected = row.copy()
+    np.subtract(expected, np.float64(level), out=expected)  # float64 arithmetic, one rounding
+    assert expected.dtype == np.float32
+    assert not np.array_equal(expected[:100], row[:100] - np.float32(level))  # float32 arithmetic differs
+    _kernels.subtract_level(row, level)
+    np.testing.assert_array_equal(row, expected)
+    assert np.isnan(row[17])
+
+
 def test_scan_spread_reaches_floor_late_and_barely():
     """The spread is tracked until it reaches the floor: a channel that varies only at its end,
     or by less than the floor, is judged as a full min/max would judge it."""
