@@ -233,18 +233,16 @@ def _first_departure_numpy(cal, base, threshold, stop, block):
 
 
 def _head_statistics(values, gain, offset):
-    """From the first tenth of the raw record: a still-water estimate (median) and the noise [m]."""
+    """From the first tenth of the raw record: a still-water estimate (median) and the noise [m].
+    Non-finite samples (and the differences that touch them) are left out of the medians."""
     m, n = values.shape
     n0 = max(10, n // 10)
     step = max(1, n0 // 5000)  # the medians need a few thousand samples, not all of them
     head = values[:, :n0]
-    head = np.where(np.isfinite(head[:, ::step]), head[:, ::step], np.nan), \
-        np.where(np.isfinite(head[:, :5001]), head[:, :5001], np.nan)
-    base = _nanmedian_rows(head[0])
+    base = _nanmedian_rows(head[:, ::step])
     if not np.isfinite(base).all():  # a channel with nothing readable in its head: the whole record's
-        whole = values[:, :: max(1, n // 5000)]
-        base = np.where(np.isfinite(base), base, _nanmedian_rows(np.where(np.isfinite(whole), whole, np.nan)))
-    diffs = np.diff(head[1], axis=1)  # consecutive differences of the first 5000 samples
+        base = np.where(np.isfinite(base), base, _nanmedian_rows(values[:, :: max(1, n // 5000)]))
+    diffs = np.diff(head[:, :5001], axis=1)  # consecutive differences of the first 5000 samples
     noise = 1.4826 * _nanmedian_rows(np.abs(diffs - _nanmedian_rows(diffs)[:, None])) / math.sqrt(2.0)
     base = np.where(np.isfinite(base), gain * base + offset, 0.0)
     noise = np.where(np.isfinite(noise), np.abs(gain) * noise, 0.0)
@@ -309,14 +307,19 @@ def quiet_window(time, values, sample_rate_hz, *, resolution=1e-4):
 
 
 def _nanmedian_rows(a: np.ndarray) -> np.ndarray:
-    """Lower median of each row ignoring NaN (NaN for an all-NaN row), without a Python loop per row."""
-    count = np.isfinite(a).sum(axis=1)
-    if a.shape[1] and (count == a.shape[1]).all():  # no NaN (the usual case): a partial sort is enough
-        return np.partition(a, (a.shape[1] - 1) // 2, axis=1)[:, (a.shape[1] - 1) // 2]
-    s = np.sort(a, axis=1)  # NaN sort last
-    idx = np.clip((count - 1) // 2, 0, max(a.shape[1] - 1, 0))
-    out = np.take_along_axis(s, idx[:, None], axis=1)[:, 0] if a.shape[1] else np.full(a.shape[0], np.nan)
-    return np.where(count > 0, out, np.nan)
+    """Lower median of the finite values of each row (NaN for a row with none), by partial sorts:
+    one for all the rows when every value is finite (the usual case), else one per row."""
+    finite = np.isfinite(a)
+    count = finite.sum(axis=1)
+    width = a.shape[1]
+    if width and (count == width).all():
+        return np.partition(a, (width - 1) // 2, axis=1)[:, (width - 1) // 2]
+    out = np.full(a.shape[0], np.nan)
+    for j in np.flatnonzero(count):  # (a loop over the channels, not the samples)
+        row = a[j][finite[j]]
+        k = (row.size - 1) // 2
+        out[j] = np.partition(row, k)[k]
+    return out
 
 
 def _good_mean(cal, flags):

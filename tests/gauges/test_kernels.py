@@ -83,6 +83,21 @@ def test_subtract_level_is_numpys_float64_subtraction():
     assert np.isnan(row[17])
 
 
+def test_nanmedian_rows_is_the_lower_median_of_each_rows_finite_values():
+    """Against a sort of each row's finite values, one row at a time (NaN and ±inf left out)."""
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        a = rng.normal(size=(rng.integers(1, 6), rng.integers(0, 40))).round(1)  # ties too
+        a[rng.random(a.shape) < rng.random()] = np.nan
+        a[rng.random(a.shape) < 0.05] = np.inf
+        a[rng.random(a.shape) < 0.05] = -np.inf
+        expected = []
+        for row in a:
+            finite = np.sort(row[np.isfinite(row)])
+            expected.append(finite[(finite.size - 1) // 2] if finite.size else np.nan)
+        np.testing.assert_array_equal(ingest._nanmedian_rows(a), expected)
+
+
 def test_scan_spread_reaches_floor_late_and_barely():
     """The spread is tracked until it reaches the floor: a channel that varies only at its end,
     or by less than the floor, is judged as a full min/max would judge it."""
