@@ -275,10 +275,11 @@ def _numeric(df: pd.DataFrame, columns: list[str], path: Path, first_line: int):
     n = len(df)
     listed: list[str] = []
     locs = [df.columns.get_loc(c) for c in columns]
-    if all(pd.api.types.is_float_dtype(t) for t in df.dtypes):
+    kinds = set(df.dtypes.tolist())  # the columns' dtypes, each once
+    if all(pd.api.types.is_float_dtype(t) for t in kinds):
         # the usual case, all numbers: no cell unreadable (a read-only all-False view, no memory)
         unreadable = np.broadcast_to(np.False_, (len(columns), n))
-        if all(t == np.float64 for t in df.dtypes):
+        if kinds == {np.dtype(np.float64)}:
             block = _channel_rows(df, locs)
             if block is not None:  # pandas holds one 2-D block: the channels as a view (no copy)
                 return block, unreadable, listed
@@ -320,7 +321,9 @@ def _finish(df, *, path, reader, channels, time_col, units, rate, first_line, he
     if time_col is not None:
         tvals, tbad, tlisted = _numeric(df, [time_col], path, first_line)
         time = tvals[0]
-        time_unreadable = ~np.isfinite(time)
+        # all finite when the sum is (the usual file: a read-only all-False view, no pass of its own)
+        time_unreadable = (np.broadcast_to(np.False_, time.shape) if math.isfinite(float(np.sum(time)))
+                           else ~np.isfinite(time))
         listed = (listed + tlisted)[:MAX_LISTED_CELLS]
     return RawRecording(
         path=str(path), reader=reader, channels=list(channels), values=values, units=units,
