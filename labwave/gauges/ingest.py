@@ -242,8 +242,9 @@ def _head_statistics(values, gain, offset):
     base = _nanmedian_rows(head[:, ::step])
     if not np.isfinite(base).all():  # a channel with nothing readable in its head: the whole record's
         base = np.where(np.isfinite(base), base, _nanmedian_rows(values[:, :: max(1, n // 5000)]))
-    diffs = np.diff(head[:, :5001], axis=1)  # consecutive differences of the first 5000 samples
-    noise = 1.4826 * _nanmedian_rows(np.abs(diffs - _nanmedian_rows(diffs)[:, None])) / math.sqrt(2.0)
+    with np.errstate(invalid="ignore"):  # inf - inf (two inf cells in a row): NaN, left out
+        diffs = np.diff(head[:, :5001], axis=1)  # consecutive differences of the first 5000 samples
+        noise = 1.4826 * _nanmedian_rows(np.abs(diffs - _nanmedian_rows(diffs)[:, None])) / math.sqrt(2.0)
     base = np.where(np.isfinite(base), gain * base + offset, 0.0)
     noise = np.where(np.isfinite(noise), np.abs(gain) * noise, 0.0)
     return base, noise

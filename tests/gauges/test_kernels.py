@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -96,6 +97,25 @@ def test_nanmedian_rows_is_the_lower_median_of_each_rows_finite_values():
             finite = np.sort(row[np.isfinite(row)])
             expected.append(finite[(finite.size - 1) // 2] if finite.size else np.nan)
         np.testing.assert_array_equal(ingest._nanmedian_rows(a), expected)
+
+
+def test_head_statistics_leave_out_missing_and_infinite_samples_silently():
+    """The head's still water and noise from the finite samples only, with no numpy warning (inf - inf)."""
+    rng = np.random.default_rng(6)
+    values = 5.0 + rng.normal(0.0, 1.0, (3, 20_000))
+    clean_base, clean_noise = ingest._head_statistics(values, np.ones(3), np.zeros(3))
+    values[0, 10:13] = np.inf  # three in a row
+    values[1, 3:6] = -np.inf
+    values[2, ::50] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        base, noise = ingest._head_statistics(values, np.ones(3), np.zeros(3))
+    for j in range(3):
+        head = values[j, :2000]
+        finite = np.sort(head[np.isfinite(head)])
+        assert base[j] == finite[(finite.size - 1) // 2]
+    np.testing.assert_allclose(noise, clean_noise, rtol=0.05)  # a few differences fewer
+    np.testing.assert_allclose(noise, 1.0, rtol=0.1)
 
 
 def test_scan_spread_reaches_floor_late_and_barely():

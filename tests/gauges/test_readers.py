@@ -77,6 +77,17 @@ def test_eta_is_float32_within_its_rounding_of_the_float64_calibration(synthetic
     assert np.abs(eta - expected)[good].max() > 0  # it is float32, not a float64 copy
 
 
+def test_validator_wants_a_floating_point_eta(tmp_path, small_text):
+    from labwave.errors import SchemaError
+
+    path = tmp_path / "a.txt"
+    path.write_text(small_text)
+    ds = read_gauge_file(path, "iitb_hr_wallingford")
+    with pytest.raises(SchemaError, match="'eta' must be floating point"):
+        validate_gauge_dataset(ds.assign(eta=ds["eta"].astype(np.int32, keep_attrs=True)))
+    validate_gauge_dataset(ds.assign(eta=ds["eta"].astype(np.float64, keep_attrs=True)))  # built elsewhere
+
+
 def test_gain_in_wrong_units_is_refused(tmp_path, small_text):
     path = tmp_path / "a.txt"
     path.write_text(small_text.replace("# depth_m: 0.3", "# depth_m: 0.3\n# gain: 50 mm/V, 50 mm/V"))
