@@ -95,13 +95,15 @@ class RawRecording:
     header_lines : dict
         Header key -> 1-based line where it was given.
     unreadable : numpy.ndarray of bool, shape (n_channel, n_sample)
-        Cells that held text that is not a number (kept as NaN).
+        Cells that held text that is not a number (kept as NaN); a read-only all-False view when
+        every cell was a number.
     unreadable_cells : list of str
         The first :data:`MAX_LISTED_CELLS` of them, as "line L, column C: 'text'".
     truncated_row : int or None
         Index of a truncated last sample (fewer fields than columns, or no final newline).
     time_unreadable : numpy.ndarray of bool or None
-        Samples whose time cell was blank or unreadable.
+        Samples whose time cell was blank or unreadable (None: no time column); a read-only
+        all-False view when every time was read.
     notes : list of str
         Assumptions the reader made (e.g. "sample rate from the flume profile").
     """

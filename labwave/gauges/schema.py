@@ -23,8 +23,8 @@ SOURCES = ("lab", "sph", "sgn", "synthetic")
 
 #: dtype of ``eta`` as every labwave producer stores it. float32 spaces values at most 3e-8 m apart
 #: below 0.5 m, thousands of times finer than a resistance gauge resolves (0.1 mm) or a twin's
-#: accuracy; it halves the memory and disk of the largest array beside the float64 ``raw``.
-#: The analysis computes in float64. The validator accepts any float dtype (a dataset built elsewhere).
+#: accuracy; it halves the memory of the largest array beside the float64 ``raw``. The analysis
+#: computes in float64. The validator accepts any float dtype (a dataset built elsewhere).
 ETA_DTYPE = np.float32
 
 #: bit flags of the per-sample ``quality`` variable (0 = good)

@@ -27,8 +27,9 @@ def test_negative_header_offset(tmp_path, small_text):
     shifted = tmp_path / "shifted.txt"
     shifted.write_text(small_text.replace("# depth_m: 0.3", "# depth_m: 0.3\n# offset: -2 mm, -2 mm"))
     a, b = read_gauge_file(base), read_gauge_file(shifted)
-    # eta is float32: the calibrated values (about 5 mm here) are rounded to 2**-24 of their size first
-    assert np.allclose(a["eta"].values, b["eta"].values, equal_nan=True, rtol=0, atol=1e-9)
+    # eta is float32: the calibrated values (5 to 45 mm here) are rounded to float32 first, then eta
+    tolerance = 2 * np.spacing(np.float32(0.045))
+    assert np.allclose(a["eta"].values, b["eta"].values, equal_nan=True, rtol=0, atol=tolerance)
     assert np.allclose(b["still_water_level"].values - a["still_water_level"].values, -0.002)
 
 

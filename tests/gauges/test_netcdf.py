@@ -87,11 +87,13 @@ def test_stacking_pads_and_interpolates(tmp_path, small_text):
     ra, rb, rc = (read_gauge_file(p, "iitb_hr_wallingford") for p in (a, b, c))
     ds = stack_runs([ra, rb])
     assert ds.sizes["time"] == 60
+    assert ds["eta"].dtype == np.float32 and ds["raw"].dtype == np.float64  # padding keeps the dtypes
     np.testing.assert_array_equal(ds["raw"].values[1, :, 1:57], rb["raw"].values)  # exact, not resampled
     assert (ds["quality"].values[1, :, 0] == QUALITY_FLAGS["not_recorded"]).all()
     assert np.isnan(ds["eta"].values[1, :, -3:]).all()
     ds = stack_runs([ra, rc])
     assert "interpolated" in ds.attrs["stack_notes"]
+    assert ds["eta"].dtype == np.float32  # interpolated in float64, stored as float32
     with pytest.raises(IngestError, match="differ from the first run"):
         d = tmp_path / "d.txt"
         d.write_text(small_text.replace("# positions_m: 3.0, 9.0", "# positions_m: 3.0, 9.5"))
