@@ -1,7 +1,7 @@
 """numba kernels of the ingest: passes over channel-major arrays.
 
 Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
-(``_scan_numpy``, ``_first_departure_numpy``, ``_time_steps_numpy``;
+(``_scan_numpy``, ``_arrival_numpy``, ``_time_steps_numpy``;
 :func:`good_mean` the numpy mean in ``ingest._good_mean``, :func:`subtract_level`
 numpy's ``np.subtract``) that the tests compare it with.
 
@@ -9,8 +9,8 @@ The ingest makes one pass over each channel's raw values: :func:`scan` writes
 the calibrated values η_cal = clip(gain · raw + offset, lo, hi) into the array
 that the dataset keeps as ``eta``, and finds on the way the flags, the counts,
 whether the channel varies at all, and the wave's arrival, from which the
-still-water window follows. :func:`first_departure` and :func:`good_mean` then
-read η_cal (the window's start and the still-water level), and :func:`subtract_level`
+still-water window follows. :func:`arrival` and :func:`good_mean` then
+read η_cal (the window's end and the still-water level), and :func:`subtract_level`
 takes that level off in place while the row is still in cache. The kernels release the GIL
 (``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long
 record's channels in one Python thread per CPU (``ingest._threads_for`` says how
@@ -30,29 +30,60 @@ CLIPPED = 2
 
 
 @njit(cache=True, nogil=True)
-def first_departure(cal, base, threshold, stop, block):
-    """Per channel, the first block ≤ stop[j] whose mean |cal − base| (NaN as 0) exceeds
-    threshold[j] (−1: none); ``cal`` calibrated values [m] (channel, sample), float32 or float64."""
+def arrival(cal, base, threshold, peak, block):
+    """Per channel, where the first wave arrives and where it crests, in blocks of ``block`` samples.
+
+    Parameters
+    ----------
+    cal : float32[:, :] or float64[:, :]  (channel, sample)
+        Calibrated values [m] (NaN where missing).
+    base, threshold : float64[:]
+        A first still-water estimate [m], and the block mean of |cal − base| (NaN as 0) that
+        counts as a wave [m].
+    peak : int64[:]
+        The block of the record's largest departure.
+    block : int
+
+    Returns
+    -------
+    first, crest : int64[:]
+        ``first``: the first block ≤ peak[j] whose mean exceeds threshold[j] (−1: none).
+        ``crest``: peak[j] when every block from ``first`` to it exceeds the threshold (the
+        largest departure belongs to the first wave); else the block of the largest mean between
+        ``first`` and the first block that does not (a record of several waves, the first not
+        the largest). −1 where ``first`` is.
+    """
     m, n = cal.shape
     first = np.full(m, -1, dtype=np.int64)
+    crest = np.full(m, -1, dtype=np.int64)
     for j in range(m):
         b = base[j]
-        acc = 0.0
-        filled = 0
+        best = -1.0
         k = 0
-        for i in range(min((stop[j] + 1) * block, n)):
-            v = cal[j, i]
-            if not math.isnan(v):  # NaN where the raw value was not finite
-                acc += abs(v - b)
-            filled += 1
-            if filled == block or i == n - 1:
-                if acc / filled > threshold[j]:
+        for s0 in range(0, min((peak[j] + 1) * block, n), block):
+            acc = 0.0
+            end = min(s0 + block, n)
+            for i in range(s0, end):
+                v = cal[j, i]
+                if not math.isnan(v):  # NaN where the raw value was not finite
+                    acc += abs(v - b)
+            mean = acc / (end - s0)
+            if first[j] < 0:
+                if mean > threshold[j]:
                     first[j] = k
-                    break
-                acc = 0.0
-                filled = 0
-                k += 1
-    return first
+                    best = mean
+                    crest[j] = k
+            elif mean > threshold[j]:
+                if mean > best:
+                    best = mean
+                    crest[j] = k
+            else:  # the first wave has passed before the largest departure
+                break
+            k += 1
+        else:
+            if first[j] >= 0:
+                crest[j] = peak[j]
+    return first, crest
 
 
 @njit(cache=True, nogil=True)

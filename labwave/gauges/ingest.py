@@ -221,15 +221,22 @@ def _block_departure_numpy(cal, base, block):
     return padded.reshape(m, k, block).sum(axis=2) / sizes
 
 
-def _first_departure_numpy(cal, base, threshold, stop, block):
-    """numpy twin of :func:`labwave.gauges._kernels.first_departure`."""
+def _arrival_numpy(cal, base, threshold, peak, block):
+    """numpy twin of :func:`labwave.gauges._kernels.arrival`."""
     smooth = _block_departure_numpy(cal, base, block)
-    out = np.full(cal.shape[0], -1, dtype=np.int64)
+    first = np.full(cal.shape[0], -1, dtype=np.int64)
+    crest = np.full(cal.shape[0], -1, dtype=np.int64)
     for j in range(cal.shape[0]):
-        above = np.flatnonzero(smooth[j, : stop[j] + 1] > threshold[j])
-        if above.size:
-            out[j] = above[0]
-    return out
+        above = smooth[j, : peak[j] + 1] > threshold[j]
+        if not above.any():
+            continue
+        first[j] = np.argmax(above)
+        below = np.flatnonzero(~above[first[j]:])
+        if below.size:  # the first wave passes before the largest departure: its own crest
+            crest[j] = first[j] + np.argmax(smooth[j, first[j]: first[j] + below[0]])
+        else:
+            crest[j] = peak[j]
+    return first, crest
 
 
 def _head_statistics(values, gain, offset):
@@ -258,13 +265,13 @@ def _windows(time, cal, base, noise, peak, peak_i, sample_rate_hz, resolution):
     # the noise of a block mean of |noise| is below the noise itself; 5 σ is well clear of it
     thr = np.maximum(np.maximum(0.2 * peak, 5.0 * noise), resolution)
     peak_i = peak_i.astype(np.int64)
-    first = (_kernels.first_departure if USE_NUMBA else _first_departure_numpy)(cal, base, thr, peak_i, block)
+    first, crest = (_kernels.arrival if USE_NUMBA else _arrival_numpy)(cal, base, thr, peak_i, block)
     start = np.full(m, np.nan)
     end = np.full(m, np.nan)
     for j in range(m):
         if peak[j] <= thr[j] or first[j] < 0:
             continue  # nothing arrives: the whole record is quiet
-        rise = int(peak_i[j] - first[j]) * block
+        rise = int(crest[j] - first[j]) * block  # of the first wave (a record may hold several)
         stop = int(first[j]) * block - max(2 * rise, int(0.5 * sample_rate_hz))
         if stop >= 10:
             start[j], end[j] = time[0], time[stop]
@@ -277,8 +284,10 @@ def quiet_window(time, values, sample_rate_hz, *, resolution=1e-4):
     The wave's arrival is where the departure from the median of the first
     tenth of the record (its means over blocks of 5 samples) first exceeds
     20 % of its largest value (and 5 times the noise); the window runs from the
-    first sample to twice the rise time (arrival to largest departure), and at
-    least 0.5 s, before that.
+    first sample to twice the rise time (arrival to the largest departure, or
+    to the first wave's own crest when the departure falls back below that
+    threshold before the largest one: a record of several waves), and at least
+    0.5 s, before that.
     (:func:`read_gauge_file` does the same from the calibrated values its one pass over the raw
     values writes.)
 

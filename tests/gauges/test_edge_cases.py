@@ -33,6 +33,32 @@ def test_negative_header_offset(tmp_path, small_text):
     assert np.allclose(b["still_water_level"].values - a["still_water_level"].values, -0.002)
 
 
+def test_quiet_window_ends_before_the_first_of_several_waves(tmp_path):
+    """A record of two waves, the later one larger, the first inside the record's first tenth: the window
+    ends before the first wave, and still water is not biased by it (a fallback to the first tenth would
+    average the 40 mm wave in: about 0.8 mm too high)."""
+    rate, duration = 80.0, 500.0
+    t = np.arange(int(duration * rate)) / rate
+    rng = np.random.default_rng(9)
+    rows = ["time,WG1"]
+    level = 5.0 + rng.normal(0.0, 0.3, t.size)
+    def sech2(x):  # 1 / cosh(x)^2, without overflow far from the crest
+        e = np.exp(-2.0 * np.abs(x))
+        return 4.0 * e / (1.0 + e) ** 2
+
+    level += 40.0 * sech2(2.0 * (t - 40.0)) + 50.0 * sech2(2.0 * (t - 300.0))
+    rows += [f"{ti:.4f},{v:.1f}" for ti, v in zip(t, level)]
+    header = ("# run: two\n# start: 2026-01-01T09:00:00\n# sample_rate_hz: 80\n# units: mm\n# channels: WG1\n"
+              "# positions_m: 3.0\n# trigger_s: 0\n# depth_m: 0.3\n")
+    path = tmp_path / "two.txt"
+    path.write_text(header + "\n".join(rows) + "\n")
+    ds = read_gauge_file(path)
+    end = float(ds.attrs["still_water_window_end_s"][0])
+    assert 30.0 < end < 39.0
+    assert "no quiet window" not in ds.attrs["notes"]
+    assert ds["still_water_level"].values[0] == pytest.approx(0.005, abs=5e-5)
+
+
 @pytest.mark.parametrize("window", [(5.0, 1.0), (100.0, 200.0)])
 def test_quiet_window_must_run_forwards_inside_the_record(tmp_path, small_text, window):
     path = tmp_path / "run.txt"

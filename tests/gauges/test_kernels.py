@@ -169,16 +169,39 @@ def test_time_steps_kernel_matches_numpy(case):
         assert a[1].tolist() == [1000, 3000]
 
 
-def test_first_departure_kernel_matches_numpy():
+def test_arrival_kernel_matches_numpy():
     values, gain, offset, lo, hi, _, _ = inputs(2)
     cal = calibrated(values, gain, offset, lo, hi)
     base = np.nanmedian(cal[:, :200], axis=1)
     threshold = np.full(cal.shape[0], 0.01)
-    stop = np.full(cal.shape[0], cal.shape[1] // 5, dtype=np.int64)
-    a = _kernels.first_departure(cal, base, threshold, stop, 5)
-    b = ingest._first_departure_numpy(cal, base, threshold, stop, 5)
+    peak = np.argmax(ingest._block_departure_numpy(cal, base, 5), axis=1).astype(np.int64)
+    a = _kernels.arrival(cal, base, threshold, peak, 5)
+    b = ingest._arrival_numpy(cal, base, threshold, peak, 5)
     np.testing.assert_array_equal(a, b)
-    assert a[2] == -1 and a[0] > 0
+    first, crest = a
+    assert first[2] == -1 and crest[2] == -1 and first[0] > 0
+    # one wave each, its crest the largest departure; but channel 1's largest is a clipped spike after
+    # its wave (samples 2000-2009, block 400), and the crest is the wave's own
+    np.testing.assert_array_equal(crest[[0, 3, 4]], peak[[0, 3, 4]])
+    assert peak[1] == 400 and first[1] < crest[1] < 380
+
+
+def test_arrival_of_the_first_of_several_waves():
+    """Two waves, the second larger on channel 0 and smaller on channel 1: the crest is the first wave's."""
+    t = np.arange(20_000) / 80.0
+    noise = 0.001 * np.random.default_rng(8).normal(size=(2, t.size))
+    first_wave, second_wave = (1 / np.cosh(2 * (t - 60.0))) ** 2, (1 / np.cosh(2 * (t - 180.0))) ** 2
+    cal = 0.005 + noise + np.array([[0.05], [0.06]]) * first_wave + np.array([[0.06], [0.05]]) * second_wave
+    cal[0, 4795:4800] = np.nan  # a dropout inside the first wave's rise
+    base, threshold = np.full(2, 0.005), np.full(2, 0.012)
+    peak = np.argmax(ingest._block_departure_numpy(cal, base, 5), axis=1).astype(np.int64)
+    assert peak[0] * 5 / 80 > 170 and peak[1] * 5 / 80 < 70
+    for cal_dtype in (np.float64, np.float32):
+        for fn in (_kernels.arrival, ingest._arrival_numpy):
+            first, crest = fn(cal.astype(cal_dtype), base, threshold, peak, 5)
+            assert 55 < first[0] * 5 / 80 < 60 and 55 < first[1] * 5 / 80 < 60
+            np.testing.assert_allclose(crest * 5 / 80, 60.0, atol=0.15)  # not the record's largest, at 180 s
+            assert crest[1] == peak[1]
 
 
 def test_good_mean_kernel_matches_numpy():
