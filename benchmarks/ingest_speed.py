@@ -33,7 +33,7 @@ functions for that part only.
 
 ``--dropout 0.005`` leaves that fraction of the cells blank (a recording with dropouts).
 
-Usage: ``python benchmarks/ingest_speed.py [--repeat 5] [--hours 1] [--dropout F] [--threads N] [--csv PATH]``
+Usage: ``python benchmarks/ingest_speed.py [--repeat 21] [--hours 1] [--dropout F] [--threads N] [--csv PATH]``
 """
 
 from __future__ import annotations
@@ -154,7 +154,8 @@ def timed(fn):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=21,
+                        help="rounds (default 21: on a shared machine best-of-5 swings by a tenth from run to run)")
     parser.add_argument("--hours", type=float, default=1.0)
     parser.add_argument("--dropout", type=float, default=0.0, help="fraction of the cells left blank")
     parser.add_argument("--threads", type=int, default=None,
