@@ -125,8 +125,9 @@ def _time_axis(rec: RawRecording, path: Path, notes: list) -> tuple[np.ndarray, 
     if rec.time is None:
         return np.arange(n) / rate, flagged
     t = rec.time
-    # a finite sum means every time is finite (the usual file: no mask needed); else look at each
-    bad = np.zeros(n, dtype=bool) if math.isfinite(float(np.sum(t))) else ~np.isfinite(t)
+    bad = rec.time_unreadable  # the reader's mask, when it gives one
+    if bad is None:  # a finite sum means every time is finite (no mask needed); else look at each
+        bad = np.zeros(n, dtype=bool) if math.isfinite(float(np.sum(t))) else ~np.isfinite(t)
     if bad.all():
         raise IngestError("the time column has no readable value: expected seconds on the logging clock",
                           path=path, line=rec.first_line)
