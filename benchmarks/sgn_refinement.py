@@ -41,7 +41,7 @@ from labwave._io import atomic_write_text  # noqa: E402
 from labwave.flume import load_flume  # noqa: E402
 from labwave.plots import save_figure  # noqa: E402
 from labwave.theory.rayleigh import Rayleigh  # noqa: E402
-from labwave.twin.compare import compare_table, gauge_pulses, plot_compare  # noqa: E402
+from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare  # noqa: E402
 from labwave.twin.scene import make_scene  # noqa: E402
 from labwave.twin.sgn import ORDER, FixedWall, SGNFlume, rayleigh_soliton_test, run_sgn  # noqa: E402
 

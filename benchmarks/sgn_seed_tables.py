@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from labwave.flume import load_flume  # noqa: E402
-from labwave.twin.compare import compare_table  # noqa: E402
+from labwave.analysis.compare import compare_table  # noqa: E402
 from labwave.twin.scene import make_scene  # noqa: E402
 from labwave.twin.sgn import run_sgn  # noqa: E402
 

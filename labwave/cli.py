@@ -351,7 +351,7 @@ def _run_compare(args) -> int:
 
     from labwave.gauges.ingest import open_gauge_dataset
     from labwave.plots import save_figure
-    from labwave.twin.compare import compare_table, plot_compare
+    from labwave.analysis.compare import compare_table, plot_compare
 
     for path in (args.output, args.table):
         if path:

@@ -1,15 +1,16 @@
 """Analysis of any GaugeDataset (lab, synthetic, twin): the seed paper's measures of a solitary wave.
 
 Pulse metrics (:mod:`~labwave.analysis.pulse`), celerity
-(:mod:`~labwave.analysis.celerity`), Keulegan damping
-(:mod:`~labwave.analysis.damping`), profile against theory
+(:mod:`~labwave.analysis.celerity`), profile against theory
 (:mod:`~labwave.analysis.profile`), repeatability of runs
-(:mod:`~labwave.analysis.repeatability`) and the whole report
-(:mod:`~labwave.analysis.report`).
+(:mod:`~labwave.analysis.repeatability`), the whole report
+(:mod:`~labwave.analysis.report`) and lab, twin and theory side by side
+(:mod:`~labwave.analysis.compare`). Keulegan's damping law is physics and lives
+with the theories (:mod:`labwave.theory.damping`); it is re-exported here.
 """
 
 from labwave.analysis.celerity import celerity_from_crests, celerity_from_xcorr, xcorr_lag
-from labwave.analysis.damping import keulegan_amplitude, keulegan_loss_pct, keulegan_rate
+from labwave.theory.damping import keulegan_amplitude, keulegan_loss_pct, keulegan_rate
 from labwave.analysis.profile import profile_rms, theory_at_gauge
 from labwave.analysis.pulse import MainPulse, TrailingWave, main_pulse, noise_level, trailing_wave
 from labwave.analysis.repeatability import repeatability

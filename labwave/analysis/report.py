@@ -24,7 +24,7 @@ import pandas as pd
 import xarray as xr
 
 from labwave.analysis.celerity import celerity_from_crests, celerity_from_xcorr
-from labwave.analysis.damping import keulegan_amplitude
+from labwave.theory.damping import keulegan_amplitude
 from labwave.analysis.profile import profile_rms
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY

@@ -8,7 +8,7 @@ builds what the flume's gauges would log:
   gauge i at t_i = t_launch + x_i / c, times from the trigger = the start of
   the stroke phase, t_launch by default the stroke's crest time, as in the
   twin), its amplitude decaying from the
-  paddle as Keulegan's eq. 32 (:func:`labwave.analysis.damping.keulegan_amplitude`)
+  paddle as Keulegan's eq. 32 (:func:`labwave.theory.damping.keulegan_amplitude`)
   with the flume's width, or not at all, or as given per gauge;
 * a trailing oscillatory train behind the pulse: its first extremum, a trough of
   depth a′ = ratio · A_i, sits where the pulse has fallen to 1e-4 A_i (the
@@ -32,7 +32,7 @@ import pandas as pd
 
 from labwave import __version__
 from labwave._io import atomic_write_text, check_writable
-from labwave.analysis.damping import keulegan_amplitude
+from labwave.theory.damping import keulegan_amplitude
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError
 from labwave.flume import Flume, load_flume

@@ -57,7 +57,7 @@ def test_keulegan_prediction_from_the_reference_gauge(tmp_path, flume):
     """Plumbing, not physics: analyse() feeds the reference gauge's measured A, the gauge distances and
     the flume width to keulegan_amplitude, and the generator decayed its pulse with the same function,
     so agreement here says the wiring is right, not that eq. 32 is. Eq. 32 itself is checked against
-    an independent ODE integration and the reference numbers in tests/analysis/test_keulegan.py."""
+    an independent ODE integration and the reference numbers in tests/theory/test_keulegan.py."""
     from labwave.analysis import keulegan_amplitude
 
     path = tmp_path / "k.txt"

@@ -92,7 +92,7 @@ class SPHOptions:
         resolution, with the artificial ν = α h c_s / 8 ≈ 10³ × water's) damps the
         wave far more than a flume's bed does, and whose piston–bed corner broke
         runs at ny = 20 and 32 (docs/validation/sph_validation.md). The bed friction
-        of the real flume is Keulegan's (labwave.analysis.damping).
+        of the real flume is Keulegan's (labwave.theory.damping).
     wall_own_velocity : bool
         In the continuity equation (eq. 23) a wall particle counts with its own
         velocity (0 for the fixed walls, the piston's for the paddle; default), not

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from labwave.analysis import keulegan_amplitude, keulegan_loss_pct
+from labwave.theory.damping import keulegan_amplitude, keulegan_loss_pct
 from labwave.constants import GRAVITY
 
 D, B, NU = 0.3, 1.0, 1.0e-6
