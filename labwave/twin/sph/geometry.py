@@ -3,7 +3,9 @@
 All particles sit on one square lattice of spacing λ = d/ny; walls are three
 layers of particles (seed §5). Every particle starts with the hydrostatic
 density of its depth (inverted eq. 22) and the mass ρ λ² that gives it the
-volume λ², so the still surface starts exactly at y = d (bed at y = 0).
+volume λ², so the still surface starts exactly at y = d (bed at y = 0); a tank
+holding a wave (:func:`tank_layout` with ``surface``) takes the fluid's depth
+below its own surface d + η(x).
 """
 
 from __future__ import annotations
@@ -94,8 +96,15 @@ def _assemble(parts, depth, dp, rho0, c_s, g, bounds, faces, x_piston0=float("na
                   piston_y0=piston_y0, piston_thickness=piston_thickness, faces=faces)
 
 
-def tank_layout(length, depth, ny, *, wall_height=None, rho0=1000.0, c_s=20.0, g=9.81, layers=LAYERS):
-    """A closed rectangular tank of still water, walls on both sides (still tank, standing wave).
+def tank_layout(length, depth, ny, *, surface=None, wall_height=None, rho0=1000.0, c_s=20.0, g=9.81,
+                layers=LAYERS):
+    """A closed rectangular tank, walls on both sides: still water, or a wave placed in it.
+
+    The fluid fills the lattice from the bed (y = 0) to the free surface: y = d for
+    still water, y = d + η(x) with ``surface``. Each fluid particle starts with the
+    hydrostatic density of its depth below that surface (inverted eq. 22) and the
+    mass ρ λ² of its volume λ²; wall particles with the density of their depth below
+    y = d. Velocities start at zero (a caller sets the wave's own).
 
     Parameters
     ----------
@@ -104,25 +113,47 @@ def tank_layout(length, depth, ny, *, wall_height=None, rho0=1000.0, c_s=20.0, g
     depth : float
         Still-water depth d [m].
     ny : int
-        Particles over the depth.
+        Particles over the depth (λ = d / ny).
+    surface : callable, optional
+        Initial free-surface elevation η(x) [m] above y = d at positions x [m] from the
+        left wall's face (an array in, an array out), below the side walls' top
+        (d + η < wall height). Default: still water (η = 0).
     wall_height : float, optional
         Height of the side walls [m] (default 2d).
     rho0, c_s, g : float
         Reference density [kg/m³], sound speed [m/s], gravity [m/s²] (initial hydrostatic density).
     layers : int
         Wall thickness in particle layers (:func:`wall_layers` of the run's h / λ).
+
+    Returns
+    -------
+    Layout
+        Fluid particles first (``S[:, :n_fluid]``), then the walls and the bed.
     """
     dp = depth / ny
     nx = int(round(length / dp))
     length = nx * dp
     nh = int(np.ceil((wall_height if wall_height else 2.0 * depth) / dp))
-    parts = [(*_block(0.0, nx, 0.0, ny, dp), FLUID),
+    if surface is None:
+        fluid = _block(0.0, nx, 0.0, ny, dp)
+    else:
+        x, y = _block(0.0, nx, 0.0, nh, dp)
+        keep = y < depth + np.asarray(surface(x), dtype=float)
+        fluid = x[keep], y[keep]
+    parts = [(*fluid, FLUID),
              (*_block(-layers * dp, layers, 0.0, nh, dp), WALL),
              (*_block(length, layers, 0.0, nh, dp), WALL),
              (*_block(-layers * dp, nx + 2 * layers, -layers * dp, layers, dp), WALL)]
     m = 2.0 * 1.5 * dp
     bounds = (-layers * dp - m, length + layers * dp + m, -layers * dp - m, nh * dp + m)
-    return _assemble(parts, depth, dp, rho0, c_s, g, bounds, (0.0, length, 0.0))
+    lay = _assemble(parts, depth, dp, rho0, c_s, g, bounds, (0.0, length, 0.0))
+    if surface is not None:
+        xf, yf = fluid
+        top = depth + np.asarray(surface(xf), dtype=float)
+        n = xf.size
+        lay.S[RHO, :n] = hydrostatic_density(np.clip(top - yf, 0.0, None), rho0, c_s, g)
+        lay.S[MASS, :n] = lay.S[RHO, :n] * dp * dp
+    return lay
 
 
 def flume_layout(x_piston0, x_end, depth, ny, *, stroke, gap=0.0, behind=None, wall_height=None,
