@@ -1,8 +1,8 @@
 """Speed against accuracy: the seed's scene in both twins at several resolutions, on one chart.
 
-    nice python benchmarks/speed_accuracy.py                  # SGN 2…24 cells/d, SPH ny = 6, 8 (≈ 5 min)
-    nice python benchmarks/speed_accuracy.py --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 28 min)
-    nice python benchmarks/speed_accuracy.py --sph-ny ""      # SGN only
+    nice python -m benchmarks.studies.speed_accuracy                  # SGN 2…24 cells/d, SPH ny = 6, 8 (≈ 5 min)
+    nice python -m benchmarks.studies.speed_accuracy --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 28 min)
+    nice python -m benchmarks.studies.speed_accuracy --sph-ny ""      # SGN only
 
 The scene: the bundled flume iitb_hr_wallingford, Rayleigh by GM, d = 0.3 m,
 ε = 0.3, gauges at 10 d, 30 d, 50 d, 80 d, run until the pulse and its tail
@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from labwave._io import atomic_write_text  # noqa: E402
@@ -210,7 +210,7 @@ def fit_sph_law(df, scene):
         "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx.min()),
         "points": [[float(b), float(e)] for b, e in zip(bdx, sph.amplitude_error)],
         "scene": "iitb_hr_wallingford, Rayleigh GM, d = 0.3 m, eps = 0.3, last gauge 24 m (80 d)",
-        "measured_by": "benchmarks/speed_accuracy.py", "date": date.today().isoformat(),
+        "measured_by": "benchmarks/studies/speed_accuracy.py", "date": date.today().isoformat(),
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
     }
     atomic_write_text(LAW, json.dumps(law, indent=2) + "\n", force=True)

@@ -15,7 +15,7 @@ from the second-order curve over the first two periods, and the decay per
 period (fit of the successive crest heights). Writes
 docs/validation/sph_standing_wave.{csv,png}.
 
-Usage: ``python benchmarks/sph_standing_wave.py [--ny 40] [--periods 10] [--alpha 0.02]``.
+Usage: ``python -m benchmarks.studies.sph_standing_wave [--ny 40] [--periods 10] [--alpha 0.02]``.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.geometry import tank_layout, wall_layers
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "validation"
+OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
 
 def second_order_centre(t, A, k, omega):

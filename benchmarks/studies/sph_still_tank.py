@@ -8,7 +8,7 @@ the surface read by the gauge method at three stations against d (at t = 0:
 the method's own error on the lattice; later: drift), and the largest speed.
 Writes docs/validation/sph_still_tank.{csv,png} (with ``--opt``, a suffix naming the options).
 
-Usage: ``python benchmarks/sph_still_tank.py [--ny 24] [--time 10] [--opt h_factor=2.0 wall_hydrostatic=false]``.
+Usage: ``python -m benchmarks.studies.sph_still_tank [--ny 24] [--time 10] [--opt h_factor=2.0 wall_hydrostatic=false]``.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from labwave.plots import save_figure
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph.geometry import tank_layout, wall_layers
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "validation"
+OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
 
 def main():

@@ -1,6 +1,6 @@
 """Refinement study of the SGN twin, and the seed's scene beside the seed's SPH values.
 
-    nice python benchmarks/sgn_refinement.py            # ≈ 2–3 min on 2 cores
+    nice python -m benchmarks.studies.sgn_refinement            # ≈ 2–3 min on 2 cores
 
 Writes (and prints):
 
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from labwave._io import atomic_write_text  # noqa: E402
@@ -175,7 +175,7 @@ def scene_study(flume):
             "celerity_order": round(pc, 4),
             "scene": "iitb_hr_wallingford, Rayleigh GM, d = 0.3 m, eps = 0.3, last gauge 24 m (80 d)",
             "reference": "finest run, 24 cells per depth",
-            "measured_by": "benchmarks/sgn_refinement.py",
+            "measured_by": "benchmarks/studies/sgn_refinement.py",
             "date": date.today().isoformat(),
             "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
         }

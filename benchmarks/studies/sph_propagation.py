@@ -12,7 +12,7 @@ Measured (second session, free-slip walls, ≈ 20 s at ny = 16, 1 min at ny = 24
 h = 1.5 λ (the seed's): crest 95 % / 91 % by 6 m and celerity +3.8 % / +6.0 % at
 ny = 16 / 24; h = 2 λ: crest 99–104 % and celerity +0.7 % / +0.6 %.
 
-Usage: ``python benchmarks/sph_propagation.py --ny 16 24 [--opt h_factor=2.0]``
+Usage: ``python -m benchmarks.studies.sph_propagation --ny 16 24 [--opt h_factor=2.0]``
 """
 
 from __future__ import annotations

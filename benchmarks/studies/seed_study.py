@@ -26,7 +26,7 @@ go to ``out/seed_study/`` (not committed); a second run reuses them.
 
 Usage::
 
-    nice python benchmarks/seed_study.py [--resolution 8] [--workers 2] [--scheduler local|tcp://…]
+    nice python -m benchmarks.studies.seed_study [--resolution 8] [--workers 2] [--scheduler local|tcp://…]
 
 Wall times are those of a shared 2-core machine: noisy.
 """
@@ -51,7 +51,7 @@ from labwave.constants import GRAVITY
 from labwave.plots import save_figure
 from labwave.sweep import Case, grid_cases, run_sweep, summary_frame
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / "docs" / "validation"
 SEED_TABLES = DOCS / "seed_tables.csv"
 EXACT = REPO.parent / "shared" / "reference" / "exact_solitary_wave.csv"
@@ -86,7 +86,7 @@ def profile_at_depth(path: Path, depth: float) -> Path:
         f'[[gauges]]\nname = "WG{i + 1}"\nposition = "{k * depth:g} m"\nrange = "600 mm"\n'
         f'resolution = "0.1 mm"\ngain = "1 mm/mm"\noffset = "0 mm"\n\n' for i, k in enumerate(GAUGES_OVER_D))
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(f"# written by benchmarks/seed_study.py: {PROFILE.name} at d = {depth:g} m\n" + head + gauges,
+    path.write_text(f"# written by benchmarks/studies/seed_study.py: {PROFILE.name} at d = {depth:g} m\n" + head + gauges,
                     encoding="utf-8")
     return path
 
@@ -354,7 +354,7 @@ def main(argv=None) -> int:
     cells = summary_frame(main_run.summary)
     md = f"""# The seed's study from labwave's twin — generated results
 
-Written by `benchmarks/seed_study.py` (labwave {__version__}); the discussion is in
+Written by `benchmarks/studies/seed_study.py` (labwave {__version__}); the discussion is in
 [seed_study.md](seed_study.md). Twin: SGN (1-D Serre–Green–Naghdi), {res:g} cells per depth,
 on the IITB profile (gauges at 10, 30, 50, 80 d, d = {DEPTH} m); drive: labwave's own GM/MMTM
 programmes. Seed: experiment and 2-D SPH (ny = 64), from [seed_tables.csv](seed_tables.csv).

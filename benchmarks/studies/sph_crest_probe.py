@@ -11,9 +11,9 @@ of the kernel-summed fluid fraction), ``top``: the highest fluid particle within
 λ/2 of the gauge line plus λ/2.
 
 Usage (≈ 20 s at ny = 16, 2 min at ny = 24 on the shared 2-core machine):
-  python benchmarks/sph_crest_probe.py --ny 16 20 24
-  python benchmarks/sph_crest_probe.py --ny 20 --opt wall_slip=false alpha=0.04
-  python benchmarks/sph_crest_probe.py --ny 32 --gap 0.005
+  python -m benchmarks.studies.sph_crest_probe --ny 16 20 24
+  python -m benchmarks.studies.sph_crest_probe --ny 20 --opt wall_slip=false alpha=0.04
+  python -m benchmarks.studies.sph_crest_probe --ny 32 --gap 0.005
 """
 
 from __future__ import annotations

@@ -16,9 +16,9 @@ Seed Fig. 16: a 0.5 cm gap under the paddle cost about 14 % of the amplitude.
 Writes docs/validation/sph_resolution_study.{csv,png} (or sph_gap_study.* with --gaps).
 
 Usage:
-  python benchmarks/sph_resolution_study.py --ny 12 16 24
-  python benchmarks/sph_resolution_study.py --from-kept DIR --tag _80d   # runs kept by speed_accuracy.py --keep DIR
-  python benchmarks/sph_resolution_study.py --gaps 0 0.005 0.01 --ny 16 --gauges 3
+  python -m benchmarks.studies.sph_resolution_study --ny 12 16 24
+  python -m benchmarks.studies.sph_resolution_study --from-kept DIR --tag _80d   # runs kept by speed_accuracy.py --keep DIR
+  python -m benchmarks.studies.sph_resolution_study --gaps 0 0.005 0.01 --ny 16 --gauges 3
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from labwave.plots import save_figure
 from labwave.twin.scene import make_scene
 from labwave.twin.sph import run_sph
 
-OUT = Path(__file__).resolve().parents[1] / "docs" / "validation"
+OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
 
 def one_run(ny, gauges, gap, **options):

@@ -5,7 +5,7 @@ Rayleigh profile decaying as Keulegan, trailing trough a'/A = 0.05, 1 mm noise, 
 calibration offset, 0.5 % dropouts. For each ε it writes N recordings (seeds 0..N-1),
 ingests and analyses them, and prints the mean, standard deviation and largest error of
 the amplitude [%], a'/A [-], and celerity [%] (crests and cross-correlation).
-The figures of docs/analysis.md come from ``python benchmarks/synthetic_recovery.py``.
+The figures of docs/analysis.md come from ``python -m benchmarks.studies.synthetic_recovery``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The seed's Tables 1–2 from the SGN twin: every theory × method × ε beside the seed's SPH values.
 
-    nice python benchmarks/sgn_seed_tables.py          # ≈ 1–2 min on 2 cores
+    nice python -m benchmarks.studies.sgn_seed_tables          # ≈ 1–2 min on 2 cores
 
 Runs the seed's scene (flume iitb_hr_wallingford, d = 0.3 m, gauges 10 d…80 d,
 recorded 8 wave half-lengths past the crest at 80 d)
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from labwave.flume import load_flume  # noqa: E402

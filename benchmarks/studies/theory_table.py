@@ -14,7 +14,7 @@ the dimensionless columns do not depend on it):
 Writes docs/theory_table.csv and docs/theory_table.md (atomically) and prints the
 Markdown tables.
 
-    python benchmarks/theory_table.py
+    python -m benchmarks.studies.theory_table
 """
 
 import math
@@ -28,7 +28,7 @@ import pandas as pd
 from labwave.theory import THEORIES, get_theory
 from labwave.wavemaker import stroke_trajectory
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEPTH = 0.3
 EPSILONS = np.round(np.arange(0.1, 0.81, 0.1), 2)
 
@@ -61,7 +61,7 @@ def _atomic_write(path: Path, text: str) -> None:
 def markdown(df: pd.DataFrame) -> str:
     names = list(THEORIES)
     parts = [f"# Every theory against the exact solitary wave\n\n"
-             f"Written by `benchmarks/theory_table.py` (d = {DEPTH} m for the dimensional column; "
+             f"Written by `benchmarks/studies/theory_table.py` (d = {DEPTH} m for the dimensional column; "
              f"GM = Goring's method). The exact wave is labwave's own solver "
              f"(`labwave.theory.exact`, checked against `../shared/reference/exact_solitary_wave.csv` "
              f"to 1e-9). An asterisk marks an ε the theory refuses (it outruns the fastest solitary "
