@@ -118,8 +118,8 @@ def test_case_hash_follows_case_settings_profile_and_version(tmp_path, monkeypat
     edited.write_text(PROFILE.read_text(encoding="utf-8").replace('max_velocity = "1.0 m/s"',
                                                                    'max_velocity = "1.2 m/s"'), encoding="utf-8")
     assert base != case_hash(Case(), {**settings, "flume": str(edited)})
-    import labwave.sweep as sweep
-    monkeypatch.setattr(sweep, "__version__", __version__ + ".post1")
+    import labwave.sweep.store as store
+    monkeypatch.setattr(store, "__version__", __version__ + ".post1")
     assert base != case_hash(Case(), settings)
 
 

@@ -1,0 +1,133 @@
+"""Running one case: drive programme and limit check, then the twin and its analysis.
+
+:func:`run_case` is what every worker of a sweep runs; it raises on a failed
+case (a broken limit, a twin that diverged) and the engines turn that into a
+failure record.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+
+import numpy as np
+import xarray as xr
+
+from labwave.errors import ConfigError, LabwaveWarning
+from labwave.sweep.cases import AUTO_MODEL, Case
+from labwave.sweep.store import netcdf_attr
+
+#: what a sweep can do with each case: the whole chain, or the drive programme only
+JOBS = ("twin", "drive")
+
+
+def case_measures(ds: xr.Dataset, case: Case) -> xr.Dataset:
+    """The case's measures from its twin GaugeDataset, by :func:`labwave.analysis.analyse`.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The twin's GaugeDataset.
+    case : Case
+        Its case (its theory is the one the profiles are compared with).
+
+    Returns
+    -------
+    xarray.Dataset
+        The analysis's per-gauge columns (dim ``gauge``: ``amplitude_m``,
+        ``arrival_s``, ``trailing_ratio``, ``trailing_kind``, ``stability_pct``, ...) and its numeric
+        per-run values as scalars (``celerity_m_s``, ``celerity_deviation_pct``,
+        ``trailing_ratio_farthest``, ...); no ``time`` dimension.
+    """
+    from labwave.analysis import analyse
+
+    result = analyse(ds, theory=case.theory)
+    frame = result.gauges.drop(columns=[c for c in ("run", "x_m") if c in result.gauges.columns])
+    frame = frame.set_index("gauge")
+    out = xr.Dataset({c: ("gauge", frame[c].to_numpy(dtype=float) if frame[c].dtype.kind in "iufb"
+                          else frame[c].astype(str).to_numpy(dtype=str)) for c in frame.columns},
+                     coords={"gauge": ("gauge", np.array(frame.index, dtype=str))})
+    run = result.runs[0] if result.runs else {}
+    for key, value in run.items():
+        if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+            out[key] = ((), float(value))
+    return out
+
+
+def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01, job: str = "twin",
+             tail_lengths: float | None = None, progress: bool = False) -> xr.Dataset:
+    """Run one case: drive programme and limit check, then (``job="twin"``) the twin and its analysis.
+
+    Parameters
+    ----------
+    case : Case
+    flume : str or os.PathLike
+        Flume profile (bundled name or path).
+    tolerance : float
+        Relative accuracy asked of the twin when the case gives no resolution [-].
+    job : {'twin', 'drive'}
+        ``drive`` stops after the programme (a feasibility sweep: stroke,
+        velocities, largest feasible ε); ``twin`` runs the whole chain.
+    tail_lengths : float, optional
+        How many wave half-lengths the last gauge records after the crest [-]
+        (default: the scene's, 3). Longer records catch trailing waves that
+        have fallen far behind a steep wave.
+    progress : bool
+        Show the twin's own progress bar.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``twin``: the GaugeDataset with the measures merged in; ``drive``: the
+        drive measures only. Attributes: the case's fields (prefixed
+        ``case_``), the programme's summary (prefixed ``drive_``), warnings.
+
+    Raises
+    ------
+    LabwaveError
+        A limit broken, a twin that diverged, a bad case.
+    """
+    from labwave.flume import load_flume
+    from labwave.theory import get_theory
+    from labwave.wavemaker import build_programme, check_limits
+
+    if job not in JOBS:
+        raise ConfigError(f"unknown sweep job {job!r}; valid jobs: {', '.join(JOBS)}")
+    fl = load_flume(flume)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LabwaveWarning)
+        wave = get_theory(case.theory).from_epsilon(case.depth, case.epsilon)
+        programme = check_limits(build_programme(fl, wave, case.method))
+        summary = programme.summary()
+        drive = xr.Dataset({
+            "stroke": ((), float(summary["stroke_m"]), {"units": "m", "long_name": "paddle stroke S"}),
+            "stroke_duration": ((), float(summary["tau_s"]), {"units": "s", "long_name": "stroke duration"}),
+            "peak_velocity": ((), float(summary["peak_velocity_m_s"]),
+                              {"units": "m s-1", "long_name": "peak paddle velocity"}),
+            "peak_acceleration": ((), float(summary["peak_acceleration_m_s2"]),
+                                  {"units": "m s-2", "long_name": "peak paddle acceleration"}),
+            "max_feasible_epsilon": ((), float(summary["max_feasible_epsilon"]),
+                                     {"units": "1", "long_name": "largest feasible A/d on this flume"}),
+            "target_celerity": ((), float(wave.celerity),
+                                {"units": "m s-1", "long_name": "celerity of the target theory"}),
+        })
+        if job == "drive":
+            ds = drive
+        else:
+            from labwave.twin.run import run_twin
+            from labwave.twin.scene import make_scene
+            scene = make_scene(fl, case.theory, case.method, case.depth, case.epsilon, gap=case.gap,
+                               resolution=case.resolution, tolerance=tolerance)
+            if tail_lengths is not None:
+                scene = dataclasses.replace(scene, tail_lengths=float(tail_lengths))
+            ds = run_twin(scene, None if case.model == AUTO_MODEL else case.model, progress=progress)
+            measures = case_measures(ds, case)
+            ds = xr.merge([ds, measures, drive], combine_attrs="override")
+    attrs = {f"case_{k}": ("" if v is None else v) for k, v in case.as_dict().items()}
+    attrs.update({f"drive_{k}": v for k, v in summary.items() if k not in ("flume", "theory", "method")})
+    attrs["warnings"] = json.dumps(sorted({str(w.message) for w in caught}))
+    ds.attrs.update({k: netcdf_attr(v) for k, v in attrs.items()})
+    ds.attrs = {k: netcdf_attr(v) for k, v in ds.attrs.items()}
+    return ds
+

@@ -1,0 +1,165 @@
+"""The sweep: plan what must run, run it on an engine, write each outcome, then the summary."""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import traceback
+import uuid
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import xarray as xr
+
+from labwave.errors import ConfigError, LabwaveWarning
+from labwave.sweep.cases import check_unique
+from labwave.sweep.engines import Engine
+from labwave.sweep.one_case import JOBS
+from labwave.sweep.store import (case_hash, clear_temporary, error_path, error_record, result_path,
+                                 stored_hash, write_case)
+from labwave.sweep.summary import summarise, write_summary
+
+
+@dataclass
+class SweepResult:
+    """What a sweep did.
+
+    Attributes
+    ----------
+    summary : xarray.Dataset
+        Cases × measures (see :func:`summarise`).
+    ran : list of str
+        Names of the cases run this time.
+    skipped : list of str
+        Names of the cases whose stored results matched (not run again).
+    failed : list of str
+        Names of the cases that failed (this time or, when not retried, before).
+    wall_s : float
+        Wall time of this call [s].
+    engine : str
+        Where the cases ran.
+    """
+
+    summary: xr.Dataset
+    ran: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    failed: list = field(default_factory=list)
+    wall_s: float = 0.0
+    engine: str = ""
+
+
+def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 0.01, job: str = "twin",
+              tail_lengths: float | None = None, scheduler=None, workers: int | None = None,
+              retry_failed: bool = True, force: bool = False, progress: bool = True) -> SweepResult:
+    """Run every case that has no up-to-date result in ``output``, then write the summary.
+
+    Parameters
+    ----------
+    cases : sequence of Case
+    output : str or os.PathLike
+        Output folder (created).
+    flume : str or os.PathLike
+        Flume profile of every case.
+    tolerance : float
+        The twin's accuracy when a case gives no resolution [-].
+    job : {'twin', 'drive'}
+        See :func:`run_case`.
+    tail_lengths : float, optional
+        Record length after the crest at the last gauge, in wave half-lengths
+        (see :func:`run_case`).
+    scheduler : None, 'local', str or distributed.Client
+        None: a local process pool; ``"local"``: a Dask LocalCluster;
+        ``"tcp://host:port"``: that Dask scheduler; or a Client.
+    workers : int, optional
+        Workers of the local pool or LocalCluster (default: the cores).
+    retry_failed : bool
+        Run failed cases again (default); False keeps their stored error.
+    force : bool
+        Run every case again and replace its files, up to date or not (e.g.
+        after changing labwave's code without changing its version).
+    progress : bool
+        A tqdm bar for the whole sweep: cases done, running, failed, time left.
+
+    Returns
+    -------
+    SweepResult
+    """
+    cases = list(cases)
+    if not cases:
+        raise ConfigError("a sweep needs at least one case")
+    if job not in JOBS:
+        raise ConfigError(f"unknown sweep job {job!r}; valid jobs: {', '.join(JOBS)}")
+    check_unique(cases)
+    settings = {"flume": str(flume), "tolerance": float(tolerance), "job": job}
+    if tail_lengths is not None:
+        settings["tail_lengths"] = float(tail_lengths)
+    out = Path(output)
+    out.mkdir(parents=True, exist_ok=True)
+    clear_temporary(out)
+    start = _time.perf_counter()
+    digests = {case.name: case_hash(case, settings) for case in cases}
+    todo, skipped, failed, stale = [], [], [], []
+    for case in cases:
+        nc = result_path(out, case.name)
+        if nc.exists() and not force:
+            if stored_hash(nc) == digests[case.name]:
+                skipped.append(case.name)
+                continue
+            stale.append(case.name)
+        if not retry_failed and not force:
+            rec = error_record(error_path(out, case.name))
+            if rec and rec.get("case_hash") == digests[case.name]:
+                failed.append(case.name)
+                continue
+        todo.append(case)
+    if stale:
+        warnings.warn(f"{out}: {len(stale)} result file(s) do not match their case (another labwave version, "
+                      f"flume profile or setting) and are run again: {', '.join(stale)}", LabwaveWarning,
+                      stacklevel=2)
+    ran, engine_text = [], "nothing to run"
+    if todo:
+        ran, new_failed, engine_text = _run_pending(todo, digests, settings, out, scheduler, workers, progress,
+                                                    n_total=len(cases), n_skipped=len(skipped))
+        failed += new_failed
+    summary = summarise(cases, out, settings=settings, digests=digests)
+    write_summary(summary, out)
+    return SweepResult(summary, ran, skipped, sorted(failed), _time.perf_counter() - start, engine_text)
+
+
+def _run_pending(todo, digests, settings, out, scheduler, workers, progress, *, n_total, n_skipped):
+    from tqdm.auto import tqdm
+
+    engine = Engine(scheduler, workers)
+    bar = tqdm(total=n_total, initial=n_skipped, unit="case", desc="sweep", disable=not progress,
+               dynamic_ncols=True)
+    ran, failed = [], []
+    futures = {}
+    try:
+        for case in todo:
+            futures[engine.submit(case, settings, key=f"{case.name}-{uuid.uuid4().hex[:12]}")] = case
+        pending = set(futures)
+        bar.set_postfix(running=min(engine.slots, len(pending)), failed=0, refresh=True)
+        while pending:
+            done, pending = engine.wait_some(pending)
+            for fut in done:
+                case = futures[fut]
+                try:
+                    record = engine.result(fut)
+                except Exception as exc:  # noqa: BLE001 - a worker lost, a task killed
+                    record = {"status": "failed", "error_type": type(exc).__name__, "error": str(exc),
+                              "traceback": traceback.format_exc(), "wall_s": math.nan}
+                write_case(out, case, digests[case.name], record)
+                ran.append(case.name)
+                if record["status"] != "done":
+                    failed.append(case.name)
+                bar.update(1)
+            bar.set_postfix(running=min(engine.slots, len(pending)), failed=len(failed), refresh=True)
+    except BaseException:  # Ctrl-C, a lost scheduler: what is written stays, the rest runs next time
+        engine.cancel(futures)
+        bar.close()
+        engine.close(wait=False)
+        raise
+    bar.close()
+    engine.close()
+    return ran, failed, engine.description

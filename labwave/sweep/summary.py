@@ -1,0 +1,155 @@
+"""The summary of a sweep: the cases × measures table, read back from the case files.
+
+``summary.nc`` is an xarray Dataset with dimension ``case`` (and ``gauge``
+for per-gauge measures): the cases × measures table, with each case's
+``status`` (``done`` / ``failed`` / ``missing``) and ``error``;
+``summary.csv`` is the same table, one row per case (per-gauge measures
+become ``<measure>_<gauge>`` columns).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from labwave import __version__
+from labwave.errors import ConfigError
+from labwave.sweep.store import error_path, error_record, netcdf_attr, result_path, write_atomic
+
+SUMMARY_NC = "summary.nc"
+SUMMARY_CSV = "summary.csv"
+
+
+#: per-case attributes of a case file copied into the summary (when present)
+_SUMMARY_ATTRS = {"model": "model", "resolution": "resolution_used", "wall_s": "wall_s"}
+
+
+def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
+    """The cases × measures Dataset, read from the case files in ``output``.
+
+    Parameters
+    ----------
+    cases : sequence of Case
+    output : str or os.PathLike
+    settings, digests : dict, optional
+        Sweep settings and case hashes (recorded as attributes / a variable).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``case`` (the case names) and ``gauge`` for per-gauge
+        measures; coordinates ``theory``, ``method``, ``depth``, ``epsilon``,
+        ``gap``, ``model_requested``, ``resolution_requested``; variables
+        ``status`` (``done`` / ``failed`` / ``missing``), ``error``, every
+        measure found in the case files (float, NaN where a case has none),
+        ``model``, ``resolution_used``, ``wall_s``.
+    """
+    out = Path(output)
+    names = [c.name for c in cases]
+    n = len(cases)
+    status = np.full(n, "missing", dtype=object)
+    error = np.full(n, "", dtype=object)
+    scalars, per_gauge, text, gauges, var_attrs = {}, {}, {}, [], {}
+    loaded = []
+    for i, case in enumerate(cases):
+        nc = result_path(out, case.name)
+        err = error_path(out, case.name)
+        ds = None
+        if nc.exists():
+            with xr.open_dataset(nc) as f:
+                ds = f.drop_vars([v for v in f.variables if "time" in f[v].dims]).load()
+            status[i] = "done"
+        elif err.exists():
+            rec = error_record(err) or {}
+            status[i] = "failed"
+            error[i] = f"{rec.get('error_type', 'Error')}: {rec.get('error', '')}"
+        loaded.append(ds)
+        if ds is not None and "gauge" in ds.dims:
+            for g in ds["gauge"].values.tolist():
+                if g not in gauges:
+                    gauges.append(g)
+    for i, ds in enumerate(loaded):
+        if ds is None:
+            continue
+        for name, var in ds.data_vars.items():
+            if var.dtype.kind not in "iufb":
+                continue
+            var_attrs.setdefault(name, dict(var.attrs))
+            if var.dims == ():
+                scalars.setdefault(name, np.full(n, np.nan))[i] = float(var)
+            elif var.dims == ("gauge",):
+                arr = per_gauge.setdefault(name, np.full((n, len(gauges)), np.nan))
+                for g, v in zip(ds["gauge"].values.tolist(), var.values):
+                    arr[i, gauges.index(g)] = float(v)
+        for attr, name in _SUMMARY_ATTRS.items():
+            if attr in ds.attrs:
+                value = ds.attrs[attr]
+                if isinstance(value, str):
+                    text.setdefault(name, np.full(n, "", dtype=object))[i] = value
+                else:
+                    scalars.setdefault(name, np.full(n, np.nan))[i] = float(value)
+    coords = {
+        "case": ("case", np.array(names, dtype=str)),
+        "theory": ("case", np.array([c.theory for c in cases], dtype=str)),
+        "method": ("case", np.array([c.method for c in cases], dtype=str)),
+        "depth": ("case", np.array([c.depth for c in cases]), {"units": "m", "long_name": "still-water depth"}),
+        "epsilon": ("case", np.array([c.epsilon for c in cases]), {"units": "1", "long_name": "target A/d"}),
+        "gap": ("case", np.array([c.gap for c in cases]), {"units": "m", "long_name": "gap under the paddle"}),
+        "model_requested": ("case", np.array([c.model for c in cases], dtype=str)),
+        "resolution_requested": ("case", np.array([np.nan if c.resolution is None else c.resolution
+                                                    for c in cases])),
+    }
+    if gauges:
+        coords["gauge"] = ("gauge", np.array(gauges, dtype=str))
+    data = {"status": ("case", status.astype(str)), "error": ("case", error.astype(str))}
+    if digests:
+        data["case_hash"] = ("case", np.array([digests[c.name] for c in cases], dtype=str))
+    for name, arr in scalars.items():
+        data[name] = ("case", arr, var_attrs.get(name, {}))
+    for name, arr in per_gauge.items():
+        data[name] = (("case", "gauge"), arr, var_attrs.get(name, {}))
+    for name, arr in text.items():
+        data[name] = ("case", arr.astype(str))
+    summary = xr.Dataset(data, coords=coords)
+    summary.attrs.update(title="labwave sweep summary", labwave_version=__version__,
+                         cases=n, done=int((status == "done").sum()), failed=int((status == "failed").sum()),
+                         missing=int((status == "missing").sum()))
+    if settings:
+        summary.attrs.update({f"sweep_{k}": netcdf_attr(v) for k, v in settings.items()})
+    return summary
+
+
+def summary_frame(summary: xr.Dataset):
+    """The summary as a pandas DataFrame, one row per case (per-gauge measures as ``<measure>_<gauge>``)."""
+    import pandas as pd
+
+    cols = {}
+    for name in list(summary.coords) + list(summary.data_vars):
+        var = summary[name]
+        if var.dims == ("case",):
+            cols[name] = var.values
+        elif var.dims == ("case", "gauge"):
+            for j, g in enumerate(summary["gauge"].values):
+                cols[f"{name}_{g}"] = var.values[:, j]
+    frame = pd.DataFrame(cols)
+    return frame.set_index("case")
+
+
+def write_summary(summary: xr.Dataset, output) -> tuple[Path, Path]:
+    """Write ``summary.nc`` and ``summary.csv`` in ``output`` (atomic; replaces the sweep's own summary)."""
+    out = Path(output)
+    nc, csv_path = out / SUMMARY_NC, out / SUMMARY_CSV
+    write_atomic(nc, lambda tmp: summary.to_netcdf(tmp))
+    write_atomic(csv_path, lambda tmp: summary_frame(summary).to_csv(tmp))
+    return nc, csv_path
+
+
+def load_summary(output) -> xr.Dataset:
+    """Read a sweep's ``summary.nc``."""
+    path = Path(output) / SUMMARY_NC
+    if not path.exists():
+        raise ConfigError(f"{path}: no sweep summary here")
+    with xr.open_dataset(path) as ds:
+        return ds.load()
