@@ -1,8 +1,12 @@
 """The ``labwave`` command: thin wrappers over the library's functions.
 
 Each verb has an ``_add_<verb>(subparsers)`` that declares its options and a
-``_run_<verb>(args)`` that calls the library. Every ``LabwaveError`` is turned
-into a one-line message on stderr and a non-zero exit status (2).
+``_run_<verb>(args)`` that calls the library; :data:`VERBS` lists them in the
+order ``labwave --help`` shows. Names of theories, methods and twin models come
+from the registries (:data:`labwave.theory.THEORIES`,
+:data:`labwave.wavemaker.trajectory.METHODS`, :data:`labwave.twin.models.MODELS`),
+which also validate them. Every ``LabwaveError`` is turned into a one-line
+message on stderr and a non-zero exit status (2).
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ import sys
 from labwave import __version__
 from labwave._io import check_writable
 from labwave.errors import LabwaveError
+from labwave.theory import THEORIES
+from labwave.twin.models import MODELS
+from labwave.wavemaker.trajectory import METHODS
 
 
 def _print_json(obj) -> None:
@@ -26,14 +33,14 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=default))
 
 
-# ---- verbs: each adds its parser here ---------------------------------------
-# (one function pair per verb; keep them thin)
+# ---- verbs: one function pair per verb, listed in VERBS; keep them thin ------
 
 def _wave_options(p, *, epsilon_required=True) -> None:
     """The options that name a target wave on a flume."""
     p.add_argument("--flume", default="iitb_hr_wallingford", help="bundled profile name or .toml path")
-    p.add_argument("--theory", default="rayleigh", help="solitary-wave theory (default rayleigh)")
-    p.add_argument("--method", default="gm", help="generation method: gm or mmtm (default gm)")
+    p.add_argument("--theory", default="rayleigh",
+                   help=f"solitary-wave theory: {', '.join(THEORIES)} (default rayleigh)")
+    p.add_argument("--method", default="gm", help=f"generation method: {' or '.join(METHODS)} (default gm)")
     p.add_argument("--depth", type=float, default=None, help="still-water depth d [m] (default: the profile's)")
     p.add_argument("--epsilon", type=float, required=epsilon_required, help="relative amplitude A/d")
 
@@ -166,14 +173,16 @@ def _run_figures(args) -> int:
 
 
 def _add_twin(sub) -> None:
-    p = sub.add_parser("twin", help="run the numerical twin (SGN 1-D or SPH 2-D, chosen from the scene)")
+    p = sub.add_parser("twin", help=f"run the numerical twin (a model chosen from the scene: "
+                                    f"{', '.join(MODELS)})")
     _wave_options(p)
     p.add_argument("--ny", type=float, default=None,
                    help="resolution: SPH particles over the depth, SGN cells per depth "
                         "(default: the coarsest that meets --tolerance)")
     p.add_argument("--gap", type=float, default=0.0, help="gap between paddle and bed [m] (default 0)")
     p.add_argument("--drive", help="follow this drive file instead of the computed trajectory")
-    p.add_argument("--model", choices=["sgn", "sph"], help="force a model (default: chosen from the scene)")
+    p.add_argument("--model", default=None,
+                   help=f"force a model: {', '.join(MODELS)} (default: chosen from the scene)")
     p.add_argument("--tolerance", type=float, default=0.01,
                    help="relative accuracy of the amplitude at the last gauge (default 0.01)")
     p.add_argument("--dry-run", action="store_true", help="print the choice and the sizes; run nothing")
@@ -217,13 +226,13 @@ def _run_twin(args) -> int:
                       resume=args.resume)
         write_gauge_dataset(ds, args.output, force=args.force)
         summary.update(steps=int(ds.attrs.get("steps", -1)), wall_s=float(ds.attrs.get("wall_s", float("nan"))))
-        if plan.model == "sph":
-            summary["particles"] = int(ds.attrs.get("particles", plan.particles or -1))
+        if plan.particles is not None:
+            summary["particles"] = int(ds.attrs.get("particles", plan.particles))
     if args.json:
         _print_json(summary)
         return 0
-    unit = "cells per depth" if plan.model == "sgn" else "particles over the depth"
-    size = (f"{plan.cells} cells" if plan.model == "sgn" else f"≈ {plan.particles} particles")
+    unit = MODELS[plan.model].resolution_unit
+    size = f"{plan.cells} cells" if plan.cells is not None else f"{plan.particles} particles"
     print(f"model: {plan.model} — {plan.reason}")
     print(f"resolution: {plan.resolution:g} {unit} ({plan.sizing})"
           + (f"; predicted amplitude error {plan.predicted_error:.1e}" if plan.predicted_error else ""))
@@ -447,7 +456,8 @@ def _run_sweep(args) -> int:
 def _add_theory(sub) -> None:
     p = sub.add_parser("theory", help="celerity, Froude number, decay, volume and energy of the solitary "
                                       "wave of every registered theory (or one) at a depth and ε")
-    p.add_argument("--theory", default=None, help="one theory (default: every registered theory)")
+    p.add_argument("--theory", default=None,
+                   help=f"one theory: {', '.join(THEORIES)} (default: every registered theory)")
     p.add_argument("--depth", type=float, required=True, help="still-water depth d [m]")
     p.add_argument("--epsilon", type=float, required=True, help="relative amplitude A/d")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -524,14 +534,17 @@ def _run_theory(args) -> int:
 
 
 # ---- the command ----------------------------------------------------------
+VERBS = (_add_drive, _add_envelope, _add_theory, _add_figures, _add_ingest, _add_analyse, _add_twin,
+         _add_compare, _add_sweep)
+"""Each verb's parser builder, in the order of ``labwave --help``."""
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every verb."""
     parser = argparse.ArgumentParser(prog="labwave", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"labwave {__version__}")
     sub = parser.add_subparsers(dest="verb", required=True)
-    for name, value in list(globals().items()):
-        if name.startswith("_add_") and callable(value):
-            value(sub)
+    for add in VERBS:
+        add(sub)
     return parser
 
 

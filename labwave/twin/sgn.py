@@ -52,6 +52,7 @@ from scipy.linalg import solve_banded
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError, SimulationError
+from labwave.twin.sizing import size_for_tolerance
 
 ORDER = 4
 """Formal order of accuracy of the scheme, in space and in time."""
@@ -462,7 +463,8 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     scene : labwave.twin.scene.Scene
     cells_per_depth : float, optional
         Grid intervals per depth; default ``scene.resolution``, else sized from
-        ``scene.tolerance`` by :func:`labwave.twin.run.size_for_tolerance`.
+        ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance` (with
+        the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
     cfl : float
         Courant number [-].
     progress : bool
@@ -485,8 +487,7 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     if cells_per_depth is None:
         cells_per_depth = scene.resolution
     if cells_per_depth is None:
-        from labwave.twin.run import size_for_tolerance
-        cells_per_depth = size_for_tolerance("sgn", scene.tolerance)
+        cells_per_depth = size_for_tolerance("sgn", scene.tolerance, scene)
     size = size_sgn(scene, cells_per_depth, cfl=cfl)
     flume = SGNFlume(size.length, scene.depth, size.cells, scene.trajectory, g=scene.wave.g)
     gx = np.asarray(scene.gauge_x, dtype=float)

@@ -119,7 +119,7 @@ def test_run_twin_refuses_unknown_sgn_options(seed_scene):
 
 
 def test_sph_sizing_from_a_law_is_capped(seed_scene):
-    from labwave.twin.run import MAX_SPH_NY
+    from labwave.twin.sizing import MAX_SPH_NY
     # a first-order law: ε = 0.5 βΔx  →  ny = βd / (tol/0.5)
     law = {"sph": {"metric": "m", "C": 0.5, "p": 1.0, "beta_d": 0.832, "beta_dx_max": 0.2,
                    "measured_by": "test", "date": "today"}}
@@ -127,21 +127,34 @@ def test_sph_sizing_from_a_law_is_capped(seed_scene):
     assert size_for_tolerance("sph", 0.05, seed_scene, laws=law) == math.ceil(beta_d / 0.1)
     assert size_for_tolerance("sph", 1e-4, seed_scene, laws=law) == MAX_SPH_NY
     # without a law: the default, and the reason says so
-    from labwave.twin.run import DEFAULT_SPH_NY, _size
-    res, text, pred = _size("sph", 0.01, seed_scene, {})
+    from labwave.twin.sizing import DEFAULT_SPH_NY, sized_resolution
+    res, text, pred = sized_resolution("sph", 0.01, seed_scene, laws={})
     assert res == DEFAULT_SPH_NY and pred is None and "no measured SPH" in text
 
 
 def test_sph_sizing_stops_at_the_finest_run_its_law_measured(seed_scene):
     """A tolerance the stored law would meet only beyond its finest run is sized to that run, and
     the sizing says what the tolerance would need; a looser one gets the law's own answer."""
-    from labwave.twin.run import _size
+    from labwave.twin.sizing import sized_resolution
     law = {"sph": {"metric": "m", "C": 0.5, "p": 1.0, "beta_d": 0.832, "beta_dx_max": 0.2,
                    "beta_dx_min_fitted": 0.05, "measured_by": "test", "date": "today"}}
     beta_d = seed_scene.wave.decay * seed_scene.depth
     finest = math.ceil(beta_d / 0.05)
-    res, text, pred = _size("sph", 0.01, seed_scene, law)      # would need βΔx = 0.02
+    res, text, pred = sized_resolution("sph", 0.01, seed_scene, laws=law)      # would need βΔx = 0.02
     assert res == finest and f"would need ny = {math.ceil(beta_d / 0.02)}" in text
     assert pred == pytest.approx(0.5 * beta_d / finest)
-    res, text, _ = _size("sph", 0.05, seed_scene, law)         # βΔx = 0.1: inside the measured range
+    res, text, _ = sized_resolution("sph", 0.05, seed_scene, laws=law)         # βΔx = 0.1: inside the measured range
     assert res == math.ceil(beta_d / 0.1) and "within tolerance" in text
+
+
+def test_run_sgn_and_run_twin_size_one_request_on_one_grid(flume):
+    """Without a resolution, run_sgn sizes from the scene's own β d, as run_twin and plan_twin do
+    (sizing from the stored law's β d gave another grid whenever the scene's wave was not the law's)."""
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.1, tolerance=1e-4)
+    from_law_scene = size_for_tolerance("sgn", scene.tolerance)   # the law's own β d (the seed's)
+    planned = plan_twin(scene, "sgn").resolution
+    assert planned != from_law_scene  # the case tells the two apart
+    alone = run_sgn(scene, progress=False)
+    twin = run_twin(scene, "sgn", progress=False)
+    assert alone.attrs["cells_per_depth"] == twin.attrs["resolution"] == planned
+    assert alone.attrs["cells"] == twin.attrs["cells"] == plan_twin(scene, "sgn").cells

@@ -13,7 +13,14 @@ from labwave.twin.sph.geometry import tank_layout
 from labwave.twin.sph.kernels import (GAMMA, tait_density, tait_density_np, tait_pressure,
                                       tait_pressure_np, w_grad_factor, w_grad_factor_np,
                                       w_value, w_value_np, wendland_alpha)
+from labwave.twin.sph._jit import prepare_runtime
 from labwave.twin.sph.solver import Simulation, SPHOptions
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _sph_runtime():
+    """These tests call the kernels directly, not through a Simulation: prepare the process as a run does."""
+    prepare_runtime()
 
 
 def test_wendland_normalised_and_gradient_is_derivative():

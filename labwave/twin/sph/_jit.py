@@ -4,8 +4,22 @@ Every kernel module imports :data:`njit` (serial) or :data:`pjit`
 (``parallel=True``, for the pair loops under ``prange``) from here, so the
 compilation options (``cache=True``: compiled once, reused by later processes;
 no ``fastmath``: float64 results are reproducible and match the numpy
-reference path) are set once. Importing it also drops the package's numba cache
-when any of its sources changed (:func:`purge_stale_cache`).
+reference path) are set once.
+
+Importing it only defines things. What the kernels need of the process is done
+by :func:`prepare_runtime`, once, when the SPH model first runs (the solver's
+:class:`~labwave.twin.sph.solver.Simulation` calls it):
+
+* ``OMP_WAIT_POLICY=PASSIVE`` unless the environment sets it: on a machine
+  shared with other jobs, spinning OpenMP threads steal the CPU their partner
+  needs at the next barrier; passive waiting is much faster there and costs
+  little on an idle machine (a few µs per parallel region);
+* numba's threading layer is started (:func:`numba.get_num_threads`) before a
+  cached kernel is loaded: a cached parallel kernel called from another cached
+  kernel needs the layer's symbols registered first, or a fresh process cannot
+  use the cache;
+* the package's numba cache is dropped when any of its sources changed
+  (:func:`purge_stale_cache`), unless ``NUMBA_CACHE_DIR`` puts it elsewhere.
 """
 
 from __future__ import annotations
@@ -14,18 +28,7 @@ import hashlib
 import os
 from pathlib import Path
 
-# On a machine shared with other jobs, spinning OpenMP threads steal the CPU
-# their partner needs at the next barrier; passive waiting is much faster there
-# and costs little on an idle machine (a few µs per parallel region).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-import numba  # noqa: E402
-from numba.np.ufunc import parallel as _parallel  # noqa: E402
-
-# A cached parallel kernel called from another (cached) kernel needs the
-# threading layer's symbols (allocate_sched, ...) registered before it is
-# loaded; start the layer at import so a fresh process can use the cache.
-_parallel._launch_threads()
+import numba
 
 
 def purge_stale_cache(folder: Path) -> bool:
@@ -67,8 +70,24 @@ def purge_stale_cache(folder: Path) -> bool:
     return True
 
 
-if not os.environ.get("NUMBA_CACHE_DIR"):
-    purge_stale_cache(Path(__file__).resolve().parent)
+_prepared = False
+
+
+def prepare_runtime() -> None:
+    """Make the process ready for the SPH kernels, once (see the module docstring).
+
+    Called before the first kernel runs; later calls do nothing. The thread
+    policy applies only if the threading layer has not started yet.
+    """
+    global _prepared
+    if _prepared:
+        return
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        purge_stale_cache(Path(__file__).resolve().parent)
+    numba.get_num_threads()  # starts the threading layer
+    _prepared = True
+
 
 #: options shared by every SPH kernel
 OPTIONS = dict(cache=True, nogil=True, error_model="numpy")

@@ -24,6 +24,7 @@ import numpy as np
 from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.sph import integrate as itg
+from labwave.twin.sph._jit import prepare_runtime
 from labwave.twin.sph.forces import FLUID, PISTON, Grid, Physics
 from labwave.twin.sph.geometry import Layout, flume_layout, wall_layers
 from labwave.twin.sph.kernels import GAMMA, wendland_alpha
@@ -172,6 +173,7 @@ class Simulation:
 
     def __init__(self, layout: Layout, options: SPHOptions, c_s: float, trajectory=None,
                  g: float = GRAVITY, rho0: float = WATER_DENSITY):
+        prepare_runtime()
         self.layout = layout
         self.options = options
         self.trajectory = trajectory
@@ -399,6 +401,7 @@ def sound_speed(scene, options: SPHOptions, g: float = GRAVITY) -> float:
 
 def build_flume(scene, options: SPHOptions):
     """(Simulation, ny) for a scene: layout of :func:`~labwave.twin.sph.geometry.flume_layout`."""
+    prepare_runtime()
     ny = options.ny or scene.resolution or DEFAULT_NY
     if int(ny) < MIN_NY:
         raise SimulationError(f"too few particles over the depth: ny = {ny} < {MIN_NY} (the water "

@@ -1,0 +1,178 @@
+"""The twin's model registry: what each numerical flume can hold, what it costs, how to size and run it.
+
+``MODELS`` maps a model's name to its :class:`TwinModel`, cheapest first, in
+the shape of the theory registry (:data:`labwave.theory.THEORIES`): the CLI's
+choices, the sweep's validation and the chooser (:func:`labwave.twin.run.choose_model`)
+all read it, and a new model is one module and one entry here.
+
+* ``sgn`` (:mod:`labwave.twin.sgn`) — a 1-D Serre–Green–Naghdi flume: seconds
+  per scene, exact for Rayleigh's solitary wave, but one dimension: no gap
+  under the paddle, no overturning crest, no flow field under the surface.
+* ``sph`` (:mod:`labwave.twin.sph`) — the 2-D weakly compressible SPH flume of
+  the seed paper: minutes to hours, but it holds all three.
+
+A model's capabilities are the names in :data:`CAPABILITIES`; a scene's needs
+(:func:`labwave.twin.run.scene_needs`) are a subset of them, and a model can
+run the scene when it holds every need. The model's module is imported only
+when the model is sized or run, so ``import labwave.twin`` loads no SPH kernel.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from labwave.errors import ConfigError
+
+CAPABILITIES = {
+    "gap": "a gap under the paddle (leakage beneath the piston)",
+    "flow_field": "the velocity and pressure field under the surface",
+    "breaking": "an overturning or breaking crest",
+    "losses": "viscous boundary-layer losses on the bed and walls",
+}
+"""What a scene may need of a model, and what each need means."""
+
+
+@dataclass(frozen=True)
+class ModelSize:
+    """How big a run of one model on one scene will be (before it runs).
+
+    Attributes
+    ----------
+    cells : int or None
+        Grid intervals (grid models) [-].
+    particles : int or None
+        Particles (particle models) [-].
+    steps : int or None
+        Time steps [-] (None where the model sizes its step as it runs).
+    run_time : float
+        Simulated time [s].
+    domain_length : float
+        Far wall's distance from mid-stroke [m].
+    """
+
+    cells: int | None
+    particles: int | None
+    steps: int | None
+    run_time: float
+    domain_length: float
+
+
+@dataclass(frozen=True)
+class TwinModel:
+    """One numerical flume of the twin.
+
+    Attributes
+    ----------
+    name : str
+        Registry key, also the dataset's ``source``.
+    description : str
+        One line: what the model is.
+    scope : str
+        What it resolves (``one dimension``, ``two dimensions``), used in the chooser's reasons.
+    holds : frozenset of str
+        The :data:`CAPABILITIES` it has.
+    cost : str
+        Its typical cost on the seed's scene, for people.
+    resolution_unit : str
+        What its resolution counts (``cells per depth``, ``particles over the depth``).
+    integer_resolution : bool
+        The resolution is a whole number (SPH's ny).
+    options : tuple of str or None
+        The keyword options :meth:`run` passes on; None: any (the model checks them).
+    size : callable
+        ``size(scene, resolution) -> ModelSize``.
+    runner : callable
+        ``runner(scene, resolution, *, progress, checkpoint_path, resume, **options) -> Dataset``.
+    """
+
+    name: str
+    description: str
+    scope: str
+    holds: frozenset
+    cost: str
+    resolution_unit: str
+    integer_resolution: bool
+    options: tuple | None
+    size: Callable = dataclasses.field(repr=False)
+    runner: Callable = dataclasses.field(repr=False)
+
+    def can_hold(self, needs) -> bool:
+        """Whether the model has every capability in ``needs`` (names of :data:`CAPABILITIES`)."""
+        return set(needs) <= self.holds
+
+    def run(self, scene, resolution: float, *, progress: bool = True, checkpoint_path=None,
+            resume: bool = False, **options):
+        """Run the model on ``scene`` at ``resolution``; a GaugeDataset with ``source = name``."""
+        if self.options is not None:
+            unknown = sorted(set(options) - set(self.options))
+            if unknown:
+                raise ConfigError(f"{self.name.upper()} model: unknown option(s) {', '.join(unknown)}; "
+                                  f"it takes {', '.join(self.options) or 'none'}")
+        return self.runner(scene, resolution, progress=progress, checkpoint_path=checkpoint_path,
+                           resume=resume, **options)
+
+
+def _sgn_size(scene, resolution) -> ModelSize:
+    from labwave.twin.sgn import size_sgn
+
+    size = size_sgn(scene, resolution)
+    return ModelSize(size.cells, None, size.steps, size.run_time, size.length)
+
+
+def _sgn_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
+    from labwave.twin.sgn import run_sgn
+
+    # an SGN run takes seconds and is not checkpointed
+    return run_sgn(scene, cells_per_depth=resolution, progress=progress, **options)
+
+
+def _sph_module():
+    try:
+        from labwave.twin.sph import solver
+    except ImportError as exc:  # pragma: no cover - numba missing from the installation
+        raise ConfigError(f"the SPH model is not available in this installation ({exc})") from None
+    return solver
+
+
+def _sph_size(scene, resolution) -> ModelSize:
+    solver = _sph_module()
+    sim, _ = solver.build_flume(dataclasses.replace(scene, resolution=int(resolution)), solver.SPHOptions())
+    steps = int(math.ceil(scene.run_time / sim.time_step(1.0 / scene.sample_rate)))
+    return ModelSize(None, int(sim.n_particles), steps, scene.run_time, scene.tank_length)
+
+
+def _sph_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
+    solver = _sph_module()
+    return solver.run_sph(dataclasses.replace(scene, resolution=int(resolution)), progress=progress,
+                          checkpoint_path=checkpoint_path, resume=resume, **options)
+
+
+MODELS: dict[str, TwinModel] = {m.name: m for m in (
+    TwinModel(name="sgn", description="1-D Serre–Green–Naghdi flume (4th-order finite differences, RK4)",
+              scope="one dimension", holds=frozenset(), cost="seconds",
+              resolution_unit="cells per depth", integer_resolution=False, options=("cfl",),
+              size=_sgn_size, runner=_sgn_run),
+    TwinModel(name="sph", description="2-D weakly compressible SPH flume (seed §5)",
+              scope="two dimensions", holds=frozenset({"gap", "flow_field", "breaking"}),
+              cost="minutes to hours", resolution_unit="particles over the depth", integer_resolution=True,
+              options=None, size=_sph_size, runner=_sph_run),
+)}
+"""The twin's models by name, cheapest first."""
+
+
+def get_model(name: str) -> TwinModel:
+    """The twin model registered under ``name`` (case-insensitive).
+
+    Raises
+    ------
+    ConfigError
+        If no model has that name; the message lists the valid names.
+    """
+    key = str(name).strip().lower()
+    try:
+        return MODELS[key]
+    except KeyError:
+        raise ConfigError(f"unknown twin model {name!r}; valid models: {', '.join(MODELS)}") from None

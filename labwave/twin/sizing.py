@@ -1,0 +1,168 @@
+"""The twin's sizing laws: the coarsest resolution whose *measured* error meets a tolerance.
+
+Each model's measured convergence — the relative error of the amplitude at the
+last gauge against the model's own finest run, as a power law
+ε_A = C (β Δx)^p in the grid spacing Δx made dimensionless with the wave's
+decay β — is stored as data in ``labwave/twin/data/convergence.json`` with the
+study that measured it (see ``benchmarks/README.md``). A model is sized at the
+coarsest resolution whose predicted error is within the tolerance, but never
+coarser than the coarsest resolution the study measured (the law is not known
+beyond it), and an SPH run never finer than the finest one measured (nor than
+:data:`MAX_SPH_NY`).
+
+Resolution means grid intervals per depth for a grid model (SGN) and particles
+over the depth (ny) for SPH; in both, Δx = d / resolution.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+
+from labwave.errors import ConfigError
+
+CONVERGENCE_FILE = Path(__file__).resolve().parent / "data" / "convergence.json"
+
+DEFAULT_SPH_NY = 16
+"""Particles over the depth when no SPH convergence law is stored (the peer run's dp = d/16)."""
+
+MAX_SPH_NY = 64
+"""Most particles over the depth the sizing asks for: the seed's Fig. 10 finds ny ≥ 64 gives
+acceptable dissipation; beyond it a run of the seed's scene takes days on a workstation.
+Below it, the sizing asks for no finer SPH run than the finest its stored law was measured
+with (``beta_dx_min_fitted``), and says so when the tolerance would need more."""
+
+
+@lru_cache(maxsize=4)
+def _read_convergence(path: str) -> dict:
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return {}
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{path}: not valid JSON: {exc}") from None
+
+
+def convergence_laws(path=None) -> dict:
+    """The stored convergence laws, one entry per model (read on first use, not at import).
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        A convergence file (default :data:`CONVERGENCE_FILE`).
+
+    Returns
+    -------
+    dict
+        Model name → law (keys ``C``, ``p``, ``beta_d``, ``beta_dx_max``,
+        ``beta_dx_min_fitted``, ``metric``, ``measured_by``, ``date``, ...).
+    """
+    return _read_convergence(str(path or CONVERGENCE_FILE))
+
+
+def _beta_d(scene, law) -> float:
+    """β d of the scene's target wave [-], or the law's own scene's without a scene."""
+    return (scene.wave.decay * scene.depth) if scene is not None else float(law["beta_d"])
+
+
+def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> float | None:
+    """The stored law's relative amplitude error at ``resolution`` [-], or None without a law.
+
+    Parameters
+    ----------
+    model : str
+        A twin model's name.
+    resolution : float
+        Grid intervals per depth (SGN) or particles over the depth (SPH) [-].
+    scene : Scene, optional
+        Gives β d (default: the law's own scene's).
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+    """
+    law = (convergence_laws() if laws is None else laws).get(model)
+    if law is None:
+        return None
+    return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
+
+
+def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -> float:
+    """The coarsest resolution whose measured error law meets ``tolerance``.
+
+    Parameters
+    ----------
+    model : str
+        A twin model's name (``sgn``, ``sph``).
+    tolerance : float
+        Relative error allowed on the amplitude at the last gauge [-].
+    scene : Scene, optional
+        Gives the wave's decay β and depth d (the law is in β Δx); without it
+        the law's own scene (the seed's, β d = 0.832) is assumed.
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    float
+        Grid intervals per depth (SGN) or particles over the depth (SPH) [-].
+    """
+    return sized_resolution(model, tolerance, scene, laws=laws)[0]
+
+
+def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
+    """The resolution for ``tolerance``, how it was found, and the error the law predicts there.
+
+    Parameters are those of :func:`size_for_tolerance`.
+
+    Returns
+    -------
+    (float, str, float or None)
+        Resolution [-], a sentence saying which law sized it and how, the
+        predicted relative amplitude error [-] (None without a stored law).
+    """
+    if tolerance <= 0:
+        raise ConfigError(f"tolerance = {tolerance} must be positive")
+    laws = convergence_laws() if laws is None else laws
+    law = laws.get(model)
+    if law is None:
+        if model == "sph":
+            return float(DEFAULT_SPH_NY), (f"no measured SPH convergence law is stored in {CONVERGENCE_FILE.name}; "
+                                           f"ny = {DEFAULT_SPH_NY} (the peer DualSPHysics run's dp = d/16)"), None
+        raise ConfigError(f"no convergence law for model {model!r} in {CONVERGENCE_FILE}; "
+                          f"run the convergence study (benchmarks/README.md)")
+    c, p = float(law["C"]), float(law["p"])
+    beta_d = _beta_d(scene, law)
+    # ε = C (β Δx)^p  ->  β Δx = (tol / C)^(1/p);  resolution = d/Δx = β d / (β Δx)
+    beta_dx = min((tolerance / c) ** (1.0 / p), float(law["beta_dx_max"]))
+    resolution = beta_d / beta_dx
+    finest = law.get("beta_dx_min_fitted")
+    capped = False
+    if model == "sph":
+        resolution = float(math.ceil(resolution))
+        wanted = resolution
+        # an SPH run finer than the finest one measured is both outside the law and, on a
+        # small machine, hours long: size to the finest measured and say what was asked
+        limit = MAX_SPH_NY if finest is None else min(MAX_SPH_NY, math.ceil(beta_d / float(finest) - 1e-9))
+        if resolution > limit:
+            resolution, capped = float(limit), True
+    else:
+        resolution = float(math.ceil(resolution * 4.0) / 4.0)
+    predicted = c * (beta_d / resolution) ** p
+    head = f"{law['metric']} ≈ {c:.3g} (βΔx)^{p:.2f}, measured by {law['measured_by']} ({law['date']}); "
+    if capped and resolution == MAX_SPH_NY:
+        text = head + (f"tolerance {tolerance:g} not reachable up to ny = {MAX_SPH_NY} (seed Fig. 10): "
+                       f"capped there")
+    elif capped:
+        text = head + (f"tolerance {tolerance:g} would need ny = {wanted:g}, finer than the finest run "
+                       f"measured: ny = {resolution:g} used "
+                       + (f"(give --ny {wanted:g} to run the finer one)" if wanted <= MAX_SPH_NY
+                          else f"(and beyond ny = {MAX_SPH_NY}, seed Fig. 10)"))
+    else:
+        beyond = finest is not None and beta_d / resolution < float(finest) * (1.0 - 1e-9)
+        text = head + (f"coarsest resolution within tolerance {tolerance:g}"
+                       + (" (clamped to the coarsest resolution measured)"
+                          if beta_dx == float(law["beta_dx_max"]) else "")
+                       + (f" (extrapolated: the finest run measured had {beta_d / float(finest):.3g})"
+                          if beyond else ""))
+    return resolution, text, predicted

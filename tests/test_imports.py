@@ -1,0 +1,147 @@
+"""labwave's own imports: no cycle between files or packages, the chain runs one way, imports stay light.
+
+The graph is read from the source (every ``import`` statement, at module level
+or inside a function: a late import hides a cycle, it does not remove it).
+``from package import name`` is an edge to ``package.name`` when that is a
+module, else to the package's ``__init__``; a module's own parent packages,
+which Python imports first anyway, are not edges.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import labwave
+
+ROOT = Path(labwave.__file__).resolve().parent
+
+CHAIN = ("errors", "constants", "_io", "flume", "theory", "labwave", "wavemaker", "gauges", "analysis",
+         "twin", "tuning", "sweep", "plots", "cli")
+"""labwave's layers, lowest first (DESIGN.md: theory → wavemaker → gauges → analysis → twin → tuning →
+sweep → cli/plots); ``labwave`` is the top-level ``__init__`` (version and public names). A layer may
+import only layers before it, or modules of its own layer."""
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def modules() -> dict[str, Path]:
+    return {module_name(p): p for p in ROOT.rglob("*.py")}
+
+
+def import_graph() -> dict[str, set[str]]:
+    """labwave module → the labwave modules it imports."""
+    mods = modules()
+    graph = {}
+    for name, path in mods.items():
+        is_package = path.name == "__init__.py"
+        package = name if is_package else name.rpartition(".")[0]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")
+                    base = base[:len(base) - node.level + 1]
+                    origin = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    origin = node.module or ""
+                for alias in node.names:
+                    sub = f"{origin}.{alias.name}"
+                    targets.add(sub if sub in mods else origin)
+        ancestors = {".".join(name.split(".")[:i]) for i in range(1, name.count(".") + 1)}
+        graph[name] = {t for t in targets if t in mods and t != name and t not in ancestors}
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as a list of nodes (first repeated at the end), or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def layer(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "labwave"
+
+
+def test_cycle_finder_finds_a_cycle():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+
+
+def test_no_import_cycle_between_files():
+    cycle = find_cycle(import_graph())
+    assert cycle is None, "import cycle: " + " → ".join(cycle)
+
+
+def test_no_import_cycle_between_packages():
+    graph = import_graph()
+    packages: dict[str, set[str]] = {}
+    for mod, targets in graph.items():
+        packages.setdefault(layer(mod), set()).update(layer(t) for t in targets if layer(t) != layer(mod))
+    cycle = find_cycle(packages)
+    assert cycle is None, "import cycle between packages: " + " → ".join(cycle)
+
+
+def test_imports_run_one_way_along_the_chain():
+    wrong = []
+    for mod, targets in import_graph().items():
+        assert layer(mod) in CHAIN, f"{mod}: layer {layer(mod)!r} is not placed in the import chain (CHAIN)"
+        for t in targets:
+            if CHAIN.index(layer(t)) > CHAIN.index(layer(mod)):
+                wrong.append(f"{mod} imports {t}")
+    assert not wrong, "imports against the chain: " + "; ".join(sorted(wrong))
+
+
+def _imported_after(statement: str) -> set[str]:
+    code = f"import sys; {statement}; print(' '.join(sorted(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return set(out.stdout.split())
+
+
+@pytest.mark.parametrize("statement", ["import labwave", "import labwave.gauges", "import labwave.theory",
+                                       "import labwave.wavemaker", "import labwave.twin"])
+def test_light_imports_load_no_numba(statement):
+    loaded = _imported_after(statement)
+    assert "numba" not in loaded, f"{statement!r} loads numba"
+
+
+def test_importing_the_sph_package_has_no_side_effect():
+    """Thread policy and cache handling wait until a model first runs."""
+    code = ("import os, labwave.twin.sph, numba.np.ufunc.parallel as p; "
+            "print(os.environ.get('OMP_WAIT_POLICY'), p._is_initialized)")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert out.stdout.split() == ["None", "False"]
