@@ -1,4 +1,4 @@
-"""Sweeps (labwave.sweep): case tables, hashing, the local pool, a two-worker Dask LocalCluster, kill and resume.
+"""Engines (labwave.sweep.engines): the local process pool, a two-worker Dask LocalCluster, kill and resume.
 
 The cases are real but tiny: the SGN twin at 2 cells per depth on a short copy
 of the IITB profile (two gauges, at 5 d and 15 d), or the drive job alone.
@@ -15,7 +15,6 @@ import os
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -23,27 +22,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from labwave import __version__
 from labwave.constants import GRAVITY
-from labwave.errors import ConfigError
-from labwave.flume import load_flume
-from labwave.sweep import (Case, case_hash, grid_cases, load_summary, read_cases, run_sweep,
-                           summary_frame)
+from labwave.sweep import Case, grid_cases, load_summary, run_sweep, summary_frame
 
-REPO = Path(__file__).resolve().parents[1]
-PROFILE = REPO / "hardware_profiles" / "iitb_hr_wallingford.toml"
 THEORIES4 = ["boussinesq", "rayleigh", "grimshaw", "fenton"]
-
-
-def _short_profile(tmp_path: Path) -> Path:
-    """The IITB profile with its gauges replaced by two near the paddle (short, cheap twin runs)."""
-    text = PROFILE.read_text(encoding="utf-8")
-    head = text[: text.index("[[gauges]]")].replace('name = "iitb_hr_wallingford"', 'name = "short_test"')
-    gauge = ('[[gauges]]\nname = "{0}"\nposition = "{1} m"\nrange = "600 mm"\nresolution = "0.1 mm"\n'
-             'gain = "1 mm/mm"\noffset = "0 mm"\n\n')
-    path = tmp_path / "short_test.toml"
-    path.write_text(head + gauge.format("G1", 1.5) + gauge.format("G2", 4.5), encoding="utf-8")
-    return path
 
 
 def _comparable(summary: xr.Dataset) -> xr.Dataset:
@@ -51,76 +33,6 @@ def _comparable(summary: xr.Dataset) -> xr.Dataset:
     out = summary.drop_vars([v for v in ("wall_s",) if v in summary])
     out.attrs = {}
     return out
-
-
-# ---- case tables ---------------------------------------------------------------------
-
-def test_csv_missing_columns_take_defaults(tmp_path):
-    path = tmp_path / "cases.csv"
-    path.write_text("# a comment\ntheory,epsilon,resolution\nRayleigh,0.1,\nfenton,0.6,4\n", encoding="utf-8")
-    cases, settings = read_cases(path, default_depth=0.25)
-    assert settings == {}
-    assert cases == [Case("rayleigh", "gm", 0.25, 0.1, 0.0, "auto", None),
-                     Case("fenton", "gm", 0.25, 0.6, 0.0, "auto", 4.0)]
-
-
-def test_toml_grid_is_a_cross_product_plus_explicit_cases(tmp_path):
-    path = tmp_path / "cases.toml"
-    path.write_text(textwrap.dedent("""\
-        flume = "iitb_hr_wallingford"
-        job = "drive"
-        [grid]
-        theory = ["boussinesq", "rayleigh", "grimshaw", "fenton"]
-        method = ["gm", "mmtm"]
-        epsilon = [0.1, 0.3, 0.6]
-        [[case]]
-        theory = "rayleigh"
-        epsilon = 0.6
-        depth = 0.2
-        """), encoding="utf-8")
-    cases, settings = read_cases(path)
-    assert settings == {"flume": "iitb_hr_wallingford", "job": "drive"}
-    assert len(cases) == 4 * 2 * 3 + 1
-    assert {(c.theory, c.method, c.epsilon) for c in cases[:-1]} == {
-        (t, m, e) for t in THEORIES4 for m in ("gm", "mmtm") for e in (0.1, 0.3, 0.6)}
-    assert all(c.depth == load_flume("iitb_hr_wallingford").default_depth for c in cases[:-1])
-    assert cases[-1] == Case("rayleigh", "gm", 0.2, 0.6)
-
-
-@pytest.mark.parametrize("text, needle", [
-    ("theory\nairy\n", "valid theories"),
-    ("method\npaddle\n", "valid methods"),
-    ("colour\nred\n", "unknown column"),
-    ("epsilon\n-0.3\n", "epsilon"),
-    ("depth,gap\n0.3,0.5\n", "gap"),
-])
-def test_bad_rows_name_the_file_and_row(tmp_path, text, needle):
-    path = tmp_path / "bad.csv"
-    path.write_text(text, encoding="utf-8")
-    with pytest.raises(ConfigError, match=needle) as info:
-        read_cases(path)
-    assert "bad.csv, row 2" in str(info.value)
-
-
-def test_duplicate_cases_are_refused(tmp_path):
-    cases = grid_cases(theory=["rayleigh", "rayleigh"], epsilon=0.3)
-    with pytest.raises(ConfigError, match="repeats case 1"):
-        run_sweep(cases, tmp_path / "out", job="drive", progress=False)
-
-
-def test_case_hash_follows_case_settings_profile_and_version(tmp_path, monkeypatch):
-    settings = {"flume": "iitb_hr_wallingford", "tolerance": 0.01, "job": "twin"}
-    base = case_hash(Case(), settings)
-    assert base == case_hash(Case(), dict(settings))
-    assert base != case_hash(Case(epsilon=0.31), settings)
-    assert base != case_hash(Case(), {**settings, "tolerance": 0.02})
-    edited = tmp_path / "edited.toml"
-    edited.write_text(PROFILE.read_text(encoding="utf-8").replace('max_velocity = "1.0 m/s"',
-                                                                   'max_velocity = "1.2 m/s"'), encoding="utf-8")
-    assert base != case_hash(Case(), {**settings, "flume": str(edited)})
-    import labwave.sweep.store as store
-    monkeypatch.setattr(store, "__version__", __version__ + ".post1")
-    assert base != case_hash(Case(), settings)
 
 
 # ---- the local process pool: the drive job, a failed case ------------------------------
@@ -153,23 +65,6 @@ def test_local_pool_drive_sweep_records_failures_and_skips_on_rerun(tmp_path):
     assert kept.ran == [] and len(kept.failed) == 4
 
 
-def test_stale_result_is_run_again(tmp_path):
-    cases = [Case("rayleigh", "gm", 0.3, 0.3)]
-    out = tmp_path / "stale"
-    run_sweep(cases, out, job="drive", workers=1, progress=False)
-    path = out / f"{cases[0].name}.nc"
-    with xr.open_dataset(path) as ds:
-        ds = ds.load()
-    ds.attrs["case_hash"] = "0" * 64  # as if written by another labwave version
-    ds.to_netcdf(path)
-    with pytest.warns(UserWarning, match="do not match their case"):
-        again = run_sweep(cases, out, job="drive", workers=1, progress=False)
-    assert again.ran == [cases[0].name]
-    with xr.open_dataset(path) as ds:
-        assert ds.attrs["case_hash"] == case_hash(cases[0], {"flume": "iitb_hr_wallingford",
-                                                             "tolerance": 0.01, "job": "drive"})
-
-
 # ---- a two-worker LocalCluster: twin sweep, kill, resume -----------------------------------
 
 @pytest.fixture(scope="module")
@@ -194,8 +89,8 @@ def _twin_cases():
     return cases + [Case("rayleigh", "mmtm", 0.3, 0.7, model="sgn", resolution=2)]
 
 
-def test_localcluster_twin_sweep_killed_and_resumed(tmp_path, client):
-    flume = _short_profile(tmp_path)
+def test_localcluster_twin_sweep_killed_and_resumed(tmp_path, client, short_profile):
+    flume = short_profile
     cases = _twin_cases()
     names = [c.name for c in cases]
 
@@ -253,32 +148,3 @@ def test_localcluster_twin_sweep_killed_and_resumed(tmp_path, client):
     assert not list(out.glob(".tmp-*"))
     xr.testing.assert_identical(_comparable(resumed.summary), _comparable(full.summary))
     assert summary_frame(_comparable(load_summary(out))).equals(summary_frame(_comparable(full.summary)))
-
-
-# ---- the command line -----------------------------------------------------------------
-
-def test_cli_cross_product_and_toml(tmp_path, capsys):
-    import json
-
-    from labwave.cli import main
-
-    out = tmp_path / "cli"
-    rc = main(["sweep", "--theory", "boussinesq", "rayleigh", "--epsilon", "0.2", "0.4", "--job", "drive",
-               "--output", str(out), "--workers", "1", "--quiet", "--json"])
-    assert rc == 0
-    report = json.loads(capsys.readouterr().out)
-    assert sorted(report["ran"]) == sorted(f"{t}_gm_d0.3_e{e}" for t in ("boussinesq", "rayleigh")
-                                           for e in ("0.2", "0.4"))
-    rows = {r["case"]: r for r in report["cases"]}
-    a = 0.2 * 0.3
-    assert rows["boussinesq_gm_d0.3_e0.2"]["stroke"] == pytest.approx(math.sqrt(16 * a * 0.3 / 3), rel=2e-3)
-    # the same cases from a TOML table: all up to date; a bad case file is a one-line error (status 2)
-    table = tmp_path / "cases.toml"
-    table.write_text('job = "drive"\n[grid]\ntheory = ["boussinesq", "rayleigh"]\nepsilon = [0.2, 0.4]\n',
-                     encoding="utf-8")
-    assert main(["sweep", str(table), "--output", str(out), "--quiet", "--json"]) == 0
-    again = json.loads(capsys.readouterr().out)
-    assert again["ran"] == [] and len(again["skipped"]) == 4
-    (tmp_path / "bad.toml").write_text('[grid]\ntheory = "airy"\n', encoding="utf-8")
-    assert main(["sweep", str(tmp_path / "bad.toml"), "--output", str(out)]) == 2
-    assert "valid theories" in capsys.readouterr().err
