@@ -62,7 +62,7 @@ def _run_drive(args) -> int:
     from labwave.flume import load_flume
     from labwave.plots import plot_programme, save_figure
     from labwave.theory import get_theory
-    from labwave.wavemaker import build_programme, check_limits, write_drive_file
+    from labwave.wavemaker import build_programme, check_limits, max_feasible_epsilon, write_drive_file
 
     flume = load_flume(args.flume)
     depth = args.depth if args.depth is not None else flume.default_depth
@@ -78,7 +78,8 @@ def _run_drive(args) -> int:
         save_figure(figure, args.plot, force=args.force)
     write_drive_file(programme, args.output, force=args.force)
     summary = programme.summary()
-    summary.update(output=str(args.output), plot=args.plot, warnings=[str(w.message) for w in caught])
+    summary.update(max_feasible_epsilon=max_feasible_epsilon(flume, wave.name, programme.method, depth),
+                   output=str(args.output), plot=args.plot, warnings=[str(w.message) for w in caught])
     for w in caught:
         print(f"labwave drive: warning: {w.message}", file=sys.stderr)
     if args.json:

@@ -90,7 +90,7 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
     """
     from labwave.flume import load_flume
     from labwave.theory import get_theory
-    from labwave.wavemaker import build_programme, check_limits
+    from labwave.wavemaker import build_programme, check_limits, max_feasible_epsilon
 
     if job not in JOBS:
         raise ConfigError(f"unknown sweep job {job!r}; valid jobs: {', '.join(JOBS)}")
@@ -107,7 +107,7 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
                               {"units": "m s-1", "long_name": "peak paddle velocity"}),
             "peak_acceleration": ((), float(summary["peak_acceleration_m_s2"]),
                                   {"units": "m s-2", "long_name": "peak paddle acceleration"}),
-            "max_feasible_epsilon": ((), float(summary["max_feasible_epsilon"]),
+            "max_feasible_epsilon": ((), max_feasible_epsilon(fl, wave.name, case.method, case.depth),
                                      {"units": "1", "long_name": "largest feasible A/d on this flume"}),
             "target_celerity": ((), float(wave.celerity),
                                 {"units": "m s-1", "long_name": "celerity of the target theory"}),

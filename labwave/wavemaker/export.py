@@ -23,12 +23,14 @@ from scipy.interpolate import CubicSpline
 from labwave import __version__
 from labwave._io import atomic_write_text
 from labwave.errors import ConfigError, IngestError
+from labwave.wavemaker.limits import max_feasible_epsilon
 from labwave.wavemaker.trajectory import StrokeTable
 
 
 def _header(programme) -> dict:
     s = programme.summary()
     f = programme.flume
+    best = max_feasible_epsilon(f, s["theory"], s["method"], s["depth_m"])
     return {
         "labwave_version": __version__, "format": "hrw_csv", "flume": f.name,
         "theory": s["theory"], "method": s["method"], "depth_m": f"{s['depth_m']:.6g}",
@@ -40,7 +42,7 @@ def _header(programme) -> dict:
         "peak_acceleration_m_s2": f"{s['peak_acceleration_m_s2']:.6g}",
         "limit_half_stroke_m": f"{f.half_stroke:.6g}", "limit_velocity_m_s": f"{f.max_velocity:.6g}",
         "limit_acceleration_m_s2": f"{f.max_acceleration:.6g}",
-        "max_feasible_epsilon": f"{s['max_feasible_epsilon']:.4f}",
+        "max_feasible_epsilon": f"{best:.4f}",
         "phases": "ramp,hold,stroke,hold,retract",
     }
 

@@ -14,7 +14,9 @@ import numpy as np
 from labwave.constants import HIGHEST_WAVE_EPSILON
 from labwave.errors import ConfigError, LimitError
 from labwave.flume import Flume
-from labwave.theory import get_theory
+from labwave.theory import THEORIES, get_theory
+from labwave.wavemaker.programme import build_programme
+from labwave.wavemaker.trajectory import METHODS
 
 # relative slack for rounding in the drive file (0.1 µm positions)
 _TOLERANCE = 1e-9
@@ -46,8 +48,6 @@ def violations(programme) -> list[dict]:
 
 
 def _feasible(flume: Flume, theory: str, method: str, depth: float, epsilon: float) -> bool:
-    from labwave.wavemaker.programme import build_programme
-
     wave = get_theory(theory).from_epsilon(depth, epsilon)
     if not wave.validity().ok:
         return False
@@ -127,7 +127,7 @@ def check_limits(programme):
                      time=v["time"], phase=v["phase"], max_feasible_epsilon=best)
 
 
-def feasibility_envelope(flume: Flume, depths, theories=None, methods=("gm", "mmtm")):
+def feasibility_envelope(flume: Flume, depths, theories=None, methods=METHODS):
     """Largest feasible ε against depth for each theory and method.
 
     Parameters
@@ -145,8 +145,6 @@ def feasibility_envelope(flume: Flume, depths, theories=None, methods=("gm", "mm
         ``max_epsilon`` over ``(theory, method, depth)``.
     """
     import xarray as xr
-
-    from labwave.theory import THEORIES
 
     theories = list(theories or THEORIES)
     depths = np.asarray(depths, dtype=float)

@@ -72,9 +72,11 @@ class Programme:
         return self.flume.controller_rate
 
     def summary(self) -> dict:
-        """The figures a person checks before sending a drive (SI units)."""
-        from labwave.wavemaker.limits import max_feasible_epsilon
+        """The figures a person checks before sending a drive (SI units).
 
+        Built from the programme alone (no search): the largest feasible ε on
+        the flume is :func:`labwave.wavemaker.limits.max_feasible_epsilon`'s to find.
+        """
         wave = self.wave
         return {
             "flume": self.flume.name, "theory": wave.name, "method": self.method,
@@ -87,7 +89,6 @@ class Programme:
             "peak_velocity_m_s": float(np.max(np.abs(self.velocity))),
             "peak_acceleration_m_s2": float(np.max(np.abs(self.acceleration))),
             "max_abs_position_m": float(np.max(np.abs(self.x))),
-            "max_feasible_epsilon": max_feasible_epsilon(self.flume, wave.name, self.method, wave.depth),
         }
 
 
