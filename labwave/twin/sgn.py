@@ -33,7 +33,7 @@ Discretisation (order 4 in space and time):
   steps fits one DAQ sample interval (gauges are sampled on step ends, at the
   flume's DAQ rate, by 6-point Lagrange interpolation in space).
 
-The 4th order is shown by ``benchmarks/sgn_refinement.py`` (Rayleigh wave over
+The 4th order is shown by ``python -m benchmarks.studies.sgn_refinement`` (Rayleigh wave over
 80 d; docs/validation/sgn_refinement.png) and tested in tests/twin/test_sgn.py.
 There is no artificial dissipation: the scheme is meant for non-breaking waves
 (the chooser of :mod:`labwave.twin.run` sends breaking scenes to SPH).

@@ -38,7 +38,7 @@ updated (a), ``s_`` its neighbour (j):
 
 ``V_j = m_j / ρ_j``; v of a wall particle is its v_w in the viscous term, and (option
 ``wall_own_velocity``, the default) its own velocity — 0, or the piston's — in the continuity
-equation: with v_w there the water column's quarter-wave acoustic mode grew at h = 2 λ.
+equation: with v_w there the water column's quarter-wave acoustic mode grows at h = 2 λ.
 All in float64.
 """
 

@@ -50,11 +50,11 @@ class SPHOptions:
     h_factor : float
         h / λ [-]. Default 2.0; the seed's is 1.5. At 1.5 a solitary wave placed in a
         tank or made by the piston does not converge: its crest falls and runs 4–6 % fast,
-        more so at higher ny (the cause is not pinned down; the wider kernel removes it). At
-        2.0 the crest stays within about 2 % of the target at 10d and its celerity within
-        0.8 % at ny = 6 to 24, and the seed's scene converges to 80d, for about 1.2 times the
-        work per simulated second (44 neighbours instead of 25 per fluid particle, and a
-        1.33 times longer Δt; benchmarks/sph_throughput.py). docs/validation/sph_validation.md
+        more so at higher ny (cause unknown; the wider kernel removes it). At 2.0 the crest
+        stays within about 2 % of the target at 10d and its celerity within 0.8 % at
+        ny = 6 to 24, and the seed's scene converges to 80d, for about 1.2 times the work
+        per simulated second (44 neighbours instead of 25 per fluid particle, and a 1.33
+        times longer Δt; ``benchmarks/sph_throughput.py``). docs/validation/sph_validation.md
         has the measurements. Walls get enough layers for the kernel support
         (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
     cs_factor : float
@@ -69,9 +69,8 @@ class SPHOptions:
         C1 of eq. 24: 0 (plain diffusion) or 1 (with the renormalised gradient; one more pair loop).
     alpha : float
         α of eq. 26 [-]; it acts as ν = α h c_s / 8 (eq. 27, reported as ``nu``).
-        On the tiny d = 0.1 m scene at ny = 12, α ≈ 0.0065 (ν = 1e-4 m²/s) broke
-        up at the far-wall corner when the wave ran up it, α = 0.01 and 0.02 ran
-        through (crest kept at 20d: 89 % and 87 %); 0.02 is the default for margin.
+        The default 0.02 keeps a margin above the α ≈ 0.0065 (ν = 1e-4 m²/s) at which
+        a run-up on the far wall breaks the particle order (d = 0.1 m, ny = 12).
     viscosity : float or None
         Kinematic viscosity ν [m²/s]; when given, α = 8ν/(h c_s) (eq. 27) replaces ``alpha``.
         Water's 1e-6 m²/s is far too little to keep the particles ordered.
@@ -91,21 +90,21 @@ class SPHOptions:
         of the fluid (the tangential one is copied). False gives eq. 30's no-slip
         v_w = 2 v_b − ⟨v⟩, whose numerical boundary layer (2–3 λ thick at any
         resolution, with the artificial ν = α h c_s / 8 ≈ 10³ × water's) damps the
-        wave far more than a flume's bed does, and whose piston–bed corner broke
-        runs at ny = 20 and 32 (docs/validation/sph_validation.md). The bed friction
+        wave far more than a flume's bed does, and whose piston–bed corner can stop
+        a run at ny ≥ 20 (docs/validation/sph_validation.md). The bed friction
         of the real flume is Keulegan's (labwave.theory.damping).
     wall_own_velocity : bool
         In the continuity equation (eq. 23) a wall particle counts with its own
         velocity (0 for the fixed walls, the piston's for the paddle; default), not
         with the interpolated v_w of eq. 30, which the viscous term keeps. With v_w
-        there (False), the still tank's quarter-wave acoustic mode (c_s/4d) grew at
-        h = 2 λ (probe error 4.5 % after 10 s; 0.9 % with the wall's own velocity).
+        there (False), the still tank's quarter-wave acoustic mode (c_s/4d) grows at
+        h = 2 λ (docs/validation/sph_validation.md, still tank).
     wall_guard : bool
         No-penetration guard of the fixed walls (default): a fluid particle that a step
         carries through the bed's face or a fixed side wall's face is mirrored back with
-        its normal velocity turned away from the wall. Without it, the seed's scene at
-        ny = 8, h = 2 λ stopped at t = 18.8 s with a particle 2 λ inside the bed at the
-        piston's foot; with it the run completes.
+        its normal velocity turned away from the wall. Without it, a particle can be
+        pushed through the bed at the piston's foot, which stops the run (the seed's
+        scene at ny = 8, h = 2 λ).
     density_limit : float
         Largest |ρ/ρ₀ − 1| allowed before the run is stopped [-].
     p_floor : float or None

@@ -11,7 +11,7 @@ on the surface (it is exact for a continuous half-space). The gauge reads the
 η = y − d. This is what a resistance gauge sees: the top of the water
 column, detached drops included.
 
-Its error on a still tank (``benchmarks/sph_still_tank.py``, d = 0.3 m, ny = 24, h = 2 λ):
+Its error on a still tank (``python -m benchmarks.studies.sph_still_tank``, d = 0.3 m, ny = 24, h = 2 λ):
 0.001 λ on the initial lattice, and the reading stays within 0.04 λ of d over
 10 s (0.003 λ and 0.05 λ at h = 1.5 λ; ``tests/twin/test_sph_solver.py`` checks < 0.05 λ
 and < 0.1 λ).
