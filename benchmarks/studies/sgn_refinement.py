@@ -2,7 +2,7 @@
 
     nice python -m benchmarks.studies.sgn_refinement            # ≈ 2–3 min on 2 cores
 
-Writes (and prints):
+Writes (and prints), in docs/validation/:
 
 * docs/validation/sgn_refinement.csv / .png — Rayleigh's solitary wave (an exact
   solution of SGN) started in a still tank, 80 d of travel, at 2…32 cells per
@@ -12,48 +12,36 @@ Writes (and prints):
   against the exact one, and the error;
 * docs/validation/sgn_scene_refinement.csv / .png — the seed's scene (GM,
   Rayleigh, d = 0.3 m, ε = 0.3, gauges at 10 d…80 d of the bundled flume
-  iitb_hr_wallingford) at 2…24 cells per depth, each against the finest;
-* labwave/twin/data/convergence.json — the measured error law of the amplitude
-  at the last gauge, ε_A = C (βΔx)^p, which the twin sizes itself with;
+  iitb_hr_wallingford) at 2…24 cells per depth, each against the finest, with
+  the fit of the amplitude's error law ε_A = C (βΔx)^p. These runs are what
+  ``python -m benchmarks.studies.convergence_laws --write`` stores as the SGN
+  law in labwave/twin/data/convergence.json (this study does not write it);
 * docs/validation/sgn_seed_scene.csv / .png — SGN's amplitude at 10 d and 80 d,
   celerity, δ, a′/A and A_R beside the seed's SPH values (Tables 1–2, §6.1).
 
-Wall times are from this 2-core machine, shared with other jobs: noisy (±30 %).
+Wall times are those of the machine that runs it (noisy on a shared one).
 """
 
 from __future__ import annotations
 
-import json
 import math
-import platform
-import sys
 import time
-from datetime import date
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
-
-from labwave._io import atomic_write_text  # noqa: E402
-from labwave.flume import load_flume  # noqa: E402
-from labwave.plots import save_figure  # noqa: E402
-from labwave.theory.rayleigh import Rayleigh  # noqa: E402
-from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare  # noqa: E402
-from labwave.twin.scene import make_scene  # noqa: E402
-from labwave.twin.sgn import ORDER, FixedWall, SGNFlume, rayleigh_soliton_test, run_sgn  # noqa: E402
-
-OUT = ROOT / "docs" / "validation"
-LAW = ROOT / "labwave" / "twin" / "data" / "convergence.json"
-DEPTH, EPS = 0.3, 0.3
+from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDATION as OUT, fit_law, machine, \
+    parser, save_png, seed_scene, tail_bound, today, write_csv
+from benchmarks.studies.convergence_laws import SGN_FIT_FINEST, sgn_law
+from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare
+from labwave.theory.rayleigh import Rayleigh
+from labwave.twin.sgn import ORDER, FixedWall, SGNFlume, rayleigh_soliton_test, run_sgn
 
 
 def fit_order(n, err):
-    """Least-squares slope p and constant C of err = C n^-p."""
-    slope, icpt = np.polyfit(np.log(n), np.log(err), 1)
-    return -slope, math.exp(icpt)
+    """Order p of err = C n^-p (least squares in log-log) [-]."""
+    return -fit_law(n, err)[1]
 
 
 def _plain_ticks(axis, values):
@@ -75,16 +63,15 @@ def rayleigh_study():
               f"Δc/c = {r.celerity_error:+.3e}, max|Δη|/A = {r.profile_error:.3e}, "
               f"ΔV/V = {r.volume_error:+.1e}, {r.steps} steps, {r.wall_s:.2f} s")
     df = pd.DataFrame(rows)
-    df.to_csv(OUT / "sgn_refinement.csv", index=False, float_format="%.6e")
+    write_csv(df, OUT / "sgn_refinement.csv", float_format="%.6e")
     sel = df.cells_per_depth >= 4
-    orders = {k: fit_order(df.cells_per_depth[sel], df[k].abs()[sel])[0]
+    orders = {k: fit_order(df.cells_per_depth[sel], df[k].abs()[sel])
               for k in ("amplitude_error", "celerity_error", "profile_error")}
     print("  fitted orders (4…32 cells/d): " + ", ".join(f"{k} {v:.2f}" for k, v in orders.items()))
     for eps in (0.1, 0.6):
         r = rayleigh_soliton_test(eps, DEPTH, 8)
         print(f"  Rayleigh ε={eps}, 8 cells/d: ΔA/A = {r.amplitude_error:+.2e}, Δc/c = {r.celerity_error:+.2e}")
 
-    from matplotlib.figure import Figure
     fig = Figure(figsize=(6.4, 4.4))
     ax = fig.subplots()
     n = df.cells_per_depth.to_numpy(float)
@@ -100,12 +87,11 @@ def rayleigh_study():
     ax.set_ylabel("error after 80 d")
     ax.set_title(f"SGN: Rayleigh solitary wave, ε = {EPS}, over 80 d", fontsize=10)
     ax.legend(fontsize=8)
-    save_figure(fig, OUT / "sgn_refinement.png")
+    save_png(fig, OUT / "sgn_refinement.png")
     return df, orders
 
 
 def rayleigh_80d_figure():
-    from matplotlib.figure import Figure
     wave = Rayleigh.from_epsilon(DEPTH, EPS)
     c = wave.celerity
     fig = Figure(figsize=(9, 5.2))
@@ -131,11 +117,11 @@ def rayleigh_80d_figure():
     ax2.set_ylabel("(η − η_exact)/A")
     ax2.set_xlabel("x / d")
     ax2.legend(fontsize=8)
-    save_figure(fig, OUT / "sgn_rayleigh_80d.png")
+    save_png(fig, OUT / "sgn_rayleigh_80d.png")
 
 
-def scene_study(flume):
-    scene = make_scene(flume, "rayleigh", "gm", DEPTH, EPS)
+def scene_study():
+    scene = seed_scene()
     rows, runs = [], {}
     for n in (2, 3, 4, 6, 8, 12, 16, 24):
         ds = run_sgn(scene, cells_per_depth=n, progress=False)
@@ -157,34 +143,14 @@ def scene_study(flume):
     best = df.iloc[-1]
     df["amplitude_error"] = (df[last] - best[last]).abs() / best[last]
     df["celerity_error"] = (df.celerity - best.celerity).abs() / best.celerity
-    df.to_csv(OUT / "sgn_scene_refinement.csv", index=False, float_format="%.8e")
-    fit = df[(df.cells_per_depth <= 12)]
-    p, cn = fit_order(fit.cells_per_depth, fit.amplitude_error)
+    df["date"], df["machine"] = today(), machine()
+    write_csv(df, OUT / "sgn_scene_refinement.csv", float_format="%.8e")
     beta_d = scene.wave.decay * DEPTH
-    c_beta = cn / beta_d**p  # ε = C_n n^-p = C_n (βd)^-p (βΔx)^p
-    pc, _ = fit_order(fit.cells_per_depth, fit.celerity_error)
-    print(f"  amplitude at the last gauge: error ≈ {cn:.3g} n^-{p:.2f} = {c_beta:.3g} (βΔx)^{p:.2f}; "
-          f"celerity order {pc:.2f}")
-    law = {
-        "sgn": {
-            "metric": "relative error of the amplitude at the last gauge against the finest run",
-            "variable": "beta_dx (decay β of the target wave times the grid spacing Δx)",
-            "C": round(c_beta, 6), "p": round(p, 4), "beta_d": beta_d,
-            "beta_dx_max": float(df.beta_dx.max()), "beta_dx_min_fitted": float(fit.beta_dx.min()),
-            "points": [[float(b), float(e)] for b, e in zip(df.beta_dx[:-1], df.amplitude_error[:-1])],
-            "celerity_order": round(pc, 4),
-            "scene": "iitb_hr_wallingford, Rayleigh GM, d = 0.3 m, eps = 0.3, last gauge 24 m (80 d)",
-            "reference": "finest run, 24 cells per depth",
-            "measured_by": "benchmarks/studies/sgn_refinement.py",
-            "date": date.today().isoformat(),
-            "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
-        }
-    }
-    old = json.loads(LAW.read_text()) if LAW.exists() else {}
-    old.update(law)
-    atomic_write_text(LAW, json.dumps(old, indent=2) + "\n", force=True)
+    law = sgn_law(df, beta_d)
+    c_beta, p, pc = law["C"], law["p"], law["celerity_order"]
+    print(f"  amplitude at the last gauge (fit over 2 … {SGN_FIT_FINEST} cells/d): error ≈ {c_beta:.3g} "
+          f"(βΔx)^{p:.2f}; celerity order {pc:.2f} (stored by python -m benchmarks.studies.convergence_laws --write)")
 
-    from matplotlib.figure import Figure
     fig = Figure(figsize=(6.4, 4.4))
     ax = fig.subplots()
     sub = df.iloc[:-1]
@@ -201,17 +167,8 @@ def scene_study(flume):
     _plain_ticks(ax.xaxis, [0.05, 0.1, 0.2, 0.4])
     ax.set_title("SGN on the seed's scene (Rayleigh GM, ε = 0.3)", fontsize=10)
     ax.legend(fontsize=8)
-    save_figure(fig, OUT / "sgn_scene_refinement.png")
+    save_png(fig, OUT / "sgn_scene_refinement.png")
     return scene, runs, df
-
-
-def tail_bound(ds, wave, gauge=-1):
-    """max |η| behind the main pulse at a gauge, over A, from one half-length behind the crest
-    (target profile down to 1e-4 A): an upper bound of a′/A where none is detected."""
-    eta, t = ds.eta.values[gauge], ds.time.values
-    i = int(np.argmax(eta))
-    behind = t >= t[i] + wave.half_length / wave.celerity
-    return float(np.max(np.abs(eta[behind])) / eta[i]) if behind.any() else math.nan
 
 
 def seed_table(scene, ds):
@@ -241,23 +198,23 @@ def seed_table(scene, ds):
              trailing_ratio=math.nan, A_R_percent=math.nan, wall_s=1709.0),
     ]
     out = pd.DataFrame(rows)
-    out.to_csv(OUT / "sgn_seed_scene.csv", index=False, float_format="%.5g")
+    write_csv(out, OUT / "sgn_seed_scene.csv", float_format="%.5g")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(out.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    save_figure(plot_compare([ds], theory="rayleigh"), OUT / "sgn_seed_scene.png")
+    save_png(plot_compare([ds], theory="rayleigh"), OUT / "sgn_seed_scene.png")
 
 
-def main():
-    OUT.mkdir(parents=True, exist_ok=True)
+def main(argv=None):
+    parser(__doc__).parse_args(argv)
     t0 = time.perf_counter()
     print("1. Rayleigh solitary wave over 80 d (exact solution):")
     rayleigh_study()
     rayleigh_80d_figure()
     print("2. the seed's scene (GM, Rayleigh, d = 0.3 m, ε = 0.3):")
-    scene, runs, _ = scene_study(load_flume("iitb_hr_wallingford"))
+    scene, runs, _ = scene_study()
     print("3. SGN beside the seed's SPH values:")
     seed_table(scene, runs[16])
-    print(f"done in {time.perf_counter() - t0:.0f} s; wrote {OUT} and {LAW}")
+    print(f"done in {time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":

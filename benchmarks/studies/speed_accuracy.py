@@ -6,8 +6,8 @@
 
 The scene: the bundled flume iitb_hr_wallingford, Rayleigh by GM, d = 0.3 m,
 ε = 0.3, gauges at 10 d, 30 d, 50 d, 80 d, run until the pulse and its tail
-have passed 80 d. Every run is measured in this one process on this machine
-(2 cores shared with other jobs: wall times are noisy, ±30 %).
+have passed 80 d. Every run is measured in this one process, so the wall times
+compare with each other (on a shared machine they are noisy, ±30 %).
 
 For each run (metrics by :mod:`labwave.analysis.pulse`, as for lab data):
 
@@ -19,48 +19,29 @@ For each run (metrics by :mod:`labwave.analysis.pulse`, as for lab data):
 * trailing ratio a′/A at 80 d (seed Table 1); where labwave.analysis detects
   none (below 0.2 % of A) the chart shows max|η| behind the pulse / A, hollow.
 
-Writes docs/validation/speed_accuracy.csv and docs/validation/speed_accuracy.png,
-and, when at least three SPH runs converge monotonically, the SPH error law
-(in β Δx, as the SGN one) into labwave/twin/data/convergence.json.
+Writes docs/validation/speed_accuracy.csv and docs/validation/speed_accuracy.png.
+When at least three SPH runs converge monotonically it prints their error law
+(in β Δx, as the SGN one); ``python -m benchmarks.studies.convergence_laws --write``
+stores it from the CSV in labwave/twin/data/convergence.json (this study does
+not write it).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
-import platform
-import sys
 import time
 from datetime import date
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
-
-from labwave._io import atomic_write_text  # noqa: E402
-from labwave.errors import SimulationError  # noqa: E402
-from labwave.flume import load_flume  # noqa: E402
-from labwave.plots import save_figure  # noqa: E402
-from labwave.analysis.compare import compare_table  # noqa: E402
-from labwave.twin.scene import make_scene  # noqa: E402
-from labwave.twin.sgn import run_sgn  # noqa: E402
-
-OUT = ROOT / "docs" / "validation"
-LAW = ROOT / "labwave" / "twin" / "data" / "convergence.json"
-DEPTH, EPS = 0.3, 0.3
-
-
-def tail_bound(ds, wave):
-    """max |η| behind the main pulse at the last gauge, over its crest: from one half-length
-    (where the target profile has fallen to 1e-4 A) behind the crest to the end of the record."""
-    eta, t = ds.eta.values[-1], ds.time.values
-    i = int(np.nanargmax(eta))
-    behind = t >= t[i] + wave.half_length / wave.celerity
-    return float(np.nanmax(np.abs(eta[behind])) / eta[i]) if behind.any() else math.nan
+from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDATION as OUT, machine, parser, \
+    save_png, seed_scene, tail_bound, today, write_csv
+from benchmarks.studies.convergence_laws import sph_law
+from labwave.analysis.compare import compare_table
+from labwave.errors import SimulationError
+from labwave.twin.sgn import run_sgn
 
 
 def measure(model, resolution, ds, wall, wave):
@@ -81,15 +62,15 @@ def keep(folder, ds, name):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--sgn", default="2,3,4,6,8,12,16,24", help="SGN cells per depth")
     ap.add_argument("--keep", default=None, help="folder to keep every run's GaugeDataset in (netCDF)")
     ap.add_argument("--sph-ny", default="6,8", help="SPH particles over the depth ('' for none)")
     ap.add_argument("--from-kept", default=None,
-                    help="re-measure the runs kept by an earlier --keep (wall times from their attrs)")
+                    help="re-measure the runs kept by an earlier --keep (wall times from their attrs, "
+                         "dates from the files' modification times)")
     args = ap.parse_args(argv)
-    flume = load_flume("iitb_hr_wallingford")
-    scene = make_scene(flume, "rayleigh", "gm", DEPTH, EPS)
+    scene = seed_scene()
     rows = []
     if args.from_kept:
         from labwave.gauges.ingest import open_gauge_dataset
@@ -98,6 +79,7 @@ def main(argv=None):
             model = ds.attrs["source"]
             res = float(ds.attrs["cells_per_depth"] if model == "sgn" else ds.attrs["ny"])
             rows.append(measure(model, res, ds, float(ds.attrs["wall_s"]), scene.wave))
+            rows[-1]["date"] = date.fromtimestamp(path.stat().st_mtime).isoformat()
         finish(rows, scene, "")
         return
     for n in [float(v) for v in args.sgn.split(",") if v.strip()]:
@@ -117,7 +99,7 @@ def main(argv=None):
         for ny in ny_list:
             t0 = time.perf_counter()
             try:
-                ds = run_sph(make_scene(flume, "rayleigh", "gm", DEPTH, EPS, resolution=ny), progress=False)
+                ds = run_sph(seed_scene(resolution=ny), progress=False)
             except SimulationError as exc:
                 print(f"sph ny = {ny}: failed: {exc}")
                 continue
@@ -133,17 +115,22 @@ def finish(rows, scene, sph_note):
     ref = df[df.model == "sgn"].sort_values("resolution").iloc[-1]
     df["amplitude_error"] = (df.A_80d / ref.A_80d - 1.0).abs()
     df["reference_A_80d"] = ref.A_80d
-    df["machine"] = f"{platform.node()} {platform.machine()} ({platform.python_version()})"
-    OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / "speed_accuracy.csv", index=False, float_format="%.6g")
+    if "date" not in df:
+        df["date"] = today()
+    df["machine"] = machine()
+    write_csv(df, OUT / "speed_accuracy.csv", float_format="%.10g")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(df.drop(columns=["machine"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        print(df.drop(columns=["date", "machine"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     plot(df, scene, sph_note)
-    fit_sph_law(df, scene)
+    law = sph_law(df, scene.wave.decay * scene.depth)
+    if law is None:
+        print(f"SPH: {int((df.model == 'sph').sum())} runs, not ≥ 3 converging monotonically: no SPH law")
+    else:
+        print(f"SPH law: error ≈ {law['C']:.3g} (βΔx)^{law['p']:.2f} "
+              f"(stored by python -m benchmarks.studies.convergence_laws --write)")
 
 
 def plot(df, scene, note):
-    from matplotlib.figure import Figure
     fig = Figure(figsize=(13.5, 4.6))
     axes = fig.subplots(1, 3, gridspec_kw={"wspace": 0.38})
     style = {"sgn": ("tab:blue", "o", "SGN (label: cells per depth)"),
@@ -191,30 +178,7 @@ def plot(df, scene, note):
     axes[2].legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, frameon=False)
     fig.suptitle("Seed scene (Rayleigh GM, d = 0.3 m, ε = 0.3, gauges to 80 d): speed against accuracy"
                  + (f" — {note}" if note else ""), fontsize=10)
-    save_figure(fig, OUT / "speed_accuracy.png")
-
-
-def fit_sph_law(df, scene):
-    sph = df[df.model == "sph"].sort_values("resolution")
-    if len(sph) < 3 or not np.all(np.diff(sph.amplitude_error.to_numpy()) < 0):
-        print(f"SPH: {len(sph)} runs, not ≥ 3 converging monotonically: no SPH law stored")
-        return
-    beta_d = scene.wave.decay * DEPTH
-    bdx = beta_d / sph.resolution.to_numpy(float)
-    slope, icpt = np.polyfit(np.log(bdx), np.log(sph.amplitude_error.to_numpy()), 1)
-    law = json.loads(LAW.read_text()) if LAW.exists() else {}
-    law["sph"] = {
-        "metric": "relative error of the amplitude at the last gauge against the converged SGN answer",
-        "variable": "beta_dx (decay β of the target wave times the particle spacing d/ny)",
-        "C": round(math.exp(icpt), 6), "p": round(slope, 4), "beta_d": beta_d,
-        "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx.min()),
-        "points": [[float(b), float(e)] for b, e in zip(bdx, sph.amplitude_error)],
-        "scene": "iitb_hr_wallingford, Rayleigh GM, d = 0.3 m, eps = 0.3, last gauge 24 m (80 d)",
-        "measured_by": "benchmarks/studies/speed_accuracy.py", "date": date.today().isoformat(),
-        "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}",
-    }
-    atomic_write_text(LAW, json.dumps(law, indent=2) + "\n", force=True)
-    print(f"SPH law stored: error ≈ {law['sph']['C']:.3g} (βΔx)^{slope:.2f}")
+    save_png(fig, OUT / "speed_accuracy.png")
 
 
 if __name__ == "__main__":

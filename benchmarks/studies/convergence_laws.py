@@ -1,0 +1,170 @@
+"""The twin's convergence laws, fitted from the runs the refinement studies keep: the one writer of labwave/twin/data/convergence.json.
+
+Each law is the relative error of the amplitude at the last gauge against the
+converged answer, ε_A = C (βΔx)^p, with Δx = d / resolution and β the decay of the
+target wave (labwave.twin sizes its runs with it). Both come from the seed's scene
+(Rayleigh by GM, d = 0.3 m, ε = 0.3, last gauge at 80 d):
+
+* sgn — docs/validation/sgn_scene_refinement.csv (benchmarks/studies/sgn_refinement.py):
+  2 … 24 cells per depth against the 24-cells run, fitted over 2 … 12 cells per depth;
+  also the order of the celerity error over the same runs;
+* sph — the SPH rows of docs/validation/speed_accuracy.csv
+  (benchmarks/studies/speed_accuracy.py --sph-ny 6,8,10,12,16), against the finest
+  SGN run of the same file; fitted only when at least three SPH resolutions converge
+  monotonically, otherwise the stored SPH law is kept as it is.
+
+Without --write: prints the fitted laws beside the stored ones (relative difference
+of C, p and the points) and writes nothing. With --write: writes
+labwave/twin/data/convergence.json (atomically). Date and machine are those of the
+runs (the CSV's date and machine columns; a CSV without them keeps the stored
+law's). Takes a few seconds.
+
+    python -m benchmarks.studies.convergence_laws            # compare with the stored laws
+    python -m benchmarks.studies.convergence_laws --write    # store the fitted laws
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+
+from benchmarks._common import CONVERGENCE, VALIDATION, fit_law, parser, scene_label, seed_scene, shown, \
+    write_text
+
+SGN_RUNS = VALIDATION / "sgn_scene_refinement.csv"
+SPH_RUNS = VALIDATION / "speed_accuracy.csv"
+SGN_FIT_FINEST = 12
+"""Finest SGN resolution [cells per depth] inside the fit; finer runs are stored as points only."""
+
+
+def _provenance(frame: pd.DataFrame, stored: dict | None) -> dict:
+    """Date and machine of the runs: the CSV's columns, else the stored law's."""
+    if "date" in frame.columns and "machine" in frame.columns:
+        return {"date": str(frame["date"].iloc[-1]), "machine": str(frame["machine"].iloc[-1])}
+    stored = stored or {}
+    return {"date": stored.get("date", ""), "machine": stored.get("machine", "")}
+
+
+def sgn_law(frame: pd.DataFrame, beta_d: float) -> dict:
+    """The SGN law (C, p, points, celerity order) from the refinement runs of the seed's scene.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per run: ``cells_per_depth``, ``amplitude_error`` and
+        ``celerity_error`` against the finest run (its own row, error 0).
+    beta_d : float
+        Decay of the target wave times the depth, β d [-].
+    """
+    df = frame.sort_values("cells_per_depth")
+    n = df.cells_per_depth.to_numpy(float)
+    bdx = beta_d / n
+    fit = n <= SGN_FIT_FINEST
+    c, p = fit_law(bdx[fit], df.amplitude_error.to_numpy()[fit])
+    _, pc = fit_law(n[fit], df.celerity_error.to_numpy()[fit])
+    return {
+        "metric": "relative error of the amplitude at the last gauge against the finest run",
+        "variable": "beta_dx (decay β of the target wave times the grid spacing Δx)",
+        "C": round(c, 6), "p": round(p, 4), "beta_d": beta_d,
+        "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx[fit].min()),
+        "points": [[float(b), float(e)] for b, e in zip(bdx[:-1], df.amplitude_error.to_numpy()[:-1])],
+        "celerity_order": round(-pc, 4),
+    }
+
+
+def sph_law(frame: pd.DataFrame, beta_d: float) -> dict | None:
+    """The SPH law from the SPH rows of the speed-accuracy runs, or None when they do not converge.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per run: ``model``, ``resolution`` (particles over the depth for SPH)
+        and ``amplitude_error`` against the converged (finest SGN) answer.
+    beta_d : float
+        Decay of the target wave times the depth, β d [-].
+
+    Returns
+    -------
+    dict or None
+        None unless at least three SPH runs have errors falling with resolution.
+    """
+    sph = frame[frame.model == "sph"].sort_values("resolution")
+    err = sph.amplitude_error.to_numpy(float)
+    if len(sph) < 3 or not np.all(np.diff(err) < 0):
+        return None
+    bdx = beta_d / sph.resolution.to_numpy(float)
+    c, p = fit_law(bdx, err)
+    return {
+        "metric": "relative error of the amplitude at the last gauge against the converged SGN answer",
+        "variable": "beta_dx (decay β of the target wave times the particle spacing d/ny)",
+        "C": round(c, 6), "p": round(p, 4), "beta_d": beta_d,
+        "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx.min()),
+        "points": [[float(b), float(e)] for b, e in zip(bdx, err)],
+    }
+
+
+def fitted_laws(stored: dict) -> dict:
+    """Every law the kept runs support, in the file's shape; a model without one keeps its stored law."""
+    scene = seed_scene()
+    beta_d = scene.wave.decay * scene.depth
+    laws = dict(stored)
+    sgn_runs = pd.read_csv(SGN_RUNS)
+    n_ref = sgn_runs.cells_per_depth.max()
+    laws["sgn"] = {**sgn_law(sgn_runs, beta_d), "scene": scene_label(scene),
+                   "reference": f"finest run, {n_ref:g} cells per depth",
+                   "measured_by": "benchmarks/studies/sgn_refinement.py",
+                   **_provenance(sgn_runs, stored.get("sgn"))}
+    sph_runs = pd.read_csv(SPH_RUNS)
+    law = sph_law(sph_runs, beta_d)
+    if law is None:
+        n = int((sph_runs.model == "sph").sum())
+        print(f"sph: {n} SPH runs in {shown(SPH_RUNS)}, not ≥ 3 converging monotonically: "
+              + ("the stored SPH law is kept" if "sph" in stored else "no SPH law"))
+    else:
+        laws["sph"] = {**law, "scene": scene_label(scene), "measured_by": "benchmarks/studies/speed_accuracy.py",
+                       **_provenance(sph_runs[sph_runs.model == "sph"], stored.get("sph"))}
+    return laws
+
+
+def _rel(a, b) -> float:
+    return abs(a / b - 1.0) if b else math.inf
+
+
+def compare(fitted: dict, stored: dict) -> None:
+    """Print each fitted law beside the stored one."""
+    for model, law in fitted.items():
+        old = stored.get(model)
+        print(f"{model}: error ≈ {law['C']:.6g} (βΔx)^{law['p']:.4f} over βΔx {law['beta_dx_min_fitted']:.4g} … "
+              f"{law['beta_dx_max']:.4g} ({len(law['points'])} points), measured by {law['measured_by']} "
+              f"({law['date']}, {law['machine']})")
+        if old is None:
+            print("  none stored")
+            continue
+        diffs = {key: _rel(law[key], old[key]) for key in ("C", "p", "beta_d", "beta_dx_max", "beta_dx_min_fitted")}
+        if len(law["points"]) == len(old["points"]):
+            pts = np.array(law["points"]) / np.array(old["points"]) - 1.0
+            diffs["points"] = float(np.max(np.abs(pts)))
+        else:
+            diffs["points"] = math.inf
+        print(f"  stored: {old['C']:.6g} (βΔx)^{old['p']:.4f}; relative differences "
+              + ", ".join(f"{k} {v:.1e}" for k, v in diffs.items()))
+        same = all(v < 1e-4 for v in diffs.values())
+        print("  agrees with the stored law to 1e-4" if same else "  DIFFERS from the stored law (more than 1e-4)")
+
+
+def main(argv=None) -> None:
+    ap = parser(__doc__)
+    ap.add_argument("--write", action="store_true", help=f"write {shown(CONVERGENCE)}")
+    args = ap.parse_args(argv)
+    stored = json.loads(CONVERGENCE.read_text(encoding="utf-8")) if CONVERGENCE.exists() else {}
+    laws = fitted_laws(stored)
+    compare(laws, stored)
+    if args.write:
+        write_text(CONVERGENCE, json.dumps(laws, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
