@@ -28,12 +28,12 @@ Usage::
 
     nice python -m benchmarks.studies.seed_study [--resolution 8] [--workers 2] [--scheduler local|tcp://…]
 
-Wall times are those of a shared 2-core machine: noisy.
+≈ 11 min on 2 cores for the 34 cases (docs/validation/seed_study_results.md); a second run reuses the sweep's files and
+takes seconds. Wall times are those of the machine that runs it (noisy on a shared one).
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import platform
 import sys
@@ -46,15 +46,14 @@ import xarray as xr
 from matplotlib.figure import Figure
 from scipy.interpolate import CubicSpline
 
+from benchmarks._common import REFERENCE, REPO, VALIDATION as DOCS, parser as _parser, save_png, write_csv, \
+    write_text
 from labwave import __version__
 from labwave.constants import GRAVITY
-from labwave.plots import save_figure
 from labwave.sweep import Case, grid_cases, run_sweep, summary_frame
 
-REPO = Path(__file__).resolve().parents[2]
-DOCS = REPO / "docs" / "validation"
 SEED_TABLES = DOCS / "seed_tables.csv"
-EXACT = REPO.parent / "shared" / "reference" / "exact_solitary_wave.csv"
+EXACT = REFERENCE / "exact_solitary_wave.csv"
 PROFILE = REPO / "hardware_profiles" / "iitb_hr_wallingford.toml"
 
 THEORIES = ["boussinesq", "rayleigh", "grimshaw", "fenton"]
@@ -152,18 +151,22 @@ def fig12(out: Path, cases) -> Figure:
     return fig
 
 
+def _rayleigh_gm_mmtm(ax, out: Path, cases, epsilon: float, xlim, title: str) -> None:
+    """Rayleigh at ``epsilon``, 80 d: GM (black) against MMTM (red), η/d against time from the crest."""
+    for c in cases:
+        if c.theory == "rayleigh" and c.epsilon == epsilon:
+            t, eta = _eta_at(out, c)
+            ax.plot(t, eta / c.depth, color="k" if c.method == "gm" else "tab:red", lw=1.2, label=c.method.upper())
+    ax.axhline(epsilon, color="k", ls=":", lw=1, label="target ε")
+    ax.set(xlim=xlim, xlabel="time from the crest [s]", ylabel="η / d [-]", title=title)
+    ax.legend()
+
+
 def fig14(out: Path, cases) -> Figure:
     """Rayleigh, ε = 0.3, at 80 d: GM against MMTM."""
     fig = Figure(figsize=(7, 4))
     ax = fig.add_subplot()
-    for c in cases:
-        if c.theory == "rayleigh" and c.epsilon == 0.3:
-            t, eta = _eta_at(out, c)
-            ax.plot(t, eta / c.depth, color="k" if c.method == "gm" else "tab:red", lw=1.2, label=c.method.upper())
-    ax.axhline(0.3, color="k", ls=":", lw=1, label="target ε")
-    ax.set(xlim=(-4, 8), xlabel="time from the crest [s]", ylabel="η / d [-]",
-           title="Seed Fig. 14b, labwave SGN: Rayleigh, ε = 0.3 at x = 80 d")
-    ax.legend()
+    _rayleigh_gm_mmtm(ax, out, cases, 0.3, (-4, 8), "Seed Fig. 14b, labwave SGN: Rayleigh, ε = 0.3 at x = 80 d")
     ax.grid(alpha=0.3)
     return fig
 
@@ -172,14 +175,7 @@ def fig15(out: Path, out02: Path, cases, cases02) -> Figure:
     """Rayleigh, ε = 0.6, at 80 d: (a) GM against MMTM; (b) GM at d = 0.3 m and 0.2 m (η/d against t √(g/d))."""
     fig = Figure(figsize=(11, 4))
     ax1, ax2 = fig.subplots(1, 2)
-    for c in cases:
-        if c.theory == "rayleigh" and c.epsilon == 0.6:
-            t, eta = _eta_at(out, c)
-            ax1.plot(t, eta / c.depth, color="k" if c.method == "gm" else "tab:red", lw=1.2, label=c.method.upper())
-    ax1.axhline(0.6, color="k", ls=":", lw=1, label="target ε")
-    ax1.set(xlim=(-3, 8), xlabel="time from the crest [s]", ylabel="η / d [-]",
-            title="(a) Rayleigh, ε = 0.6, x = 80 d, d = 0.3 m")
-    ax1.legend()
+    _rayleigh_gm_mmtm(ax1, out, cases, 0.6, (-3, 8), "(a) Rayleigh, ε = 0.6, x = 80 d, d = 0.3 m")
     for c, folder, colour in [(cc, out, "k") for cc in cases if cc.theory == "rayleigh" and cc.epsilon == 0.6
                               and cc.method == "gm"] + [(cc, out02, "tab:blue") for cc in cases02
                                                         if cc.method == "gm"]:
@@ -249,7 +245,7 @@ def _md(frame: pd.DataFrame, fmt: str) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = _parser(__doc__)
     parser.add_argument("--resolution", type=float, default=8.0, help="SGN cells per depth (default 8)")
     parser.add_argument("--workers", type=int, default=None, help="local workers (default: the cores)")
     parser.add_argument("--scheduler", default=None, help="'local' or tcp://host:port (default: process pool)")
@@ -299,11 +295,10 @@ def main(argv=None) -> int:
     frame["trailing_kind_WG4"] = pd.Series(kinds, index=[c.name for c in cases]).reindex(frame["case"]).values
     seed = pd.read_csv(SEED_TABLES, comment="#")
     table1, table2 = seed_side_by_side(frame, seed)
-    DOCS.mkdir(parents=True, exist_ok=True)
-    table1.round(4).to_csv(DOCS / "seed_study_table1.csv")
-    table2.round(3).to_csv(DOCS / "seed_study_table2.csv")
+    write_csv(table1.round(4), DOCS / "seed_study_table1.csv", index=True)
+    write_csv(table2.round(3), DOCS / "seed_study_table2.csv", index=True)
     keep = [c for c in frame.columns if not c.startswith("case_hash") and c != "error"]
-    frame[keep].to_csv(DOCS / "seed_study_summary.csv", index=False, float_format="%.6g")
+    write_csv(frame[keep], DOCS / "seed_study_summary.csv", float_format="%.6g")
 
     figs = {
         "seed_study_fig12.png": fig12(out / "d0.3", cases),
@@ -312,7 +307,7 @@ def main(argv=None) -> int:
         "seed_study_fig17.png": fig17(frame),
     }
     for name, fig in figs.items():
-        save_figure(fig, DOCS / name)
+        save_png(fig, DOCS / name)
 
     # the seed's conclusion: Rayleigh + GM gives the smallest trailing waves
     lines = []
@@ -345,7 +340,7 @@ def main(argv=None) -> int:
             f"c(10d-80d) at {res:g} [m/s]": a["celerity_10d_80d_m_s"],
             f"c(10d-80d) at {2 * res:g} [m/s]": b["celerity_10d_80d_m_s"],
         })
-        comp.to_csv(DOCS / "seed_study_resolution_check.csv", float_format="%.6g")
+        write_csv(comp, DOCS / "seed_study_resolution_check.csv", index=True, float_format="%.6g")
         check_md = (f"\n## Resolution check (ε = {CHECK_EPSILON:g}, twice the resolution)\n\n" + _md(comp, "{:.5f}") +
                     f"\n\nLargest change of a′/A: "
                     f"{np.nanmax(np.abs(comp.iloc[:, 1] - comp.iloc[:, 0])):.2e}; of A(80 d)/d: "
@@ -366,7 +361,7 @@ Wall time of this run of the study: {wall:.0f} s on {platform.machine()} ({platf
 {platform.python_version()}), {n_ran} cases run and {n_reused} reused from an earlier run (their files were up to
 date), on {main_run.engine if main_run.ran else 'the files of an earlier run'}. The cases' own wall
 times, summed over all {n_ran + n_reused} cases (24 + Fig. 15b's 2 + the resolution check's 8, as stored in
-their files): {case_wall:.0f} s. A shared 2-core machine: timings are noisy.
+their files): {case_wall:.0f} s. Timings on a shared machine are noisy.
 Failed cases: {', '.join(main_run.failed + run02.failed + (check.failed if check else [])) or 'none'}.
 
 ## Table 1 — a′/A at x = 80 d
@@ -396,7 +391,7 @@ the reference, and Rayleigh's stroke pushes more water than an exact wave of the
 ![Fig. 15](seed_study_fig15.png)
 ![Fig. 17](seed_study_fig17.png)
 """
-    (DOCS / "seed_study_results.md").write_text(md, encoding="utf-8")
+    write_text(DOCS / "seed_study_results.md", md)
     pd.set_option("display.width", 200)
     print(table1.round(4).to_string())
     print(table2.round(3).to_string())

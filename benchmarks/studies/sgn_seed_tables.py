@@ -18,21 +18,16 @@ each ε: the first F row is taken as GM, the second as MMTM).
 from __future__ import annotations
 
 import dataclasses
-import sys
 import time
-from pathlib import Path
 
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT))
+from benchmarks._common import SEED_FLUME, VALIDATION as OUT, parser, write_csv
+from labwave.analysis.compare import compare_table
+from labwave.flume import load_flume
+from labwave.twin.scene import make_scene
+from labwave.twin.sgn import run_sgn
 
-from labwave.flume import load_flume  # noqa: E402
-from labwave.analysis.compare import compare_table  # noqa: E402
-from labwave.twin.scene import make_scene  # noqa: E402
-from labwave.twin.sgn import run_sgn  # noqa: E402
-
-OUT = ROOT / "docs" / "validation"
 CELLS = 6
 TAIL_LENGTHS = 8.0  # record 8 wave half-lengths behind the crest at 80 d (the scene's default 3 cuts
 #                     the trailing wave off at ε = 0.6, where it separates slowly)
@@ -51,8 +46,9 @@ SEED_SPH = {
 }
 
 
-def main():
-    flume = load_flume("iitb_hr_wallingford")
+def main(argv=None):
+    parser(__doc__).parse_args(argv)
+    flume = load_flume(SEED_FLUME)
     rows = []
     t0 = time.perf_counter()
     for eps, cases in SEED_SPH.items():
@@ -70,8 +66,7 @@ def main():
                   f"δ = {r.delta_percent:+.2f} % (seed SPH {delta_sph:+.2f} %), "
                   f"A(80d)/A = {r.A_last_over_target:.4f}, A_R = {r.A_R_percent:+.2f} %")
     df = pd.DataFrame(rows)
-    OUT.mkdir(parents=True, exist_ok=True)
-    df.to_csv(OUT / "sgn_seed_tables.csv", index=False, float_format="%.5g")
+    write_csv(df, OUT / "sgn_seed_tables.csv", float_format="%.5g")
     for eps, sub in df.groupby("epsilon"):
         sgn = sub.sort_values("sgn_trailing_ratio")
         none = list(sgn.case[sgn.sgn_trailing_ratio.isna()])

@@ -10,7 +10,7 @@ by two independent readings — ``ker``: the twin's gauge (highest 0.5 crossing
 of the kernel-summed fluid fraction), ``top``: the highest fluid particle within
 λ/2 of the gauge line plus λ/2.
 
-Usage (≈ 20 s at ny = 16, 2 min at ny = 24 on the shared 2-core machine):
+Writes nothing. Usage (≈ 20 s at ny = 16, 2 min at ny = 24 on 2 cores):
   python -m benchmarks.studies.sph_crest_probe --ny 16 20 24
   python -m benchmarks.studies.sph_crest_probe --ny 20 --opt wall_slip=false alpha=0.04
   python -m benchmarks.studies.sph_crest_probe --ny 32 --gap 0.005
@@ -18,7 +18,6 @@ Usage (≈ 20 s at ny = 16, 2 min at ny = 24 on the shared 2-core machine):
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -26,9 +25,9 @@ import time
 
 import numpy as np
 
+from benchmarks._common import add_sph_options, parser, seed_scene
 from labwave.errors import SimulationError
-from labwave.flume import load_flume
-from labwave.twin.scene import Scene, make_scene
+from labwave.twin.scene import Scene
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.solver import SPHOptions, build_flume
@@ -36,8 +35,7 @@ from labwave.twin.sph.solver import SPHOptions, build_flume
 
 def short_scene(depth, gauges_d, tail, gap=0.0):
     """The seed's scene with gauges at ``gauges_d`` depths and the far wall ``tail`` half-lengths beyond."""
-    sc = make_scene(load_flume("iitb_hr_wallingford"), "rayleigh", "gm", depth, 0.3, gap=gap,
-                    gauges=[(f"x{g:g}d", g * depth) for g in gauges_d])
+    sc = seed_scene(depth, gap=gap, gauges=[(f"x{g:g}d", g * depth) for g in gauges_d])
 
     @dataclasses.dataclass(frozen=True)
     class Short(Scene):
@@ -82,15 +80,15 @@ def probe(ny, depth=0.3, gauges_d=(3.0, 10.0), tail=0.5, gap=0.0, **options):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=int, nargs="+", default=[16, 24])
-    ap.add_argument("--depth", type=float, default=0.3)
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--ny", type=int, nargs="+", default=[16, 24], help="particles over the depth")
+    ap.add_argument("--depth", type=float, default=0.3, help="still-water depth [m]")
     ap.add_argument("--gauges", type=float, nargs="+", default=[3.0, 10.0], help="gauge positions [depths]")
     ap.add_argument("--gap", type=float, default=0.0, help="gap under the paddle [m]")
-    ap.add_argument("--opt", nargs="*", default=[], help="SPH options as key=value (JSON values)")
-    args = ap.parse_args()
-    options = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
+    add_sph_options(ap)
+    args = ap.parse_args(argv)
+    options = dict(args.opt)
     for ny in args.ny:
         print(json.dumps(probe(ny, args.depth, tuple(args.gauges), gap=args.gap, **options)), flush=True)
 

@@ -1,4 +1,4 @@
-"""The seed's resolution study (Fig. 10) and gap study (Fig. 16) on the WCSPH twin, as far as this machine allows.
+"""The seed's resolution study (Fig. 10) and gap study (Fig. 16) on the WCSPH twin, over a shortened scene.
 
 Scene: Rayleigh solitary wave by Goring's method, d = 0.3 m, ε = 0.3, on the
 IIT Bombay flume; gauges at the distances asked (default 10d, 20d, 30d — the
@@ -23,27 +23,20 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-from labwave._io import atomic_write
+from benchmarks._common import VALIDATION as OUT, crest, parser, save_png, seed_scene, write_csv
 from labwave.errors import SimulationError
-from labwave.flume import load_flume
-from labwave.plots import save_figure
-from labwave.twin.scene import make_scene
 from labwave.twin.sph import run_sph
-
-OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
 
 def one_run(ny, gauges, gap, **options):
-    flume = load_flume("iitb_hr_wallingford")
-    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=gap,
-                       gauges=[(f"x{g / 0.3:.0f}d", g) for g in gauges])
+    scene = seed_scene(gap=gap, gauges=[(f"x{g / 0.3:.0f}d", g) for g in gauges])
     until = scene.trajectory.crest_time + max(gauges) / scene.wave.celerity + 1.0
     t0 = time.perf_counter()
     failed = ""
@@ -60,16 +53,9 @@ def measure(ds, wave, wall, failed=""):
     gauges = [float(v) for v in ds["x"].values]
     amps, tcs = [], []
     for g in ds["gauge"].values:
-        e = ds["eta"].sel(gauge=g).values
-        i = int(np.nanargmax(e))
-        amps.append(float(e[i]) / A)
-        # crest time: parabola through the three samples around the maximum
-        if 0 < i < e.size - 1:
-            den = e[i - 1] - 2 * e[i] + e[i + 1]
-            off = 0.5 * (e[i - 1] - e[i + 1]) / den if den != 0 else 0.0
-        else:
-            off = 0.0
-        tcs.append(float(ds["time"][i]) + off / ds.attrs["sample_rate_hz"])
+        height, when = crest(ds["time"].values, ds["eta"].sel(gauge=g).values)
+        amps.append(height / A)
+        tcs.append(when)
     cel = (gauges[-1] - gauges[0]) / (tcs[-1] - tcs[0]) if len(gauges) > 1 else float("nan")
     s = ds.attrs
     return dict(ny=int(s["ny"]), gap_m=float(s.get("gap", 0.0)), alpha=s["alpha"], particles=s["particles"],
@@ -77,17 +63,17 @@ def measure(ds, wave, wall, failed=""):
                 failed=failed, **{f"A_{g:.2f}m": a for g, a in zip(gauges, amps)})
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=int, nargs="+", default=[12, 16])
-    ap.add_argument("--gauges", type=float, nargs="+", default=[3.0, 6.0, 9.0])
-    ap.add_argument("--gaps", type=float, nargs="+", default=None)
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--ny", type=int, nargs="+", default=[12, 16], help="particles over the depth")
+    ap.add_argument("--gauges", type=float, nargs="+", default=[3.0, 6.0, 9.0], help="gauge positions [m]")
+    ap.add_argument("--gaps", type=float, nargs="+", default=None, help="gaps under the paddle [m] (gap study)")
     ap.add_argument("--tag", default="", help="suffix of the output file names")
     ap.add_argument("--alpha", type=float, default=None, help="α of eq. 26 (default: the solver's)")
     ap.add_argument("--from-kept", default=None,
                     help="measure the sph_ny*.nc runs kept by `speed_accuracy.py --keep DIR` (full runs to "
                          "80d) instead of running; the gauges are theirs")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     gaps = args.gaps if args.gaps is not None else [0.0]
     name = ("sph_gap_study" if args.gaps is not None else "sph_resolution_study") + args.tag
     rows = []
@@ -116,11 +102,9 @@ def main():
               f"{r['steps']} steps, {r['wall_s']} s wall   kept {amps}   celerity {r['celerity']:.3f} m/s "
               f"(target {r['exact_celerity']:.3f}) {('FAILED: ' + r['failed']) if r['failed'] else ''}",
               flush=True)
-    atomic_write(OUT / f"{name}.csv", lambda tmp: pd.DataFrame(rows).to_csv(tmp, index=False), force=True)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 4))
+    write_csv(pd.DataFrame(rows), OUT / f"{name}.csv")
+    fig = Figure(figsize=(8, 4))
+    ax = fig.subplots()
     xd = np.array(args.gauges) / 0.3
     for r in rows:
         ax.plot(xd, [100 * r[f"A_{g:.2f}m"] for g in args.gauges], "o-",
@@ -138,8 +122,7 @@ def main():
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.set_title("WCSPH twin: Rayleigh GM, d = 0.3 m, ε = 0.3")
     fig.tight_layout()
-    save_figure(fig, OUT / f"{name}.png", dpi=100)
-    plt.close(fig)
+    save_png(fig, OUT / f"{name}.png", dpi=100)
 
 
 if __name__ == "__main__":

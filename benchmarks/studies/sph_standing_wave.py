@@ -13,30 +13,25 @@ Prints the period from the zero up-crossings against T = 2π/√(gk tanh kd)
 (1.133917 s), the elevation extremes against second order, the RMS difference
 from the second-order curve over the first two periods, and the decay per
 period (fit of the successive crest heights). Writes
-docs/validation/sph_standing_wave.{csv,png}.
+docs/validation/sph_standing_wave.{csv,png} (a suffix names options off their defaults).
 
 Usage: ``python -m benchmarks.studies.sph_standing_wave [--ny 40] [--periods 10] [--alpha 0.02]``.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-from labwave._io import atomic_write
+from benchmarks._common import VALIDATION as OUT, add_sph_options, options_suffix, parser, save_png, write_csv
 from labwave.constants import GRAVITY
-from labwave.plots import save_figure
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.geometry import tank_layout, wall_layers
-
-OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
 
 def second_order_centre(t, A, k, omega):
@@ -44,16 +39,15 @@ def second_order_centre(t, A, k, omega):
     return -A * np.sin(omega * t) + 0.5 * A * A * k * np.sin(omega * t) ** 2
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=int, default=40)
-    ap.add_argument("--periods", type=float, default=10.0)
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--ny", type=int, default=40, help="particles over the depth (default 40)")
+    ap.add_argument("--periods", type=float, default=10.0, help="simulated periods (default 10)")
     ap.add_argument("--alpha", type=float, default=SPHOptions.alpha, help="α of eq. 26")
     ap.add_argument("--p-floor", type=float, default=None, help="lowest fluid pressure in the pair loops [Pa]")
-    ap.add_argument("--opt", nargs="*", default=[], help="more SPH options as key=value (JSON values), "
-                                                         "e.g. wall_slip=false")
-    args = ap.parse_args()
-    extra = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
+    add_sph_options(ap, "more SPH options")
+    args = ap.parse_args(argv)
+    extra = dict(args.opt)
     L, d, A, g = 2.0, 1.0, 0.1, GRAVITY
     k = 2 * np.pi / L
     omega = np.sqrt(g * k * np.tanh(k * d))
@@ -92,15 +86,12 @@ def main():
     m2 = ts <= 2 * T
     rms2 = float(np.sqrt(np.mean((eta[m2] - ref[m2]) ** 2)))
     suffix = ("" if args.alpha == SPHOptions.alpha else f"_alpha{args.alpha:g}") + (
-        "" if args.p_floor is None else f"_pfloor{args.p_floor:g}") + "".join(
-        f"_{k}{v}" for k, v in sorted(extra.items()))
+        "" if args.p_floor is None else f"_pfloor{args.p_floor:g}") + options_suffix(extra)
     table = pd.DataFrame({"t_s": np.round(ts, 6), "eta_centre_sph_m": np.round(eta, 6),
                           "eta_centre_second_order_m": np.round(ref, 6)})
-    atomic_write(OUT / f"sph_standing_wave{suffix}.csv", lambda tmp: table.to_csv(tmp, index=False), force=True)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 3.5))
+    write_csv(table, OUT / f"sph_standing_wave{suffix}.csv")
+    fig = Figure(figsize=(8, 3.5))
+    ax = fig.subplots()
     ax.plot(ts / T, eta / A, label=f"WCSPH ny = {args.ny}, α = {args.alpha:g}")
     ax.plot(ts / T, ref / A, "k--", lw=0.8, label="second order")
     ax.set_xlabel("t / T")
@@ -109,8 +100,7 @@ def main():
     ax.set_title(f"Standing wave L = {L} m, d = {d} m, A = {A} m: T_sph/T = {T_sph / T:.4f}, "
                  f"decay {100 * decay:.2f} %/period")
     fig.tight_layout()
-    save_figure(fig, OUT / f"sph_standing_wave{suffix}.png", dpi=100)
-    plt.close(fig)
+    save_png(fig, OUT / f"sph_standing_wave{suffix}.png", dpi=100)
     print(f"standing wave L = {L} m, d = {d} m, A = {A} m, ny = {args.ny}, α = {args.alpha} {extra or ''} "
           f"(ν = α h c_s/8 = {sim.nu:.2e} m²/s, viscous decay exp(−2νk²T) = "
           f"{100 * (1 - np.exp(-2 * sim.nu * k * k * T)):.2f} %/period): {sim.n_particles} particles, "

@@ -13,32 +13,27 @@ Usage: ``python -m benchmarks.studies.sph_still_tank [--ny 24] [--time 10] [--op
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
-from labwave._io import atomic_write
+from benchmarks._common import VALIDATION as OUT, add_sph_options, options_suffix, parser, save_png, write_csv
 from labwave.constants import GRAVITY, WATER_DENSITY
-from labwave.plots import save_figure
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph.geometry import tank_layout, wall_layers
 
-OUT = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
-
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=int, default=24)
-    ap.add_argument("--time", type=float, default=10.0)
-    ap.add_argument("--opt", nargs="*", default=[], help="SPH options as key=value (JSON values)")
-    args = ap.parse_args()
-    extra = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.opt)}
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--ny", type=int, default=24, help="particles over the depth (default 24)")
+    ap.add_argument("--time", type=float, default=10.0, help="simulated time [s] (default 10)")
+    add_sph_options(ap)
+    args = ap.parse_args(argv)
+    extra = dict(args.opt)
     options = SPHOptions(**extra)
-    name = "sph_still_tank" + "".join(f"_{k}{v}" for k, v in sorted(extra.items()))
+    name = "sph_still_tank" + options_suffix(extra)
     d, L = 0.3, 1.0
     c_s = 10 * np.sqrt(GRAVITY * d)
     sim = Simulation(tank_layout(L, d, args.ny, c_s=c_s, layers=wall_layers(options.h_factor)), options, c_s)
@@ -58,12 +53,10 @@ def main():
                          p_err_max=np.max(np.abs(rel)), p_err_rms=np.sqrt(np.mean(rel ** 2)),
                          eta_max_over_lambda=np.max(np.abs(eta)) / lam, vmax=sim.vmax))
     wall = time.perf_counter() - t0
-    atomic_write(OUT / f"{name}.csv", lambda tmp: pd.DataFrame(rows).to_csv(tmp, index=False), force=True)
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    write_csv(pd.DataFrame(rows), OUT / f"{name}.csv")
     t = [r["t"] for r in rows]
-    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    fig = Figure(figsize=(7, 5))
+    ax = fig.subplots(2, 1, sharex=True)
     ax[0].plot(t, [100 * r["probe_err_max"] for r in rows], label="probes, max")
     ax[0].plot(t, [100 * r["p_err_max"] for r in rows], label="particles, max")
     ax[0].plot(t, [100 * r["p_err_rms"] for r in rows], label="particles, RMS")
@@ -76,8 +69,7 @@ def main():
     ax[1].set_xlabel("t [s]")
     ax[1].legend()
     fig.suptitle(f"WCSPH still tank, d = {d} m, ny = {args.ny} ({sim.n_particles} particles)")
-    save_figure(fig, OUT / f"{name}.png", dpi=100)
-    plt.close(fig)
+    save_png(fig, OUT / f"{name}.png", dpi=100)
     late = [r for r in rows if r["t"] >= 1.0]
     print(f"still tank d = {d} m, L = {L} m, ny = {args.ny}: {sim.n_particles} particles, "
           f"{sim.steps} steps, {wall:.1f} s wall")

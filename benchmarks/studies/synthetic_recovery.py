@@ -5,18 +5,19 @@ Rayleigh profile decaying as Keulegan, trailing trough a'/A = 0.05, 1 mm noise, 
 calibration offset, 0.5 % dropouts. For each ε it writes N recordings (seeds 0..N-1),
 ingests and analyses them, and prints the mean, standard deviation and largest error of
 the amplitude [%], a'/A [-], and celerity [%] (crests and cross-correlation).
-The figures of docs/analysis.md come from ``python -m benchmarks.studies.synthetic_recovery``.
+The figures of docs/analysis.md come from ``python -m benchmarks.studies.synthetic_recovery``
+(writes nothing; ≈ 1 min at the default 15 seeds).
 """
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks._common import SEED_FLUME, parser
 from labwave.analysis import analyse
 from labwave.errors import LabwaveWarning
 from labwave.gauges.ingest import read_gauge_file
@@ -24,9 +25,9 @@ from labwave.gauges.synthetic import write_synthetic_recording
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=15)
-    args = parser.parse_args(argv)
+    ap = parser(__doc__)
+    ap.add_argument("--seeds", type=int, default=15, help="noise seeds per ε (default 15)")
+    args = ap.parse_args(argv)
     warnings.simplefilter("ignore", LabwaveWarning)
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "s.txt"
@@ -35,7 +36,7 @@ def main(argv=None):
             for seed in range(args.seeds):
                 truth = write_synthetic_recording(path, force=True, epsilon=eps, seed=seed, noise=0.001,
                                                   offset=0.005, dropout=0.005, trailing_ratio=0.05)
-                res = analyse(read_gauge_file(path, "iitb_hr_wallingford"))
+                res = analyse(read_gauge_file(path, SEED_FLUME))
                 g = res.gauges
                 ea.append(100 * (g["amplitude_m"].to_numpy() / truth.amplitude - 1))
                 et.append(g["trailing_ratio"].to_numpy() - truth.trailing_ratio)

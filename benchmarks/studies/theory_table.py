@@ -12,23 +12,20 @@ the dimensionless columns do not depend on it):
   solitary wave, F > 1.294211), with the numbers still listed for comparison.
 
 Writes docs/theory_table.csv and docs/theory_table.md (atomically) and prints the
-Markdown tables.
+Markdown tables. Takes a few seconds.
 
     python -m benchmarks.studies.theory_table
 """
 
 import math
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from benchmarks._common import DOCS, parser, write_csv, write_text
 from labwave.theory import THEORIES, get_theory
 from labwave.wavemaker import stroke_trajectory
 
-ROOT = Path(__file__).resolve().parents[2]
 DEPTH = 0.3
 EPSILONS = np.round(np.arange(0.1, 0.81, 0.1), 2)
 
@@ -49,13 +46,6 @@ def table() -> pd.DataFrame:
                 "celerity_deviation_pct": 100.0 * (wave.celerity / exact.celerity - 1.0),
             })
     return pd.DataFrame(rows)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 def markdown(df: pd.DataFrame) -> str:
@@ -81,14 +71,13 @@ def markdown(df: pd.DataFrame) -> str:
     return "".join(parts)
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    parser(__doc__).parse_args(argv)
     df = table()
-    docs = ROOT / "docs"
-    _atomic_write(docs / "theory_table.csv", df.to_csv(index=False, float_format="%.8g"))
     md = markdown(df)
-    _atomic_write(docs / "theory_table.md", md)
     print(md)
-    print("wrote docs/theory_table.csv and docs/theory_table.md")
+    write_csv(df, DOCS / "theory_table.csv", float_format="%.8g")
+    write_text(DOCS / "theory_table.md", md)
 
 
 if __name__ == "__main__":
