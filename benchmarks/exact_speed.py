@@ -1,51 +1,48 @@
 """Time per solve of the exact solitary wave (labwave.theory.exact), cold and cached.
 
 For ε = 0.1, 0.3, 0.6, 0.79 (and 0.796, 0.81, 0.825 near the highest wave) at the
-default ("full precision") resolution: the wall time of a cold solve (every cache
-emptied first; best and median of several repeats, since the machine is shared),
-the time of a repeated (cached) call, the Newton iterations and Jacobian products of
-the finest level, the spectral tail, and the deviation from the independent
-computation in ../shared/reference/exact_solitary_wave.csv where it has the row.
-Writes docs/benchmarks/exact_speed.csv.
+default ("full precision") resolution: the wall time of a cold solve (best and
+median of several repeats), the time of a repeated (cached) call, the Newton
+iterations of the finest level, the spectral tail, and the deviation from the
+independent computation in ../shared/reference/exact_solitary_wave.csv where it
+has the row. A cold solve is one the solver's caches hold nothing for: repeat k
+solves ε (1 − k·1e-12), a new wave to the caches and the same one to 1e-12.
+Writes docs/benchmarks/exact_speed.csv. ≈ 10 s.
 
-    python benchmarks/exact_speed.py            # the timings
-    python benchmarks/exact_speed.py --modes    # the resolution table behind default_modes()
+    python -m benchmarks.exact_speed            # the timings
+    python -m benchmarks.exact_speed --modes    # the resolution table behind default_modes()
 
-Noisy: the machine has 2 cores shared with other jobs; the best of the repeats is
-the figure to quote, the median shows the spread.
+On a shared machine the best of the repeats is the figure to quote; the median
+shows the spread.
 """
 
-import argparse
-import csv
 import statistics
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import pandas as pd
 
+from benchmarks._common import REFERENCE, TIMINGS, parser, write_csv
 from labwave.errors import ConvergenceError, LabwaveWarning
 from labwave.theory import exact
 
-ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = ROOT.parent / "shared" / "reference" / "exact_solitary_wave.csv"
+REFERENCE_WAVES = REFERENCE / "exact_solitary_wave.csv"
 EPSILONS = (0.1, 0.3, 0.6, 0.79, 0.796, 0.81, 0.825)
-
-
-def clear():
-    exact._solution.cache_clear()
-    exact._discrete.cache_clear()
+NUDGE = 1e-12
+"""Relative step of ε between cold repeats [-] (each repeat is a wave the caches have not seen)."""
 
 
 def cold(eps, repeats):
+    """The solution at ε and the wall times [s] of ``repeats`` cold solves (repeat 0 at ε itself)."""
     times = []
-    for _ in range(repeats):
-        clear()
+    for k in range(repeats):
         t0 = time.perf_counter()
-        sol = exact.solve(eps)
+        sol = exact.solve(eps * (1.0 - k * NUDGE))
         times.append(time.perf_counter() - t0)
-    return sol, times
+        if k == 0:
+            first = sol
+    return first, times
 
 
 def cached(eps, repeats=200):
@@ -57,14 +54,13 @@ def cached(eps, repeats=200):
 
 
 def timings():
-    ref = pd.read_csv(REFERENCE, comment="#").set_index("epsilon") if REFERENCE.exists() else None
+    ref = pd.read_csv(REFERENCE_WAVES, comment="#").set_index("epsilon") if REFERENCE_WAVES.exists() else None
     rows = []
     print(f"{'eps':>6} {'modes':>6} {'cold best':>10} {'median':>9} {'cached':>9} {'newton':>6} "
-          f"{'J·v':>5} {'tail':>8} {'froude':>18} {'dF/F ref':>9} {'dM/M ref':>9}")
+          f"{'tail':>8} {'froude':>18} {'dF/F ref':>9} {'dM/M ref':>9}")
     for eps in EPSILONS:
         repeats = 7 if eps <= 0.6 else 3
         sol, times = cold(eps, repeats)
-        products = exact._discrete(eps, sol.modes)[3]
         t_cached = cached(eps)
         dF = dM = float("nan")
         if ref is not None and eps in ref.index:
@@ -72,25 +68,17 @@ def timings():
             dM = sol.mass / ref.loc[eps, "mass"] - 1
         row = {"epsilon": eps, "modes": sol.modes, "cold_best_ms": 1e3 * min(times),
                "cold_median_ms": 1e3 * statistics.median(times), "cached_us": 1e6 * t_cached,
-               "newton_iterations": sol.iterations, "jacobian_products": products,
+               "newton_iterations": sol.iterations,
                "spectral_tail": sol.spectral_tail, "froude": sol.froude,
                "froude_rel_dev_ref": dF, "mass_rel_dev_ref": dM}
         rows.append(row)
         print(f"{eps:6.3f} {sol.modes:6d} {row['cold_best_ms']:8.1f}ms {row['cold_median_ms']:7.1f}ms "
-              f"{row['cached_us']:7.1f}us {sol.iterations:6d} {products:5d} {sol.spectral_tail:8.1e} "
+              f"{row['cached_us']:7.1f}us {sol.iterations:6d} {sol.spectral_tail:8.1e} "
               f"{sol.froude:18.15f} {dF:9.1e} {dM:9.1e}", flush=True)
     t0 = time.perf_counter()
     eps_max, f_max = exact.fastest_wave()
     print(f"fastest wave: ε = {eps_max:.6f}, F = {f_max:.10f} ({time.perf_counter() - t0:.2f} s)")
-    out = ROOT / "docs" / "benchmarks" / "exact_speed.csv"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(out)
-    print(f"wrote {out.relative_to(ROOT)}")
+    write_csv(pd.DataFrame(rows), TIMINGS / "exact_speed.csv")
 
 
 def modes_table():
@@ -111,8 +99,12 @@ def modes_table():
         print(f"{eps:6.3f} default {exact.default_modes(eps):6d} | " + " ".join(cells), flush=True)
 
 
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--modes", action="store_true", help="print the resolution table instead (writes nothing)")
+    args = ap.parse_args(argv)
+    return modes_table() if args.modes else timings()
+
+
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--modes", action="store_true", help="print the resolution table instead")
-    args = parser.parse_args()
-    sys.exit(modes_table() if args.modes else timings())
+    sys.exit(main())

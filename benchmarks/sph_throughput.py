@@ -3,30 +3,29 @@
 Prints pair interactions per second (pairs counted from both sides: every
 fluid particle's neighbours, walls included), force evaluations per second (one
 fluid particle's full pair sum), particle-steps per second, memory per
-particle, the candidates checked per neighbour, and a profile of one step.
-The last line reads ``pairs_per_s=… force_evals_per_s=… particles=…``.
+particle, the candidates checked per neighbour, and a profile of one step: the
+sort, the wall pass and the fluid pair loop timed alone, and the rest of the step
+(drift, predictor and equation of state, kick, checks) as the step's time less
+theirs. The last line reads ``pairs_per_s=… force_evals_per_s=… particles=…``.
+Writes nothing.
 
-Anchor (issue 5): DualSPHysics v5.4 CPU, 2 threads, 2-D piston solitary-wave
-flume at d/32: ≈ 3.35 M force evaluations/s, ≈ 65 M pair interactions/s
-(~20 neighbours at h = 1.41 λ). The case runs at the seed's h = 1.5 λ (~28 neighbours in
-the bulk), as the issue asks; ``--h-factor 2`` measures the twin's default h = 2 λ (~50).
+The case runs at the seed's h = 1.5 λ (~28 neighbours in the bulk); ``--h-factor 2``
+measures the twin's default h = 2 λ (~50).
 
-Usage: ``python benchmarks/sph_throughput.py [--ny 32] [--steps 200] [--variants]``.
-The machine is shared: numbers vary by tens of percent with the load (see
-``uptime``); the best of the repeats is reported.
+Usage: ``python -m benchmarks.sph_throughput [--ny 32] [--steps 200] [--variants]``.
+On a shared machine the numbers vary by tens of percent with the load (the load
+average is printed first); the best of the repeats is reported.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 
 import numba
 import numpy as np
 
-from labwave.flume import load_flume
-from labwave.twin.scene import make_scene
+from benchmarks._common import parser, seed_scene
 from labwave.twin.sph import forces as fo
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph import neighbours as nb
@@ -48,8 +47,7 @@ def _time(fn, repeat, cpu=None):
 
 
 def measure(ny, steps, repeat=3, **options):
-    flume = load_flume("iitb_hr_wallingford")
-    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    scene = seed_scene()
     sim, _ = build_flume(scene, SPHOptions(ny=ny, **options))
     sim.advance_to(sim.time_step(1.0) * 2)      # compile (or load the cache) and sort once
     w, S, k, g, ph = sim.work, sim.S, sim.kind, sim.grid, sim.phys
@@ -69,7 +67,6 @@ def measure(ny, steps, repeat=3, **options):
     prof = {
         "bin + counting sort + reorder": lambda: itg.sort_by_cell(S, k, w["buf"], w["kbuf"], w["cell"],
                                                                   w["cell_start"], w["order"], g),
-        "predictor + EOS": lambda: itg._predict(S, k, Wk, dt, ph.rho0, ph.b_coef, ph.p_floor),
         "walls (eqs. 29-30)" + ("" if sim.options.lagged_gradient else " + density gradient"):
             lambda: fo.wall_and_gradient_pass(
                 S[0], S[1], Wk[itg.W_UX], Wk[itg.W_UY], Wk[itg.W_RH], Wk[itg.W_P], Wk[itg.W_PR], Wk[itg.W_V],
@@ -79,18 +76,13 @@ def measure(ny, steps, repeat=3, **options):
             S[0], S[1], Wk[itg.W_UX], Wk[itg.W_UY], Wk[itg.W_RH], Wk[itg.W_PR], Wk[itg.W_V], k, w["cell"],
             w["cell_start"], g, ph, Wk[itg.W_GX], Wk[itg.W_GY], Wk[itg.W_AX], Wk[itg.W_AY], Wk[itg.W_DR],
             Wk[itg.W_GNX], Wk[itg.W_GNY], 0.0),
-        "kick + drift": lambda: itg._kick_drift(S.copy(), k, Wk, 0.0, 0.0, 0.0, ph.piston_y0, ph.piston_thickness,
-                                               (ph.face_x_lo, ph.face_x_hi, ph.face_y_lo)),
-        "checks": lambda: itg._check(S, k, 0.0, 1e9),
         "gauge sampling (per sample, 4 gauges)": lambda: sim.surface(scene.gauge_x),
     }
-    sort_again = prof["bin + counting sort + reorder"]
     parts = {}
     for name, fn in prof.items():
         parts[name] = _time(lambda: [fn() for _ in range(10)], repeat) / 10
         if name.startswith("bin"):
             S[:] = w["buf"]
-    del sort_again
     return dict(sim=sim, steps=steps, t_run=t_run, cpu_share=share[0], pairs_per_step=pairs_per_step,
                 cand_per_neigh=cand[fluid].sum() / counts[fluid].sum(),
                 neigh=counts[fluid].mean(), parts=parts, dt=dt)
@@ -113,21 +105,25 @@ def report(res, label):
     print(f"CPU seconds per wall second during the run: {cs:.2f} of {numba.get_num_threads()} threads "
           f"(the rest went to other jobs); per CPU-second: {pairs_s / cs / 1e6:.1f} M pairs/s, "
           f"{evals_s / cs / 1e6:.2f} M force evaluations/s")
-    total = sum(v for k, v in res["parts"].items() if not k.startswith("gauge"))
-    print("profile of one step (kernels timed alone, best of 3):")
+    parts = {k: v for k, v in res["parts"].items() if not k.startswith("gauge")}
+    parts["rest: drift, predictor + EOS, kick, checks"] = t_step - sum(parts.values())
+    print(f"profile of one step of {t_step * 1e3:.3f} ms (kernels timed alone, best of 3; the rest is the "
+          f"step less them):")
+    for name, v in parts.items():
+        print(f"  {name:<42s} {v * 1e3:8.3f} ms  {100 * v / t_step:5.1f} %")
     for name, v in res["parts"].items():
-        share = "" if name.startswith("gauge") else f"{100 * v / total:5.1f} %"
-        print(f"  {name:<42s} {v * 1e3:8.3f} ms  {share}")
+        if name.startswith("gauge"):
+            print(f"  {name:<42s} {v * 1e3:8.3f} ms")
     return pairs_s, evals_s
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=int, default=32)
-    ap.add_argument("--steps", type=int, default=200)
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--ny", type=int, default=32, help="particles over the depth (default 32)")
+    ap.add_argument("--steps", type=int, default=200, help="steps timed (default 200)")
     ap.add_argument("--variants", action="store_true", help="also C1 = 0 and one cell per 2h")
     ap.add_argument("--h-factor", type=float, default=1.5, help="h / λ (default: the seed's 1.5)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     print(f"numba {numba.__version__}, threads {numba.get_num_threads()} "
           f"({numba.threading_layer() if hasattr(numba, 'threading_layer') else ''}), "
           f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
@@ -137,7 +133,6 @@ def main():
             report(measure(args.ny, args.steps, h_factor=args.h_factor, **opts), label)
     res = measure(args.ny, args.steps, h_factor=args.h_factor)
     pairs_s, evals_s = report(res, f"h = {args.h_factor:g} λ, C1 = 1 lagged gradient, cells of h")
-    print("\nanchor DualSPHysics v5.4 CPU 2 threads: 65 M pairs/s, 3.35 M force evaluations/s")
     print(f"pairs_per_s={pairs_s:.4g} force_evals_per_s={evals_s:.4g} particles={res['sim'].n_particles}")
 
 
