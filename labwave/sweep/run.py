@@ -16,8 +16,8 @@ from labwave.errors import ConfigError, LabwaveWarning
 from labwave.sweep.cases import check_unique
 from labwave.sweep.engines import Engine
 from labwave.sweep.one_case import JOBS
-from labwave.sweep.store import (case_hash, clear_temporary, error_path, error_record, result_path,
-                                 stored_hash, write_case)
+from labwave.sweep.store import (begin_attempt, case_hash, clear_temporary, current_outcome, stored_outcomes,
+                                 write_case)
 from labwave.sweep.summary import summarise, write_summary
 
 
@@ -101,17 +101,17 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
     digests = {case.name: case_hash(case, settings) for case in cases}
     todo, skipped, failed, stale = [], [], [], []
     for case in cases:
-        nc = result_path(out, case.name)
-        if nc.exists() and not force:
-            if stored_hash(nc) == digests[case.name]:
+        if not force:
+            current = current_outcome(out, case.name, digests[case.name])
+            if current is not None and current.status == "done":
                 skipped.append(case.name)
                 continue
-            stale.append(case.name)
-        if not retry_failed and not force:
-            rec = error_record(error_path(out, case.name))
-            if rec and rec.get("case_hash") == digests[case.name]:
+            if current is not None and not retry_failed:
                 failed.append(case.name)
                 continue
+            if any(o.status == "done" and o.case_hash != digests[case.name]
+                   for o in stored_outcomes(out, case.name)):
+                stale.append(case.name)
         todo.append(case)
     if stale:
         warnings.warn(f"{out}: {len(stale)} result file(s) do not match their case (another labwave version, "
@@ -137,6 +137,7 @@ def _run_pending(todo, digests, settings, out, scheduler, workers, progress, *, 
     futures = {}
     try:
         for case in todo:
+            begin_attempt(out, case.name)
             futures[engine.submit(case, settings, key=f"{case.name}-{uuid.uuid4().hex[:12]}")] = case
         pending = set(futures)
         bar.set_postfix(running=min(engine.slots, len(pending)), failed=0, refresh=True)

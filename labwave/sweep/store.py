@@ -5,9 +5,15 @@ Per case ``<name>``, in the output folder:
 * ``<name>.nc`` — the case's result: the twin's GaugeDataset plus the case's
   measures; its attributes hold the case's fields and its content hash
   (:func:`case_hash`: the case, the sweep's settings, the flume profile's
-  text and the labwave version);
+  text and the labwave version) and when it was written (``finished_utc``);
 * ``<name>.error.json`` — a failed case: error type, message, traceback, the
-  case and its hash.
+  case, its hash and when it was written (``finished_utc``).
+
+A case has at most one outcome that stands (:func:`current_outcome`): the
+newest (``finished_utc``) of its files computed for its current hash. A case
+sent to run again first loses its files (:func:`begin_attempt`), and each new
+outcome removes the case's other file (:func:`write_case`), so an old result
+never passes for a newer attempt.
 
 Every file is written to a temporary name and renamed into place
 (:func:`labwave._io.atomic_write`), so a sweep killed at any moment leaves only
@@ -19,6 +25,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -89,15 +97,6 @@ def write_atomic(path: Path, write) -> None:
     atomic_write(path, write, force=True)
 
 
-def stored_hash(path: Path) -> str | None:
-    """The ``case_hash`` attribute of a case file, or None when it is unreadable."""
-    try:
-        with xr.open_dataset(path) as ds:
-            return str(ds.attrs.get("case_hash", ""))
-    except Exception:  # noqa: BLE001 - a damaged file is simply not a result
-        return None
-
-
 def error_record(path: Path) -> dict | None:
     """The failure record in ``path``, or None when it is missing or unreadable."""
     try:
@@ -106,8 +105,105 @@ def error_record(path: Path) -> dict | None:
         return None
 
 
+#: format of the ``finished_utc`` stamp of every outcome (ISO 8601, UTC, microseconds: sorts as text)
+_STAMP = "%Y-%m-%dT%H:%M:%S.%fZ"
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).strftime(_STAMP)
+
+
+def _file_stamp(path: Path) -> str:
+    """A file's modification time in the ``finished_utc`` format (for files that carry no stamp)."""
+    return datetime.fromtimestamp(path.stat().st_mtime, timezone.utc).strftime(_STAMP)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One stored outcome of a case: its result file or its failure record.
+
+    Attributes
+    ----------
+    status : {'done', 'failed'}
+    path : pathlib.Path
+        The ``<case>.nc`` or ``<case>.error.json`` file.
+    case_hash : str
+        The :func:`case_hash` the outcome was computed for.
+    finished_utc : str
+        When the outcome was written, ISO 8601 in UTC (the file's modification
+        time when the file carries no stamp).
+    error : str
+        ``"<error type>: <message>"`` of a failure; empty when done.
+    """
+
+    status: str
+    path: Path
+    case_hash: str
+    finished_utc: str
+    error: str = ""
+
+
+def stored_outcomes(out: Path, name: str) -> list[Outcome]:
+    """The readable outcomes of case ``name`` in ``out``: its result file and its failure record, if any.
+
+    A result file that cannot be opened is no outcome (it is run again).
+    """
+    found = []
+    nc, err = result_path(out, name), error_path(out, name)
+    if nc.exists():
+        try:
+            with xr.open_dataset(nc) as ds:
+                attrs = dict(ds.attrs)
+            found.append(Outcome("done", nc, str(attrs.get("case_hash", "")),
+                                 str(attrs.get("finished_utc") or _file_stamp(nc))))
+        except Exception:  # noqa: BLE001 - a damaged file is simply not a result
+            pass
+    rec = error_record(err) if err.exists() else None
+    if rec is not None:
+        found.append(Outcome("failed", err, str(rec.get("case_hash", "")),
+                             str(rec.get("finished_utc") or _file_stamp(err)),
+                             f"{rec.get('error_type', 'Error')}: {rec.get('error', '')}"))
+    return found
+
+
+def current_outcome(out: Path, name: str, digest: str | None = None) -> Outcome | None:
+    """The outcome that stands for case ``name``: the newest of those computed for its current hash.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        Output folder.
+    name : str
+        Case name.
+    digest : str, optional
+        The case's current :func:`case_hash`; outcomes of another hash (another
+        labwave version, profile or setting) do not count. None: every outcome counts.
+
+    Returns
+    -------
+    Outcome or None
+        None when the case has no outcome for that hash.
+    """
+    found = [o for o in stored_outcomes(out, name) if digest is None or o.case_hash == digest]
+    return max(found, key=lambda o: o.finished_utc, default=None)
+
+
+def begin_attempt(out: Path, name: str) -> None:
+    """Remove the stored outcomes of case ``name`` as it is sent to run again.
+
+    From then until its new outcome is written the case has none, so an old
+    result cannot pass for the new attempt, and a sweep stopped meanwhile runs
+    the case again when it is resumed.
+    """
+    result_path(out, name).unlink(missing_ok=True)
+    error_path(out, name).unlink(missing_ok=True)
+
+
 def write_case(out: Path, case: Case, digest: str, record: dict) -> None:
-    """Write the outcome of one case: its result file when it is done, else its failure record.
+    """Write the outcome of one case, stamped ``finished_utc``, and remove the case's other file.
+
+    A result replaces the case's failure record and a failure record its
+    result: the folder holds one outcome per case, the newest.
 
     Parameters
     ----------
@@ -121,13 +217,14 @@ def write_case(out: Path, case: Case, digest: str, record: dict) -> None:
         ``error``, ``traceback``, ``wall_s`` [s] when failed.
     """
     nc, err = result_path(out, case.name), error_path(out, case.name)
+    stamp = dict(case_hash=digest, case_name=case.name, labwave_version=__version__, finished_utc=_now())
     if record["status"] == "done":
         ds = record["dataset"]
-        ds.attrs.update(case_hash=digest, case_name=case.name, labwave_version=__version__)
+        ds.attrs.update(stamp)
         write_atomic(nc, lambda tmp: ds.to_netcdf(tmp))
-        if err.exists():
-            err.unlink()
+        err.unlink(missing_ok=True)
     else:
         rec = {k: record[k] for k in ("error_type", "error", "traceback", "wall_s")}
-        rec.update(case=case.as_dict(), case_name=case.name, case_hash=digest, labwave_version=__version__)
+        rec.update(case=case.as_dict(), **stamp)
         write_atomic(err, lambda tmp: tmp.write_text(json.dumps(rec, indent=2), encoding="utf-8"))
+        nc.unlink(missing_ok=True)

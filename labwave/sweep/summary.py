@@ -16,7 +16,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave.errors import ConfigError
-from labwave.sweep.store import error_path, error_record, netcdf_attr, result_path, write_atomic
+from labwave.sweep.store import current_outcome, netcdf_attr, write_atomic
 
 SUMMARY_NC = "summary.nc"
 SUMMARY_CSV = "summary.csv"
@@ -29,12 +29,20 @@ _SUMMARY_ATTRS = {"model": "model", "resolution": "resolution_used", "wall_s": "
 def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
     """The cases × measures Dataset, read from the case files in ``output``.
 
+    Each case shows its current outcome (:func:`labwave.sweep.store.current_outcome`):
+    the newest of its result file and its failure record, among those computed
+    for the case's hash when ``digests`` is given.
+
     Parameters
     ----------
     cases : sequence of Case
     output : str or os.PathLike
-    settings, digests : dict, optional
-        Sweep settings and case hashes (recorded as attributes / a variable).
+    settings : dict, optional
+        Sweep settings (recorded as attributes).
+    digests : dict, optional
+        Case name → current :func:`~labwave.sweep.store.case_hash` (recorded as
+        a variable); an outcome of another hash is not the case's. None: the
+        newest outcome of each case, whatever its hash.
 
     Returns
     -------
@@ -54,17 +62,15 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
     scalars, per_gauge, text, gauges, var_attrs = {}, {}, {}, [], {}
     loaded = []
     for i, case in enumerate(cases):
-        nc = result_path(out, case.name)
-        err = error_path(out, case.name)
+        current = current_outcome(out, case.name, digests.get(case.name) if digests else None)
         ds = None
-        if nc.exists():
-            with xr.open_dataset(nc) as f:
+        if current is not None and current.status == "done":
+            with xr.open_dataset(current.path) as f:
                 ds = f.drop_vars([v for v in f.variables if "time" in f[v].dims]).load()
             status[i] = "done"
-        elif err.exists():
-            rec = error_record(err) or {}
+        elif current is not None:
             status[i] = "failed"
-            error[i] = f"{rec.get('error_type', 'Error')}: {rec.get('error', '')}"
+            error[i] = current.error
         loaded.append(ds)
         if ds is not None and "gauge" in ds.dims:
             for g in ds["gauge"].values.tolist():

@@ -1,0 +1,109 @@
+"""Re-running a case (labwave.sweep.run, labwave.sweep.store): the newest outcome is the one reported.
+
+A case that succeeded and then fails on a re-run must show ``failed`` with the
+new error, not ``done`` with the old run's numbers; a case that failed and then
+succeeds must show ``done`` with the new numbers. The cases are drive jobs
+(seconds); the failure is the stroke limit of a copy of the IITB profile with a
+100 mm piston, which cannot drive Rayleigh's ε = 0.3 at d = 0.3 m (stroke
+S ≈ 0.43 m).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+import pytest
+
+from labwave.cli import main
+from labwave.sweep import Case, case_hash, run_sweep, summarise
+
+NAME = "rayleigh_gm_d0.3_e0.3"
+CASE_ARGS = ["sweep", "--theory", "rayleigh", "--epsilon", "0.3", "--job", "drive", "--workers", "1", "--quiet"]
+
+
+@pytest.fixture
+def tiny_stroke_profile(tmp_path, iitb_profile):
+    """The IITB profile with a 100 mm piston (±50 mm about mid-stroke)."""
+    text = iitb_profile.read_text(encoding="utf-8")
+    assert 'total_stroke = "800 mm"' in text
+    path = tmp_path / "tiny_stroke.toml"
+    path.write_text(text.replace('total_stroke = "800 mm"', 'total_stroke = "100 mm"'), encoding="utf-8")
+    return path
+
+
+def _csv_row(out) -> pd.Series:
+    frame = pd.read_csv(out / "summary.csv", index_col="case", keep_default_na=False, na_values=[""])
+    return frame.loc[NAME]
+
+
+def test_a_case_that_fails_on_a_forced_rerun_is_reported_failed_with_its_error(tmp_path, capsys,
+                                                                                 tiny_stroke_profile):
+    out = tmp_path / "out"
+    assert main([*CASE_ARGS, "--output", str(out), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)["cases"][0]
+    assert first["status"] == "done" and first["stroke"] > 0.4
+
+    rc = main([*CASE_ARGS, "--output", str(out), "--flume", str(tiny_stroke_profile), "--force"])
+    assert rc == 1
+    stderr = capsys.readouterr().err
+    record = json.loads((out / f"{NAME}.error.json").read_text(encoding="utf-8"))
+    assert record["error_type"] == "LimitError" and "stroke limit" in record["error"]
+    # the printed failure carries the error's type and message
+    assert f"case {NAME} failed: LimitError: {record['error']}" in stderr
+    # the summary says failed, with that error and none of the first run's numbers
+    row = _csv_row(out)
+    assert row["status"] == "failed"
+    assert row["error"] == f"LimitError: {record['error']}"
+    assert math.isnan(row.get("stroke", math.nan))
+    # and no result file is left that could pass for this run's
+    assert not (out / f"{NAME}.nc").exists()
+
+
+def test_a_case_that_fails_then_succeeds_is_reported_done_with_the_new_numbers(tmp_path, capsys,
+                                                                                 tiny_stroke_profile):
+    out = tmp_path / "out"
+    assert main([*CASE_ARGS, "--output", str(out), "--flume", str(tiny_stroke_profile)]) == 1
+    assert _csv_row(out)["status"] == "failed"
+    capsys.readouterr()
+
+    assert main([*CASE_ARGS, "--output", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ran"] == [NAME] and report["failed"] == []
+    row = _csv_row(out)
+    assert row["status"] == "done" and pd.isna(row["error"])
+    # the numbers are this run's: the same as a fresh sweep of the case in an empty folder
+    fresh = run_sweep([Case("rayleigh", "gm", 0.3, 0.3)], tmp_path / "fresh", job="drive", workers=1,
+                      progress=False)
+    assert row["stroke"] == pytest.approx(fresh.summary.stroke.sel(case=NAME).item(), rel=1e-12)
+    assert not (out / f"{NAME}.error.json").exists()
+
+
+def test_the_newest_record_of_the_current_hash_is_the_one_reported(tmp_path):
+    case = Case("rayleigh", "gm", 0.3, 0.3)
+    out = tmp_path / "out"
+    done = run_sweep([case], out, job="drive", workers=1, progress=False)
+    assert done.summary.status.item() == "done"
+    settings = {"flume": "iitb_hr_wallingford", "tolerance": 0.01, "job": "drive"}
+    digest = case_hash(case, settings)
+    # a failure record of the same hash, written after the result (a re-run stopped before it
+    # could remove the old result): the failure is the newer outcome
+    record = {"error_type": "SimulationError", "error": "diverged at step 7", "traceback": "", "wall_s": 0.1,
+              "case": case.as_dict(), "case_name": case.name, "case_hash": digest,
+              "finished_utc": "9999-01-01T00:00:00.000000Z"}
+    (out / f"{case.name}.error.json").write_text(json.dumps(record), encoding="utf-8")
+    summary = summarise([case], out, settings=settings, digests={case.name: digest})
+    assert summary.status.item() == "failed"
+    assert summary.error.item() == "SimulationError: diverged at step 7"
+    kept = run_sweep([case], out, job="drive", workers=1, progress=False, retry_failed=False)
+    assert kept.skipped == [] and kept.failed == [case.name]
+    # the same record, older than the result: the result stands
+    record["finished_utc"] = "2000-01-01T00:00:00.000000Z"
+    (out / f"{case.name}.error.json").write_text(json.dumps(record), encoding="utf-8")
+    again = run_sweep([case], out, job="drive", workers=1, progress=False, retry_failed=False)
+    assert again.skipped == [case.name] and again.summary.status.item() == "done"
+    # a record of another hash (another profile, version or setting) is not this case's outcome
+    record.update(finished_utc="9999-01-01T00:00:00.000000Z", case_hash="0" * 64)
+    (out / f"{case.name}.error.json").write_text(json.dumps(record), encoding="utf-8")
+    assert summarise([case], out, digests={case.name: digest}).status.item() == "done"
