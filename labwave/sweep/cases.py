@@ -137,6 +137,7 @@ def make_case(row: dict, *, default_depth: float, where: str = "") -> Case:
         values[key] = value
 
     def number(key, value, *, positive=False, allow_zero=True):
+        """``value`` as a finite float ≥ 0 (> 0 when ``positive``); ConfigError naming ``key`` otherwise."""
         try:
             out = float(value)
         except (TypeError, ValueError):

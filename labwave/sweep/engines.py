@@ -43,7 +43,21 @@ def _pool_initializer(threads: int) -> None:
 def task(case: Case, settings: dict, threads) -> dict:
     """Run one case in a worker; never raises (a failure is returned as a record).
 
-    ``threads`` is an int, or a dict worker-address → int on a Dask cluster.
+    Parameters
+    ----------
+    case : Case
+    settings : dict
+        Keyword arguments of :func:`~labwave.sweep.one_case.run_case` (``flume``,
+        ``tolerance``, ``job``, optionally ``tail_lengths``).
+    threads : int or dict
+        numba threads for this task, or (on a Dask cluster) worker address → threads.
+
+    Returns
+    -------
+    dict
+        ``status`` ``done`` and ``dataset`` (with ``wall_s`` [s] and
+        ``numba_threads`` in its attributes), or ``status`` ``failed`` with
+        ``error_type``, ``error``, ``traceback`` and ``wall_s`` [s].
     """
     start = _time.perf_counter()
     if isinstance(threads, dict):
@@ -64,7 +78,31 @@ def task(case: Case, settings: dict, threads) -> dict:
 
 
 class Engine:
-    """Submit tasks and wait for them, on a local pool or a Dask client (one interface for the loop)."""
+    """Submit tasks and wait for them, on a local pool or a Dask client (one interface for the loop).
+
+    Parameters
+    ----------
+    scheduler : None, 'processes', 'local', str or distributed.Client
+        None or ``"processes"``: a local process pool; ``"local"``: a Dask
+        LocalCluster; ``"tcp://host:port"``: that Dask scheduler; or a Client
+        (not closed by :meth:`close`).
+    workers : int or None
+        Workers of the local pool or LocalCluster (default: the cores).
+
+    Attributes
+    ----------
+    slots : int
+        How many tasks run at once.
+    threads : int or dict
+        numba threads per task, or worker address → threads on a Dask cluster.
+    description : str
+        Where the tasks run, in words.
+
+    Raises
+    ------
+    ConfigError
+        An unknown scheduler, an unreachable one, or Dask not installed.
+    """
 
     def __init__(self, scheduler, workers):
         self.client = self.cluster = self.pool = None
@@ -113,6 +151,7 @@ class Engine:
         self.description = f"Dask cluster {self.client.scheduler.address}: {len(info)} workers, {self.slots} slots"
 
     def submit(self, case, settings, key):
+        """Send one case to run (:func:`task`); ``key`` names the Dask task. Returns its future."""
         if self.pool is not None:
             return self.pool.submit(task, case, settings, self.threads)
         return self.client.submit(task, case, settings, self.threads, key=key, pure=False)
@@ -127,13 +166,16 @@ class Engine:
         return set(res.done), set(res.not_done)
 
     def result(self, future):
+        """The record a finished future returned (raises what the worker's loss raised)."""
         return future.result()
 
     def cancel(self, futures):
+        """Cancel the futures that have not finished."""
         for f in futures:
             f.cancel()
 
     def close(self, *, wait: bool = True):
+        """Shut the pool down (waiting for running tasks when ``wait``), or close the client and cluster it made."""
         if self.pool is not None:
             self.pool.shutdown(wait=wait, cancel_futures=True)
         if self.client is not None and self._own_client:
@@ -143,5 +185,6 @@ class Engine:
 
 
 def _takes_n_workers(client) -> bool:
+    """Whether this ``distributed`` version's ``scheduler_info`` takes ``n_workers``."""
     import inspect
     return "n_workers" in inspect.signature(client.scheduler_info).parameters

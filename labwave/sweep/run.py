@@ -128,6 +128,7 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
 
 
 def _run_pending(todo, digests, settings, out, scheduler, workers, progress, *, n_total, n_skipped):
+    """Run the cases ``todo`` on an engine, writing each outcome as it arrives; (ran, failed, engine text)."""
     from tqdm.auto import tqdm
 
     engine = Engine(scheduler, workers)

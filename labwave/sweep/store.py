@@ -54,6 +54,7 @@ def clear_temporary(out: Path) -> None:
 
 
 def _flume_text(flume) -> str:
+    """The text of the flume profile (bundled name or path) the hash covers."""
     from labwave.flume import load_flume
     return Path(load_flume(flume).source).read_text(encoding="utf-8")
 
@@ -80,7 +81,7 @@ def case_hash(case: Case, settings: dict) -> str:
 
 
 def netcdf_attr(value):
-    """An attribute value netCDF can store."""
+    """An attribute value netCDF can store: bools as 0/1, None as ``""``, other objects as JSON text."""
     if isinstance(value, (bool, np.bool_)):
         return int(value)
     if value is None:
@@ -110,6 +111,7 @@ _STAMP = "%Y-%m-%dT%H:%M:%S.%fZ"
 
 
 def _now() -> str:
+    """This instant in the ``finished_utc`` format."""
     return datetime.now(timezone.utc).strftime(_STAMP)
 
 
@@ -146,7 +148,18 @@ class Outcome:
 def stored_outcomes(out: Path, name: str) -> list[Outcome]:
     """The readable outcomes of case ``name`` in ``out``: its result file and its failure record, if any.
 
-    A result file that cannot be opened is no outcome (it is run again).
+    Parameters
+    ----------
+    out : pathlib.Path
+        Output folder.
+    name : str
+        Case name.
+
+    Returns
+    -------
+    list of Outcome
+        A result file that cannot be opened, or a failure record that cannot
+        be read, is no outcome (the case is run again).
     """
     found = []
     nc, err = result_path(out, name), error_path(out, name)

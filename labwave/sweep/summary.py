@@ -128,7 +128,19 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
 
 
 def summary_frame(summary: xr.Dataset):
-    """The summary as a pandas DataFrame, one row per case (per-gauge measures as ``<measure>_<gauge>``)."""
+    """The summary as a pandas DataFrame, one row per case.
+
+    Parameters
+    ----------
+    summary : xarray.Dataset
+        From :func:`summarise`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``case``; a column per per-case variable or coordinate, and per
+        per-gauge measure one column ``<measure>_<gauge>`` a gauge.
+    """
     import pandas as pd
 
     cols = {}
@@ -144,7 +156,20 @@ def summary_frame(summary: xr.Dataset):
 
 
 def write_summary(summary: xr.Dataset, output) -> tuple[Path, Path]:
-    """Write ``summary.nc`` and ``summary.csv`` in ``output`` (atomic; replaces the sweep's own summary)."""
+    """Write ``summary.nc`` and ``summary.csv`` in ``output`` (atomic; replaces the sweep's own summary).
+
+    Parameters
+    ----------
+    summary : xarray.Dataset
+        From :func:`summarise`.
+    output : str or os.PathLike
+        The sweep's output folder.
+
+    Returns
+    -------
+    (pathlib.Path, pathlib.Path)
+        The netCDF and CSV files.
+    """
     out = Path(output)
     nc, csv_path = out / SUMMARY_NC, out / SUMMARY_CSV
     write_atomic(nc, lambda tmp: summary.to_netcdf(tmp))
@@ -153,7 +178,23 @@ def write_summary(summary: xr.Dataset, output) -> tuple[Path, Path]:
 
 
 def load_summary(output) -> xr.Dataset:
-    """Read a sweep's ``summary.nc``."""
+    """Read a sweep's ``summary.nc``.
+
+    Parameters
+    ----------
+    output : str or os.PathLike
+        The sweep's output folder.
+
+    Returns
+    -------
+    xarray.Dataset
+        As :func:`summarise` made it.
+
+    Raises
+    ------
+    ConfigError
+        The folder holds no summary.
+    """
     path = Path(output) / SUMMARY_NC
     if not path.exists():
         raise ConfigError(f"{path}: no sweep summary here")
