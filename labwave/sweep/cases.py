@@ -4,8 +4,8 @@ A case names a theory, a generation method, a depth d [m], a target ε [-], a
 gap under the paddle [m], a twin model and a resolution. The names a case may
 use come from the registries of the packages that run it: theories from
 :data:`labwave.theory.THEORIES`, methods from
-:data:`labwave.wavemaker.trajectory.METHODS`, twin models from the twin's
-model registry (plus ``auto``, the twin's own choice).
+:data:`labwave.wavemaker.trajectory.METHODS`, twin models from
+:data:`labwave.twin.models.MODELS` (plus ``auto``, the twin's own choice).
 """
 
 from __future__ import annotations
@@ -21,14 +21,8 @@ import numpy as np
 
 from labwave.errors import ConfigError
 from labwave.theory import get_theory
+from labwave.twin.models import MODELS
 from labwave.wavemaker.trajectory import METHODS, check_method
-
-try:
-    from labwave.twin.models import MODELS
-except ModuleNotFoundError as _exc:  # a twin without a models module keeps its names in labwave.twin.run
-    if _exc.name != "labwave.twin.models":
-        raise
-    from labwave.twin.run import MODELS
 
 if sys.version_info >= (3, 11):
     import tomllib
