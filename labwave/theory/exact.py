@@ -116,7 +116,7 @@ def default_modes(epsilon: float) -> int:
     The Fourier coefficients of Y decay like exp(−kδ), δ the distance of the nearest
     singularity from the real axis; δ ≈ π/κ for small waves and shrinks towards zero
     at the highest wave (Stokes's corner). The table was measured with
-    ``benchmarks/exact_speed.py --modes``: the smallest power of two whose last 10 %
+    ``python -m benchmarks.exact_speed --modes``: the smallest power of two whose last 10 %
     of coefficients are below 1e-15 ε.
     """
     eps = float(epsilon)

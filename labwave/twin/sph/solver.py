@@ -54,7 +54,7 @@ class SPHOptions:
         stays within about 2 % of the target at 10d and its celerity within 0.8 % at
         ny = 6 to 24, and the seed's scene converges to 80d, for about 1.2 times the work
         per simulated second (44 neighbours instead of 25 per fluid particle, and a 1.33
-        times longer Δt; ``benchmarks/sph_throughput.py``). docs/validation/sph_validation.md
+        times longer Δt; ``python -m benchmarks.sph_throughput``). docs/validation/sph_validation.md
         has the measurements. Walls get enough layers for the kernel support
         (:func:`~labwave.twin.sph.geometry.wall_layers`: three up to h = 2 λ).
     cs_factor : float
