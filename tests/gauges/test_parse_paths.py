@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from labwave.errors import IngestError, LabwaveWarning
-from labwave.gauges import readers
+from labwave.gauges.readers import table
 from labwave.gauges.ingest import read_gauge_file
 
 from .conftest import SMALL_HEADER
@@ -58,20 +58,20 @@ def test_channel_rows_view_pandas_block_or_refuse():
     """The channels come as a view of pandas' one 2-D block, else None (the caller copies)."""
     values = np.arange(15.0).reshape(5, 3)
     one_block = pd.DataFrame(values, columns=["time", "a", "b"])
-    view = readers._channel_rows(one_block, [1, 2])
+    view = table.channel_rows(one_block, [1, 2])
     assert view is not None and np.array_equal(view, values[:, 1:].T)
     assert np.shares_memory(view, one_block.iloc[:, 1].to_numpy())
-    assert readers._channel_rows(one_block, [2, 1]) is None  # not in the frame's order
-    assert readers._channel_rows(one_block, [0, 2]) is None  # not consecutive
+    assert table.channel_rows(one_block, [2, 1]) is None  # not in the frame's order
+    assert table.channel_rows(one_block, [0, 2]) is None  # not consecutive
     blocks = pd.DataFrame(values[:, :2].copy(), columns=["time", "a"])
     blocks["b"] = values[:, 2].copy()  # a column added later: a block of its own
-    assert readers._buffer_of(blocks.iloc[:, 1].to_numpy()) is not readers._buffer_of(blocks.iloc[:, 2].to_numpy())
-    assert readers._channel_rows(blocks, [1, 2]) is None
-    single = readers._channel_rows(blocks, [2])
+    assert table.buffer_of(blocks.iloc[:, 1].to_numpy()) is not table.buffer_of(blocks.iloc[:, 2].to_numpy())
+    assert table.channel_rows(blocks, [1, 2]) is None
+    single = table.channel_rows(blocks, [2])
     assert single is not None and np.array_equal(single[0], values[:, 2])
     # and the reader's matrix is the same either way (a copy where no view is possible)
     for frame in (one_block, blocks):
-        matrix, unreadable, listed = readers._numeric(frame, ["a", "b"], None, 1)
+        matrix, unreadable, listed = table.numeric_columns(frame, ["a", "b"], None, 1)
         assert np.array_equal(matrix, values[:, 1:].T) and not unreadable.any() and not listed
 
 
@@ -79,6 +79,6 @@ def test_numeric_of_a_float32_frame_is_float64_rows():
     """A frame of other float columns (no float64 block to view) gives the same channel-major rows."""
     values = np.arange(12.0).reshape(4, 3)
     frame = pd.DataFrame(values.astype(np.float32), columns=["time", "a", "b"])
-    matrix, unreadable, listed = readers._numeric(frame, ["b", "a"], None, 1)
+    matrix, unreadable, listed = table.numeric_columns(frame, ["b", "a"], None, 1)
     assert matrix.dtype == np.float64 and np.array_equal(matrix, values[:, [2, 1]].T)
     assert not unreadable.any() and not listed
