@@ -263,6 +263,7 @@ def _add_ingest(sub) -> None:
 def _run_ingest(args) -> int:
     import warnings
 
+    from labwave.analysis.repeatability import with_repeatability
     from labwave.errors import ConfigError, LabwaveWarning
     from labwave.gauges.ingest import ingest_files, write_gauge_dataset
 
@@ -276,7 +277,8 @@ def _run_ingest(args) -> int:
             raise ConfigError(f"--quiet {args.quiet!r}: expected 'start,end' in seconds") from None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
-        ds = ingest_files(args.files, args.flume, format=args.format, quiet=quiet, strict=args.strict)
+        ds = with_repeatability(ingest_files(args.files, args.flume, format=args.format, quiet=quiet,
+                                             strict=args.strict))
     write_gauge_dataset(ds, args.output, force=args.force)
     for w in caught:
         print(f"labwave ingest: warning: {w.message}", file=sys.stderr)

@@ -49,6 +49,34 @@ def repeatability(ds: xr.Dataset) -> dict:
             continue
         sel = np.isfinite(mean_eta) & (mean_eta > 0.5 * pulse.amplitude)
         sel &= np.abs(t - pulse.arrival) < pulse.fwhm
+        if not sel.any():  # no sample of the mean main pulse to compare the runs on: NaN
+            continue
         rms = [np.sqrt(np.nanmean((eta[r, g, sel] - mean_eta[sel]) ** 2)) for r in range(n_run)]
         prof[g] = 100.0 * np.nanmax(rms) / mean_a
     return {"amplitude_pct": amp, "profile_pct": prof}
+
+
+def with_repeatability(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with its repeatability per gauge as two variables (a stacked GaugeDataset).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A GaugeDataset; without a ``run`` dimension it is returned as it is (one run has nothing
+        to repeat).
+
+    Returns
+    -------
+    xarray.Dataset
+        A new dataset with ``repeatability_amplitude_pct`` and ``repeatability_profile_pct`` over
+        ``gauge`` [%] (see :func:`repeatability`).
+    """
+    if "run" not in ds.dims:
+        return ds
+    rep = repeatability(ds)
+    return ds.assign(
+        repeatability_amplitude_pct=("gauge", rep["amplitude_pct"], {
+            "units": "%", "long_name": "largest departure of a run's main-pulse amplitude from the runs' mean"}),
+        repeatability_profile_pct=("gauge", rep["profile_pct"], {
+            "units": "%", "long_name": "largest RMS departure of a run's profile from the runs' mean over the "
+                                       "main pulse, relative to the mean amplitude"}))

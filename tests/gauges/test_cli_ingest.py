@@ -17,6 +17,7 @@ def test_ingest_one_file(tmp_path, synthetic_files, capsys):
     printed = capsys.readouterr()
     assert "1 run(s)" in printed.out and "missing" in printed.err  # dropouts reported
     ds = open_gauge_dataset(out)
+    assert "repeatability_amplitude_pct" not in ds  # one run: nothing to repeat
     ref = read_gauge_file(path, "iitb_hr_wallingford")
     assert (ds["eta"].values[~ds["quality"].values.astype(bool)]
             == ref["eta"].values[~ref["quality"].values.astype(bool)]).all()
@@ -31,7 +32,11 @@ def test_ingest_several_files_stacks_runs_with_repeatability(tmp_path, synthetic
     assert summary["runs"] == 3 and len(summary["repeatability_amplitude_pct"]) == 4
     # three runs of one wave with 1 mm noise: amplitudes repeat to within 1 %
     assert max(summary["repeatability_amplitude_pct"]) < 1.0
-    assert open_gauge_dataset(out).sizes["run"] == 3
+    written = open_gauge_dataset(out)
+    assert written.sizes["run"] == 3
+    # the file holds the repeatability the summary prints (added by the analysis, not the stacking)
+    assert written["repeatability_amplitude_pct"].values.tolist() == summary["repeatability_amplitude_pct"]
+    assert written["repeatability_profile_pct"].values.tolist() == summary["repeatability_profile_pct"]
 
 
 def test_ingest_never_overwrites_without_force(tmp_path, synthetic_files, capsys):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from labwave.analysis import analyse, keulegan_amplitude
+from labwave.analysis.repeatability import with_repeatability
 from labwave.errors import ConfigError
 from labwave.gauges.ingest import ingest_files, read_gauge_file
 from labwave.gauges.synthetic import synthetic_recording, write_synthetic_recording
@@ -90,9 +91,9 @@ def test_stacked_runs_and_repeatability(tmp_path, flume):
         write_synthetic_recording(path, epsilon=0.3, decay=amps, noise=0.0, dropout=0.0, seed=k,
                                   run=f"run{k}")
         paths.append(path)
-    ds = ingest_files(paths[:2], flume)
+    ds = with_repeatability(ingest_files(paths[:2], flume))
     np.testing.assert_allclose(ds["repeatability_amplitude_pct"].values, 0.0, atol=1e-9)
-    ds = ingest_files(paths, flume)
+    ds = with_repeatability(ingest_files(paths, flume))
     assert list(ds.run.values) == ["run0", "run1", "run2"]
     assert ds["eta"].dims == ("run", "gauge", "time")
     # mean = 1.00667 A; largest departure = 0.01333/1.00667 = 1.325 % (files quantised to 0.1 mm:
