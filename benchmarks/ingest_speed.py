@@ -27,9 +27,10 @@ figures swing by up to a factor of two between runs; the ratios much less.
 The figures of the default run go to ``docs/benchmarks/ingest_speed.csv``.
 
 After the timed rounds (and apart from them) it prints a per-stage breakdown
-of labwave's read, in one thread: the CPU time of each stage (the reader's
-parse, the kernels, the dataset), best of N, from wrappers put around those
-functions for that part only.
+of labwave's read, in one thread (``threads=1``): the CPU time of each step of
+the pipeline (the reader's parse, the calibration, the time axis, the channel
+passes, the dataset), best of N, from wrappers put around those public step
+functions, where the pipeline looks them up, for that part only.
 
 ``--dropout 0.005`` leaves that fraction of the cells blank (a recording with dropouts).
 
@@ -49,8 +50,10 @@ import pandas as pd
 
 from labwave._io import atomic_write_text
 from labwave.errors import LabwaveWarning
-from labwave.gauges import _kernels, ingest, readers
+from labwave.gauges import channels, ingest
+from labwave.gauges.channels import each_channel, threads_for
 from labwave.gauges.ingest import read_gauge_file
+from labwave.gauges.readers import READERS, labtext, table
 from labwave.gauges.schema import ETA_DTYPE
 
 CHANNELS = 16
@@ -82,25 +85,27 @@ def write_file(path: Path, hours: float, dropout: float = 0.0, seed: int = 0) ->
     return n, header.count("\n"), path.stat().st_size
 
 
-#: (module, function, stage) wrapped for the breakdown; a function a module lacks is skipped
+#: (module that calls it, public step function, stage) wrapped for the breakdown; the stages after
+#: "channel passes" run inside it (listed as parts of it, left out of the sum)
 STAGES = [
-    (readers, "_parse_header", "header block"), (readers, "_read_table", "parse (pandas read_csv)"),
-    (readers, "_tail_info", "end of file"), (readers, "_numeric", "frame -> matrix"),
-    (ingest, "_calibration", "calibration table"), (ingest, "_time_axis", "time axis"),
-    (ingest, "_head_statistics", "head statistics"), (_kernels, "scan", "kernel: scan (writes eta)"),
-    (ingest, "_windows", "quiet windows"), (ingest, "_still_water", "still-water levels"),
+    (labtext, "parse_lab_header", "header block"), (labtext, "read_table", "parse (pandas read_csv)"),
+    (table, "tail_info", "end of file"), (table, "numeric_columns", "frame -> matrix"),
+    (ingest, "calibrate", "calibration table"), (ingest, "time_axis", "time axis"),
+    (ingest, "channel_passes", "channel passes"),
     (ingest, "make_gauge_dataset", "dataset"),
+]
+PARTS = [
+    (channels, "head_statistics", "  of which head statistics"), (channels, "windows", "  of which quiet windows"),
+    (channels, "still_water", "  of which still-water levels"),
 ]
 
 
 def stage_breakdown(path, repeat):
-    """CPU time per stage of read_gauge_file [s], best of ``repeat``, and the total."""
+    """CPU time per stage of read_gauge_file [s] in one thread, best of ``repeat``, and the total."""
     spent = {}
     originals = []
-    for module, name, label in STAGES:
-        if not hasattr(module, name):
-            continue
-        fn = getattr(module, name)
+    for module, name, label in STAGES + PARTS:
+        fn = getattr(module, name)  # an AttributeError names a step this list has not followed
 
         def wrapper(*args, _fn=fn, _label=label, **kwargs):
             c = time.process_time()
@@ -112,28 +117,25 @@ def stage_breakdown(path, repeat):
         originals.append((module, name, fn))
         setattr(module, name, wrapper)
     best = {}
-    threads_for = ingest._threads_for
-    ingest._threads_for = lambda m, n: 1  # one thread: CPU time is the process's, all threads together
     try:
         for _ in range(repeat):
             spent.clear()
             c = time.process_time()
-            read_gauge_file(path, None)
+            read_gauge_file(path, None, threads=1)  # one thread: CPU time is the process's, all threads together
             spent["TOTAL"] = time.process_time() - c
             for key, value in spent.items():
                 best[key] = min(best.get(key, np.inf), value)
     finally:
-        ingest._threads_for = threads_for
         for module, name, fn in originals:
             setattr(module, name, fn)
     return best
 
 
-def reader_and_eta(path):
+def reader_and_eta(path, threads=None):
     """The floor of any ingest that keeps the raw values and writes eta beside them: labwave's reader,
     then one array of eta written (float32, as the dataset's; a gain only, channel by channel in the
     ingest's threads)."""
-    rec = readers.READERS["labtext"].read(path, None)
+    rec = READERS["labtext"].read(path, None)
     values = rec.values
     eta = np.empty(values.shape, dtype=ETA_DTYPE)
     quality = np.zeros(values.shape, dtype=np.int16)
@@ -141,7 +143,7 @@ def reader_and_eta(path):
     def one(j):
         np.multiply(values[j], 1e-3, out=eta[j])
 
-    ingest._each_channel(one, values.shape[0], ingest._threads_for(*values.shape))
+    each_channel(one, values.shape[0], threads_for(*values.shape, threads))
     return eta, quality
 
 
@@ -159,12 +161,11 @@ def main(argv=None):
     parser.add_argument("--hours", type=float, default=1.0)
     parser.add_argument("--dropout", type=float, default=0.0, help="fraction of the cells left blank")
     parser.add_argument("--threads", type=int, default=None,
-                        help="labwave.gauges.ingest.MAX_THREADS for the run (default: one per CPU)")
+                        help="read_gauge_file(..., threads=N) for the run (default: one per CPU)")
     parser.add_argument("--csv", type=Path, default=None,
                         help="where to write the figures (default: docs/benchmarks/ingest_speed.csv for the "
                              "one-hour run with the default threads and no dropout, nowhere otherwise)")
     args = parser.parse_args(argv)
-    ingest.MAX_THREADS = args.threads
     if args.csv is None and args.hours == 1.0 and args.threads is None and args.dropout == 0.0:
         args.csv = Path(__file__).resolve().parent.parent / "docs" / "benchmarks" / "ingest_speed.csv"
     with tempfile.TemporaryDirectory() as folder:
@@ -174,12 +175,12 @@ def main(argv=None):
         warnings.simplefilter("ignore", LabwaveWarning)
         pd_comment = lambda: pd.read_csv(path, comment="#")  # noqa: E731
         pd_skip = lambda: pd.read_csv(path, skiprows=header_lines)  # noqa: E731
-        ours = lambda: read_gauge_file(path, None)  # noqa: E731
+        ours = lambda: read_gauge_file(path, None, threads=args.threads)  # noqa: E731
         ds = ours()
         assert ds.sizes["time"] == rows and ds.sizes["gauge"] == CHANNELS
         variants = [("pandas comment='#'", pd_comment), ("pandas skiprows", pd_skip), ("labwave", ours),
-                    ("  reader only", lambda: readers.READERS["labtext"].read(path, None)),
-                    ("  reader + eta write", lambda: reader_and_eta(path))]
+                    ("  reader only", lambda: READERS["labtext"].read(path, None)),
+                    ("  reader + eta write", lambda: reader_and_eta(path, args.threads))]
         results = {name: [] for name, _ in variants}
         for r in range(args.repeat):
             # interleaved so that machine load hits all alike, and the order rotated each round
@@ -222,9 +223,13 @@ def main(argv=None):
         total = best.pop("TOTAL")
         print(f"labwave stages in one thread, CPU best of {args.repeat} (untimed above; each stage's best, "
               f"so they need not add up):")
-        for label, value in best.items():
-            print(f"  {label:28s} {value * 1e3:7.1f} ms")
-        print(f"  {'rest (total - stages)':28s} {(total - sum(best.values())) * 1e3:7.1f} ms")
+        parts = {label for _, _, label in PARTS}
+        order = [label for _, _, label in STAGES]
+        order[order.index("channel passes") + 1: order.index("channel passes") + 1] = [p for _, _, p in PARTS]
+        for label in order:
+            print(f"  {label:28s} {best[label] * 1e3:7.1f} ms")
+        stages = sum(value for label, value in best.items() if label not in parts)
+        print(f"  {'rest (total - stages)':28s} {(total - stages) * 1e3:7.1f} ms")
         print(f"  {'total':28s} {total * 1e3:7.1f} ms")
         return ratios
 

@@ -29,10 +29,11 @@ from labwave.analysis.profile import profile_rms
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError, LabwaveWarning
+from labwave.gauges.schema import QUALITY_FLAGS
 from labwave.theory import THEORIES, get_theory
 
 #: quality bits that take a sample out of the analysis (missing is NaN already)
-EXCLUDED_FLAGS = 2 | 4 | 32  # clipped, dead_channel, not_recorded
+EXCLUDED_FLAGS = QUALITY_FLAGS["clipped"] | QUALITY_FLAGS["dead_channel"] | QUALITY_FLAGS["not_recorded"]
 
 #: the seed's single-letter case labels
 THEORY_LETTERS = {"boussinesq": "B", "rayleigh": "R", "grimshaw": "G", "fenton": "F", "exact": "E"}

@@ -1,9 +1,10 @@
 """numba kernels of the ingest: passes over channel-major arrays.
 
-Each kernel has a plain-numpy twin in :mod:`labwave.gauges.ingest`
-(``_scan_numpy``, ``_arrival_numpy``, ``_time_steps_numpy``;
-:func:`good_mean` the numpy mean in ``ingest._good_mean``, :func:`subtract_level`
-numpy's ``np.subtract``) that the tests compare it with.
+Each kernel has a plain-numpy twin of the same name and signature in
+:mod:`labwave.gauges._reference`, which the tests compare it with. This module
+is imported only by the functions that run a kernel (through
+:func:`labwave.gauges._backend.kernels`), so that importing :mod:`labwave.gauges`
+does not import numba.
 
 The ingest makes one pass over each channel's raw values: :func:`scan` writes
 the calibrated values η_cal = clip(gain · raw + offset, lo, hi) into the array
@@ -12,10 +13,12 @@ whether the channel varies at all, and the wave's arrival, from which the
 still-water window follows. :func:`arrival` and :func:`good_mean` then
 read η_cal (the window's end and the still-water level), and :func:`subtract_level`
 takes that level off in place while the row is still in cache. The kernels release the GIL
-(``nogil=True``): :func:`labwave.gauges.ingest.read_gauge_file` does a long
-record's channels in one Python thread per CPU (``ingest._threads_for`` says how
-many; numba's own ``prange`` had been tried first and saved no wall time on the
-one-hour benchmark file). Arrays and scalars only; ``cache=True``.
+(``nogil=True``): :func:`labwave.gauges.channels.channel_passes` does a long
+record's channels in one Python thread per CPU (:func:`labwave.gauges.channels.threads_for`
+says how many; numba's own ``prange`` saves no wall time on the one-hour benchmark file).
+Arrays and scalars only; ``cache=True``. The quality bits the kernels write are arguments
+(from :data:`labwave.gauges.schema.QUALITY_FLAGS`), never constants of this module: numba
+freezes a global into the cached machine code.
 """
 
 from __future__ import annotations
@@ -24,9 +27,6 @@ import math
 
 import numpy as np
 from numba import njit
-
-MISSING = 1
-CLIPPED = 2
 
 
 @njit(cache=True, nogil=True)
@@ -87,7 +87,7 @@ def arrival(cal, base, threshold, peak, block):
 
 
 @njit(cache=True, nogil=True)
-def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, peak, cal):
+def scan(values, gain, offset, lo, hi, tol, base, floor, block, bits, quality, stats, peak, cal):
     """One pass over the raw values: calibrate, flag, count, and find the largest departure.
 
     Parameters
@@ -105,8 +105,12 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
         Smallest spread [m] of the calibrated (clipped) values for the channel to count as varying.
     block : int
         Samples per block of the departure's block means.
+    bits : int16[2]
+        The quality bits of a missing and of a clipped sample (``QUALITY_FLAGS["missing"]``,
+        ``QUALITY_FLAGS["clipped"]``).
     quality : int16[:, :]
-        Flags, OR-ed with ``MISSING`` and ``CLIPPED`` (other samples are not written).
+        Flags, OR-ed with ``bits[0]`` where raw is not finite and ``bits[1]`` at a range limit
+        (other samples are not written).
     stats : float64[:, 4]
         Per channel: finite samples, samples flagged missing here, samples flagged clipped, and
         1.0 when the largest minus the smallest calibrated value reaches ``floor`` (else 0.0).
@@ -123,6 +127,8 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
     first stretch, for a live channel); then the block sums, each in file order.
     """
     m, n = values.shape
+    missing_bit = bits[0]
+    clipped_bit = bits[1]
     per = block * max(1, 4096 // block)  # samples per stretch: whole blocks, small enough for cache
     dev = np.empty(per)
     sums = np.empty(per // block)
@@ -163,11 +169,11 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, quality, stats, 
                 for i in range(size):
                     v = raw[i]
                     if not abs(v) < math.inf:
-                        flags[i] |= MISSING
+                        flags[i] |= missing_bit
                     else:
                         c = g * v + o
                         if c >= top or c <= bottom:
-                            flags[i] |= CLIPPED
+                            flags[i] |= clipped_bit
                 missing += miss
                 clipped += clip
             if not varies:

@@ -10,8 +10,18 @@ import pytest
 import xarray as xr
 
 from labwave.errors import IngestError
-from labwave.gauges import _kernels, ingest
+from labwave.gauges import _kernels, _reference, channels, ingest, stillwater, timeaxis
+from labwave.gauges.calibration import calibrate
+from labwave.gauges.readers import read_lab_text
 from labwave.gauges.schema import QUALITY_FLAGS
+
+#: the quality bits the ingest passes to the scan kernel: missing, clipped
+BITS = np.array([QUALITY_FLAGS["missing"], QUALITY_FLAGS["clipped"]], dtype=np.int16)
+
+
+def flag_counts(quality, bits):
+    """Samples of each channel carrying each flag bit, int64[channel, flag] (a plain recount)."""
+    return ((quality[:, :, None] & np.asarray(bits)[None, None, :]) != 0).sum(axis=1)
 
 
 def calibrated(values, gain, offset, lo, hi):
@@ -46,11 +56,11 @@ def test_scan_kernel_matches_numpy(seed, n, block):
     m = values.shape[0]
     floor = np.full(m, 1e-4)
     outs = []
-    for fn in (_kernels.scan, ingest._scan_numpy):
+    for fn in (_kernels.scan, _reference.scan):
         q = np.zeros((m, n), dtype=np.int16)
         q[:, 7] = QUALITY_FLAGS["time_gap"]
         stats, peak, cal = np.empty((m, 4)), np.empty((m, 2)), np.full((m, n), -99.0)
-        fn(values, gain, offset, lo, hi, tol, base, floor, block, q, stats, peak, cal)
+        fn(values, gain, offset, lo, hi, tol, base, floor, block, BITS, q, stats, peak, cal)
         outs.append((q, stats, peak, cal))
     (q1, s1, p1, c1), (q2, s2, p2, c2) = outs
     assert np.array_equal(q1, q2)
@@ -96,20 +106,20 @@ def test_nanmedian_rows_is_the_lower_median_of_each_rows_finite_values():
         for row in a:
             finite = np.sort(row[np.isfinite(row)])
             expected.append(finite[(finite.size - 1) // 2] if finite.size else np.nan)
-        np.testing.assert_array_equal(ingest._nanmedian_rows(a), expected)
+        np.testing.assert_array_equal(stillwater.nanmedian_rows(a), expected)
 
 
 def test_head_statistics_leave_out_missing_and_infinite_samples_silently():
     """The head's still water and noise from the finite samples only, with no numpy warning (inf - inf)."""
     rng = np.random.default_rng(6)
     values = 5.0 + rng.normal(0.0, 1.0, (3, 20_000))
-    clean_base, clean_noise = ingest._head_statistics(values, np.ones(3), np.zeros(3))
+    clean_base, clean_noise = stillwater.head_statistics(values, np.ones(3), np.zeros(3))
     values[0, 10:13] = np.inf  # three in a row
     values[1, 3:6] = -np.inf
     values[2, ::50] = np.nan
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        base, noise = ingest._head_statistics(values, np.ones(3), np.zeros(3))
+        base, noise = stillwater.head_statistics(values, np.ones(3), np.zeros(3))
     for j in range(3):
         head = values[j, :2000]
         finite = np.sort(head[np.isfinite(head)])
@@ -130,9 +140,9 @@ def test_scan_spread_reaches_floor_late_and_barely():
     m = 3
     gain, offset = np.full(m, 1e-3), np.zeros(m)
     lo, hi, tol, base, floor = np.full(m, -np.inf), np.full(m, np.inf), np.zeros(m), np.full(m, 5e-3), np.full(m, 1e-4)
-    for fn in (_kernels.scan, ingest._scan_numpy):
+    for fn in (_kernels.scan, _reference.scan):
         stats, peak = np.empty((m, 4)), np.empty((m, 2))
-        fn(values, gain, offset, lo, hi, tol, base, floor, 5, np.zeros((m, n), np.int16), stats, peak,
+        fn(values, gain, offset, lo, hi, tol, base, floor, 5, BITS, np.zeros((m, n), np.int16), stats, peak,
            np.empty((m, n)))
         assert stats[:, 3].tolist() == [1.0, 0.0, 0.0]
         assert stats[2, :3].tolist() == [n - 2, 2, 0]
@@ -158,8 +168,8 @@ def test_time_steps_kernel_matches_numpy(case):
     elif case == "not finite":  # the ingest fills these before; the kernel must still agree
         t[[10, 400]] = np.nan
         t[900] = np.inf
-    a = _kernels.time_steps(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
-    b = ingest._time_steps_numpy(t, 80.0, ingest.GAP_TOLERANCE, 0.5 * ingest.RATE_TOLERANCE)
+    a = _kernels.time_steps(t, 80.0, timeaxis.GAP_TOLERANCE, 0.5 * timeaxis.RATE_TOLERANCE)
+    b = _reference.time_steps(t, 80.0, timeaxis.GAP_TOLERANCE, 0.5 * timeaxis.RATE_TOLERANCE)
     assert a[0] == b[0] and a[2] == b[2]
     np.testing.assert_array_equal(a[1], b[1])
     dt = np.diff(t)
@@ -174,9 +184,9 @@ def test_arrival_kernel_matches_numpy():
     cal = calibrated(values, gain, offset, lo, hi)
     base = np.nanmedian(cal[:, :200], axis=1)
     threshold = np.full(cal.shape[0], 0.01)
-    peak = np.argmax(ingest._block_departure_numpy(cal, base, 5), axis=1).astype(np.int64)
+    peak = np.argmax(stillwater.block_departure(cal, base, 5), axis=1).astype(np.int64)
     a = _kernels.arrival(cal, base, threshold, peak, 5)
-    b = ingest._arrival_numpy(cal, base, threshold, peak, 5)
+    b = _reference.arrival(cal, base, threshold, peak, 5)
     np.testing.assert_array_equal(a, b)
     first, crest = a
     assert first[2] == -1 and crest[2] == -1 and first[0] > 0
@@ -194,10 +204,10 @@ def test_arrival_of_the_first_of_several_waves():
     cal = 0.005 + noise + np.array([[0.05], [0.06]]) * first_wave + np.array([[0.06], [0.05]]) * second_wave
     cal[0, 4795:4800] = np.nan  # a dropout inside the first wave's rise
     base, threshold = np.full(2, 0.005), np.full(2, 0.012)
-    peak = np.argmax(ingest._block_departure_numpy(cal, base, 5), axis=1).astype(np.int64)
+    peak = np.argmax(stillwater.block_departure(cal, base, 5), axis=1).astype(np.int64)
     assert peak[0] * 5 / 80 > 170 and peak[1] * 5 / 80 < 70
     for cal_dtype in (np.float64, np.float32):
-        for fn in (_kernels.arrival, ingest._arrival_numpy):
+        for fn in (_kernels.arrival, _reference.arrival):
             first, crest = fn(cal.astype(cal_dtype), base, threshold, peak, 5)
             assert 55 < first[0] * 5 / 80 < 60 and 55 < first[1] * 5 / 80 < 60
             np.testing.assert_allclose(crest * 5 / 80, 60.0, atol=0.15)  # not the record's largest, at 180 s
@@ -219,16 +229,25 @@ def test_good_mean_kernel_matches_numpy():
     assert count == 0 and np.isnan(level)
 
 
-def test_whole_ingest_same_with_and_without_numba(monkeypatch, synthetic_files):
+def test_whole_ingest_same_with_and_without_numba(synthetic_files):
+    """The ingest's steps that run kernels (the time axis, the channel passes), each with the numba
+    kernels and with their numpy twins, on one recording: the rest of the ingest is numpy either way."""
+    from labwave.flume import load_flume
+
     path, _ = synthetic_files[0]
-    fast = ingest.read_gauge_file(path, "iitb_hr_wallingford")
-    monkeypatch.setattr(ingest, "USE_NUMBA", False)
-    slow = ingest.read_gauge_file(path, "iitb_hr_wallingford")
-    np.testing.assert_array_equal(fast["quality"].values, slow["quality"].values)
+    flume = load_flume("iitb_hr_wallingford")
+    rec = read_lab_text(path, flume)
+    cal = calibrate(rec, flume, path)
+    axes = [timeaxis.time_axis(rec, path, [], numba=numba) for numba in (True, False)]
+    np.testing.assert_array_equal(axes[0].time, axes[1].time)
+    np.testing.assert_array_equal(axes[0].gaps, axes[1].gaps)
+    window = stillwater.given_windows(None, rec, axes[0].time, path)
+    fast, slow = (channels.channel_passes(rec, cal, axes[0], window, numba=numba) for numba in (True, False))
+    np.testing.assert_array_equal(fast.quality, slow.quality)
     # the same float32 values, but for the still-water level's last float64 bits (summed in order by the
     # kernel, pairwise by numpy), which can move eta's rounding by one unit in its last place
-    np.testing.assert_array_max_ulp(fast["eta"].values, slow["eta"].values, maxulp=1)
-    assert fast.attrs["still_water_window_end_s"].tolist() == slow.attrs["still_water_window_end_s"].tolist()
+    np.testing.assert_array_max_ulp(fast.eta, slow.eta, maxulp=1)
+    assert fast.window_end.tolist() == slow.window_end.tolist()
 
 
 def test_flag_counts_are_a_recount_of_quality(tmp_path, small_text):
@@ -240,13 +259,13 @@ def test_flag_counts_are_a_recount_of_quality(tmp_path, small_text):
     path = tmp_path / "a.txt"
     path.write_text("\n".join(lines).rstrip("\n")[:-2])  # and a truncated last line
     ds = ingest.read_gauge_file(path, "iitb_hr_wallingford")
-    recount = ingest._flag_counts_numpy(ds["quality"].values, list(QUALITY_FLAGS.values()))
+    recount = flag_counts(ds["quality"].values, list(QUALITY_FLAGS.values()))
     np.testing.assert_array_equal(ds["quality_count"].values, recount)
     assert recount.sum() >= 6
 
 
 @pytest.mark.parametrize("threads", [2, 3, 5])
-def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthetic_files, small_text, threads):
+def test_channels_in_threads_give_the_same_dataset(tmp_path, synthetic_files, small_text, threads):
     """Channels done side by side in threads give exactly the dataset of one thread (a flagged file,
     and a synthetic recording)."""
     from .test_bad_input import FIRST_DATA_LINE, lines_of
@@ -256,10 +275,8 @@ def test_channels_in_threads_give_the_same_dataset(monkeypatch, tmp_path, synthe
     flagged = tmp_path / "flagged.txt"
     flagged.write_text("\n".join(lines).rstrip("\n")[:-2])  # a blank cell, one at the limit, a truncated line
     for path, flume in [(flagged, "iitb_hr_wallingford"), (synthetic_files[0][0], "iitb_hr_wallingford")]:
-        monkeypatch.setattr(ingest, "_threads_for", lambda m, n: 1)
-        one = ingest.read_gauge_file(path, flume)
-        monkeypatch.setattr(ingest, "_threads_for", lambda m, n: min(threads, m))
-        many = ingest.read_gauge_file(path, flume)
+        one = ingest.read_gauge_file(path, flume, threads=1)
+        many = ingest.read_gauge_file(path, flume, threads=threads)  # at most one per channel
         xr.testing.assert_identical(one, many)
 
 
@@ -272,16 +289,15 @@ def test_channels_in_threads_keep_their_notes_in_order(monkeypatch, tmp_path):
             f"{5.0 + (35.0 if 2 <= i <= 6 else 0.0) + 0.1 * (i % 2):.1f}" for i in range(60)]
     path = tmp_path / "early.txt"  # both bumps at the start: no quiet window before either, two fallbacks
     path.write_text(SMALL_HEADER + "\n".join(rows) + "\n")
-    still_water = ingest._still_water
+    still_water = channels.still_water
 
-    def held_back(j, *args):
+    def held_back(j, *args, **kwargs):
         if j == 0:
             time.sleep(0.2)
-        return still_water(j, *args)
+        return still_water(j, *args, **kwargs)
 
-    monkeypatch.setattr(ingest, "_still_water", held_back)
-    monkeypatch.setattr(ingest, "_threads_for", lambda m, n: 2)
-    notes = ingest.read_gauge_file(path, "iitb_hr_wallingford").attrs["notes"].splitlines()
+    monkeypatch.setattr(channels, "still_water", held_back)
+    notes = ingest.read_gauge_file(path, "iitb_hr_wallingford", threads=2).attrs["notes"].splitlines()
     fallbacks = [note for note in notes if "no quiet window" in note]
     assert [note.split(":")[0] for note in fallbacks] == ["WG1", "WG2"]
 
@@ -296,23 +312,68 @@ def test_channels_in_threads_raise_the_lowest_channels_error():
 
     failing = {5}  # in the second thread's run
     with pytest.raises(IngestError, match="channel 5 failed"):
-        ingest._each_channel(fn, 8, 2)
+        channels.each_channel(fn, 8, 2)
     assert sorted(done) == [0, 1, 2, 3, 4]  # the caller's run was done; the failing run stopped at 5
     for failing in ({1}, {1, 6}, {6, 1}):  # in the caller's own run, and in both
         done.clear()
         with pytest.raises(IngestError, match="channel 1 failed"):
-            ingest._each_channel(fn, 8, 2)
+            channels.each_channel(fn, 8, 2)
 
 
 def test_records_of_a_million_samples_are_threaded(monkeypatch):
-    monkeypatch.setattr(ingest.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
-    monkeypatch.setattr(ingest.numba.config, "NUMBA_NUM_THREADS", 4)
-    assert ingest._threads_for(16, 288000) == 4
-    assert ingest._threads_for(2, 600000) == 2  # at most one thread per channel
-    assert ingest._threads_for(16, 100) == 1  # small: one thread
-    monkeypatch.setattr(ingest.numba.config, "NUMBA_NUM_THREADS", 3)  # as a sweep's worker sets it
-    assert ingest._threads_for(16, 288000) == 3
-    monkeypatch.setattr(ingest, "MAX_THREADS", 2)
-    assert ingest._threads_for(16, 288000) == 2
-    monkeypatch.setattr(ingest, "MAX_THREADS", 0)
-    assert ingest._threads_for(16, 288000) == 1
+    import numba
+
+    monkeypatch.setattr(channels.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 4)
+    assert channels.threads_for(16, 288000) == 4
+    assert channels.threads_for(2, 600000) == 2  # at most one thread per channel
+    assert channels.threads_for(16, 100) == 1  # small: one thread
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 3)  # as a sweep's worker sets it
+    assert channels.threads_for(16, 288000) == 3
+    assert channels.threads_for(16, 288000, threads=2) == 2
+    assert channels.threads_for(16, 288000, threads=0) == 1
+
+
+def test_kernels_have_no_quality_bits_of_their_own():
+    """The bits are the schema's, passed in: a constant of the kernels' module would be frozen into
+    numba's cached machine code and go on writing the old bit after QUALITY_FLAGS changed."""
+    import ast
+    import inspect
+
+    assert not [name for name in vars(_kernels) if name.isupper()]
+    tree = ast.parse(inspect.getsource(_kernels))
+    ors = [node for node in ast.walk(tree) if isinstance(node, ast.AugAssign) and isinstance(node.op, ast.BitOr)]
+    assert ors and not [node for node in ors if isinstance(node.value, ast.Constant)]
+    values, gain, offset, lo, hi, tol, base = inputs(0, n=3000)
+    m, n = values.shape
+    for fn in (_kernels.scan, _reference.scan):
+        q = np.zeros((m, n), dtype=np.int16)
+        fn(values, gain, offset, lo, hi, tol, base, np.full(m, 1e-4), 5, np.array([64, 128], np.int16), q,
+           np.empty((m, 4)), np.empty((m, 2)), np.empty((m, n)))
+        assert set(np.unique(q).tolist()) == {0, 64, 128}
+        assert (q[~np.isfinite(values)] == 64).all() and (q[1, 2000:2010] == 128).all()
+
+
+@pytest.mark.parametrize("numba", [True, False])
+def test_written_flags_are_the_schemas_bits(monkeypatch, tmp_path, small_text, numba):
+    """With the schema's missing and clipped bits exchanged, the ingest writes the exchanged bits."""
+    from labwave.flume import load_flume
+
+    from .test_bad_input import FIRST_DATA_LINE, lines_of
+
+    lines = lines_of(small_text)
+    lines[FIRST_DATA_LINE - 1 + 3] = "0.3,,400.0"  # WG1 blank (missing), WG2 beyond the ±300 mm range
+    path = tmp_path / "a.txt"
+    path.write_text("\n".join(lines))
+    monkeypatch.setitem(QUALITY_FLAGS, "missing", 2)
+    monkeypatch.setitem(QUALITY_FLAGS, "clipped", 1)
+    flume = load_flume("iitb_hr_wallingford")
+    rec = read_lab_text(path, flume)
+    axis = timeaxis.time_axis(rec, path, [], numba=numba)
+    passes = channels.channel_passes(rec, calibrate(rec, flume, path), axis,
+                                     stillwater.given_windows(None, rec, axis.time, path), numba=numba)
+    assert passes.quality[0, 3] == 2 and passes.quality[1, 3] == 1
+    if numba:
+        ds = ingest.read_gauge_file(path, flume)
+        assert ds["quality"].values[0, 3] == 2 and ds["quality"].values[1, 3] == 1
+        assert ds["quality_count"].sel(flag="missing").values.tolist() == [1, 0]

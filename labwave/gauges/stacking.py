@@ -1,0 +1,186 @@
+"""Several runs of one condition on one ``run`` dimension.
+
+Stacking is reshaping: the runs are put on one time grid and along ``run``
+(``file`` and ``start`` are coordinates of it). Figures over the runs (the
+repeatability) are the analysis' (:func:`labwave.analysis.repeatability.with_repeatability`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from labwave.errors import ConfigError, IngestError
+from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
+
+#: attributes of the runs that become coordinates along ``run``
+RUN_COORDS = ("file", "start")
+#: attributes that must agree between the runs to within a relative 1e-9
+SHARED_NUMBERS = ("sample_rate_hz", "depth")
+
+
+def _isnan(a: np.ndarray) -> np.ndarray:
+    try:
+        return np.isnan(a.astype(float))
+    except (TypeError, ValueError):
+        return np.zeros(a.shape, dtype=bool)
+
+
+def _attr_equal(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        return a.shape == b.shape and bool(np.all((a == b) | (_isnan(a) & _isnan(b))))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+def _check_one_condition(datasets) -> None:
+    first = datasets[0]
+    for ds in datasets[1:]:
+        where = ds.attrs.get("file", "a run")
+        if list(ds.gauge.values) != list(first.gauge.values) or not np.allclose(ds.x.values, first.x.values):
+            raise IngestError(f"gauges {list(ds.gauge.values)} at {list(ds.x.values)} m differ from the first "
+                              f"run's {list(first.gauge.values)} at {list(first.x.values)} m "
+                              f"(expected runs of one condition)", path=where)
+        for key in SHARED_NUMBERS:
+            if not math.isclose(float(ds.attrs[key]), float(first.attrs[key]), rel_tol=1e-9):
+                raise IngestError(f"{key} = {ds.attrs[key]} differs from the first run's {first.attrs[key]}",
+                                  path=where)
+
+
+def _common_grid(datasets) -> np.ndarray:
+    """One time axis [s] for all runs: the first run's samples, extended to cover every run."""
+    first = datasets[0]
+    rate = float(first.attrs["sample_rate_hz"])
+    dt = 1.0 / rate
+    t_ref = float(first.time.values[0])
+    k_lo = min(int(np.floor((float(ds.time.values[0]) - t_ref) * rate + 1e-6)) for ds in datasets)
+    k_hi = max(int(np.ceil((float(ds.time.values[-1]) - t_ref) * rate - 1e-6)) for ds in datasets)
+    grid = t_ref + np.arange(k_lo, k_hi + 1) * dt
+    if first.time.size > 1 and not np.allclose(first.time.values, t_ref + np.arange(first.time.size) * dt,
+                                               rtol=0, atol=1e-6 * dt + 1e-12):
+        grid = np.union1d(first.time.values, grid)  # keep the first run's own (irregular) times
+    return grid
+
+
+def _on_grid(ds: xr.Dataset, grid: np.ndarray, dt: float, time_attrs: dict):
+    """``ds`` on ``grid`` (sample period ``dt`` [s]): exactly (padded with NaN flagged
+    ``not_recorded``) when its samples fall on it, else interpolated linearly; returns (dataset,
+    is it exact)."""
+    t = ds.time.values
+    idx = np.clip(np.searchsorted(grid, t), 0, grid.size - 1)
+    exact = np.all(np.abs(grid[idx] - t) <= 1e-6 * dt + 1e-12) and np.unique(idx).size == t.size
+    new = {}
+    for var in ("eta", "raw", "quality"):
+        if var not in ds:
+            continue
+        shape = ds[var].shape[:-1] + (grid.size,)
+        if var == "quality":
+            arr = np.full(shape, QUALITY_FLAGS["not_recorded"], dtype=np.int16)
+        else:  # in the run's own dtype (eta float32, raw float64)
+            arr = np.full(shape, np.nan, dtype=ds[var].dtype)
+        if exact:
+            arr[..., idx] = ds[var].values
+        else:
+            inside = (grid >= t[0]) & (grid <= t[-1])
+            src = ds[var].values
+            if var == "quality":
+                nearest = np.clip(np.searchsorted(t, grid[inside]), 0, t.size - 1)
+                arr[..., inside] = src[..., nearest]
+            else:
+                arr[..., inside] = np.stack([np.interp(grid[inside], t, row) for row in src])
+        new[var] = arr
+    pieces = {var: (ds[var].dims, new[var], ds[var].attrs) for var in new}
+    others = {var: ds[var] for var in ds.data_vars if var not in new and "time" not in ds[var].dims}
+    one = xr.Dataset({**pieces, **others},
+                     coords={"gauge": ds.gauge, "time": ("time", grid, time_attrs), "x": ds.x,
+                             **({"flag": ds.flag} if "flag" in ds.coords else {})})
+    return one, bool(exact)
+
+
+def _run_names(datasets, names) -> list:
+    run_names = list(names) if names is not None else [str(ds.attrs.get("run", f"run{i}"))
+                                                      for i, ds in enumerate(datasets)]
+    seen: dict = {}
+    for i, name in enumerate(run_names):
+        if name in seen:
+            run_names[i] = f"{name}#{i}"
+        seen[name] = i
+    return run_names
+
+
+def _joined_attributes(datasets) -> dict:
+    """The first run's attributes; where the runs differ, numbers as an array over the runs and
+    anything else joined with `` | ``."""
+    first = datasets[0]
+    attrs = {}
+    for key, value in first.attrs.items():
+        values = [ds.attrs.get(key) for ds in datasets]
+        if all(_attr_equal(v, value) for v in values):
+            attrs[key] = value
+        elif all(isinstance(v, (int, float, np.integer, np.floating)) for v in values):
+            attrs[key] = np.array(values, dtype=float)
+        else:
+            attrs[key] = " | ".join(str(v) if not isinstance(v, np.ndarray) else
+                                    ",".join(f"{x:g}" for x in v) for v in values)
+    attrs["files"] = " | ".join(str(ds.attrs.get("file", "")) for ds in datasets)
+    return attrs
+
+
+def stack_runs(datasets, *, names=None) -> xr.Dataset:
+    """Stack GaugeDatasets of one condition along a new leading ``run`` dimension.
+
+    The runs must share gauges, positions, sample rate and depth. Their time
+    axes are put on one grid (the first run's samples, extended): a run on the
+    same sample grid keeps its values exactly, padded with NaN flagged
+    ``not_recorded``; a run off the grid (sub-sample trigger offset, time gaps)
+    is interpolated linearly onto it, and ``stack_notes`` says so.
+
+    Parameters
+    ----------
+    datasets : sequence of xarray.Dataset
+    names : sequence of str, optional
+        Run names (default: each dataset's ``run`` attribute, made unique).
+
+    Returns
+    -------
+    xarray.Dataset
+        With coordinates ``run`` (names), ``file`` and ``start`` over ``run``;
+        the per-gauge variables over ``(run, gauge)``; the per-run provenance
+        attributes joined with `` | ``. Repeatability figures are not computed
+        here: the analysis adds them
+        (:func:`labwave.analysis.repeatability.with_repeatability`).
+
+    Raises
+    ------
+    IngestError
+        When the runs differ in gauges, positions, sample rate or depth.
+    """
+    datasets = [validate_gauge_dataset(ds) for ds in datasets]
+    if not datasets:
+        raise ConfigError("stack_runs needs at least one dataset")
+    _check_one_condition(datasets)
+    first = datasets[0]
+    grid = _common_grid(datasets)
+    out = []
+    notes = []
+    for r, ds in enumerate(datasets):
+        one, exact = _on_grid(ds, grid, 1.0 / float(first.attrs["sample_rate_hz"]), first.time.attrs)
+        if not exact:
+            notes.append(f"run {r} ({ds.attrs.get('file', '')}) is off the common sample grid: "
+                         f"interpolated linearly onto it")
+        out.append(one)
+    stacked = xr.concat(out, dim="run", data_vars="all", coords="minimal", compat="override",
+                        join="override", combine_attrs="override")
+    stacked = stacked.assign_coords(
+        run=("run", np.array(_run_names(datasets, names), dtype=str), {"long_name": "run name"}),
+        **{key: ("run", np.array([str(ds.attrs.get(key, "")) for ds in datasets], dtype=str))
+           for key in RUN_COORDS})
+    attrs = _joined_attributes(datasets)
+    attrs["stack_notes"] = "\n".join(notes)
+    stacked.attrs = attrs
+    stacked.time.attrs.update(first.time.attrs)
+    return validate_gauge_dataset(stacked)
