@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from labwave.errors import ConfigError, IngestError, LabwaveWarning
+from labwave.errors import ConfigError, IngestError, LabwaveWarning, SchemaError
 from labwave.flume import Flume, load_flume
 from labwave.gauges.calibration import Calibration, calibrate
 from labwave.gauges.channels import THREADED_SAMPLES, ChannelPasses, channel_passes
@@ -112,35 +112,39 @@ def _depth(depth, rec: RawRecording, flume: Flume | None, path: Path, notes: lis
 def _gauge_dataset(rec: RawRecording, flume: Flume | None, path: Path, cal: Calibration, axis: TimeAxis,
                    passes: ChannelPasses, counts, summary, notes, *, depth, theory, method,
                    epsilon) -> xr.Dataset:
-    """The GaugeDataset of the steps' results, validated."""
+    """The GaugeDataset of the steps' results, validated (a SchemaError becomes an IngestError
+    naming the file)."""
     header = rec.header
     eps = epsilon if epsilon is not None else header.get("epsilon", np.nan)
     # a file written by labwave's synthetic generator says so in its header; anything else is lab data
     source = "synthetic" if str(header.get("generator", "")).startswith("labwave.gauges.synthetic") else "lab"
     per_unit = f"m/{'m' if rec.units == 'mm' else rec.units}"
-    return make_gauge_dataset(
-        passes.eta, axis.time, rec.channels, cal.position, depth=depth, sample_rate_hz=rec.sample_rate_hz,
-        source=source, theory=theory or header.get("theory", ""), method=method or header.get("method", ""),
-        epsilon=float(eps), flume=flume.name if flume is not None else "",
-        raw=rec.values, raw_units=rec.units, quality=passes.quality,
-        file=str(path), reader=rec.reader, run=str(header.get("run", path.stem)),
-        start=str(header.get("start", "")), trigger_s=float(axis.trigger),
-        file_first_data_line=int(rec.first_line), calibration="; ".join(cal.sources),
-        still_water_window=passes.window_source, still_water_window_start_s=passes.window_start,
-        still_water_window_end_s=passes.window_end,
-        range_m=cal.range, flume_width=float(flume.width) if flume is not None else np.nan,
-        header_extra="; ".join(f"{k}: {v}" for k, v in header.items() if k not in HEADER_KEYS),
-        unreadable_cells="\n".join(rec.unreadable_cells), quality_summary="; ".join(summary) or "all good",
-        notes="\n".join(notes), data_vars={
-            "still_water_level": ("gauge", passes.still_water_level, {
-                "units": "m",
-                "long_name": "still-water level of the calibrated channel (mean over the quiet window)"}),
-            "calibration_gain": ("gauge", cal.gain, {
-                "units": per_unit, "long_name": "linear calibration gain per SI unit of the raw channel"}),
-            "calibration_offset": ("gauge", cal.offset, {"units": "m", "long_name": "linear calibration offset"}),
-            "quality_count": (("gauge", "flag"), counts.astype(np.int32),
-                              {"long_name": "number of samples carrying each quality flag"}),
-            "flag": ("flag", np.array(list(QUALITY_FLAGS), dtype=str))})  # a dimension coordinate
+    try:
+        return make_gauge_dataset(
+            passes.eta, axis.time, rec.channels, cal.position, depth=depth, sample_rate_hz=rec.sample_rate_hz,
+            source=source, theory=theory or header.get("theory", ""), method=method or header.get("method", ""),
+            epsilon=float(eps), flume=flume.name if flume is not None else "",
+            raw=rec.values, raw_units=rec.units, quality=passes.quality,
+            file=str(path), reader=rec.reader, run=str(header.get("run", path.stem)),
+            start=str(header.get("start", "")), trigger_s=float(axis.trigger),
+            file_first_data_line=int(rec.first_line), calibration="; ".join(cal.sources),
+            still_water_window=passes.window_source, still_water_window_start_s=passes.window_start,
+            still_water_window_end_s=passes.window_end,
+            range_m=cal.range, flume_width=float(flume.width) if flume is not None else np.nan,
+            header_extra="; ".join(f"{k}: {v}" for k, v in header.items() if k not in HEADER_KEYS),
+            unreadable_cells="\n".join(rec.unreadable_cells), quality_summary="; ".join(summary) or "all good",
+            notes="\n".join(notes), data_vars={
+                "still_water_level": ("gauge", passes.still_water_level, {
+                    "units": "m",
+                    "long_name": "still-water level of the calibrated channel (mean over the quiet window)"}),
+                "calibration_gain": ("gauge", cal.gain, {
+                    "units": per_unit, "long_name": "linear calibration gain per SI unit of the raw channel"}),
+                "calibration_offset": ("gauge", cal.offset, {"units": "m", "long_name": "linear calibration offset"}),
+                "quality_count": (("gauge", "flag"), counts.astype(np.int32),
+                                  {"long_name": "number of samples carrying each quality flag"}),
+                "flag": ("flag", np.array(list(QUALITY_FLAGS), dtype=str))})  # a dimension coordinate
+    except SchemaError as exc:
+        raise IngestError(f"the recording does not make a valid GaugeDataset: {exc}", path=path) from None
 
 
 def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,

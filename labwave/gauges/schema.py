@@ -159,6 +159,8 @@ def validate_gauge_dataset(ds: xr.Dataset) -> xr.Dataset:
     t = np.asarray(ds["time"].values, dtype=float)
     if t.size > 1 and not np.all(t[1:] > t[:-1]):
         raise SchemaError("'time' must increase strictly")
+    if t.size and not (np.isfinite(t[0]) and np.isfinite(t[-1])):  # (increasing: the ends suffice)
+        raise SchemaError("'time' must be finite")
     for key in REQUIRED_ATTRS:
         if key not in ds.attrs:
             raise SchemaError(f"missing attribute {key!r}")

@@ -39,9 +39,53 @@ class TimeAxis:
     trigger: float
 
 
+def regular_axis_ok(rate: float, n: int, trigger: float = 0.0) -> bool:
+    """Is ``arange(n) / rate - trigger`` finite and strictly increasing?
+
+    Parameters
+    ----------
+    rate : float
+        Sample rate [Hz].
+    n : int
+        Number of samples.
+    trigger : float
+        Subtracted from every time [s].
+
+    Returns
+    -------
+    bool
+        False for a rate whose period 1/rate [s] is not a positive finite number, whose last time
+        overflows, or whose steps are lost in the rounding of times that large (``1e308`` Hz: a
+        period of 1e-308 s, below the spacing of floats near a trigger of 0.5 s).
+    """
+    if not (math.isfinite(rate) and rate > 0):
+        return False
+    if n < 2:
+        return math.isfinite(trigger)
+    period = 1.0 / rate
+    last = (n - 1) / rate
+    top = max(abs(trigger), last, abs(last - trigger))
+    if not (0.0 < period < math.inf and math.isfinite(top)):
+        return False
+    # each time is within one float spacing at ``top`` of its exact value (two roundings of half a
+    # spacing each): steps of more than four spacings stay positive
+    if period > 4.0 * float(np.spacing(top)):
+        return True
+    with np.errstate(all="ignore"):
+        t = np.arange(n) / rate - trigger
+    return bool(np.isfinite(t[0]) and np.isfinite(t[-1]) and np.all(t[1:] > t[:-1]))
+
+
 def _from_rate(rec: RawRecording, path: Path, trigger: float) -> np.ndarray:
     """Times of a recording without a time column [s, logging clock]: sample i at i / rate."""
-    return np.arange(rec.values.shape[1]) / rec.sample_rate_hz
+    n = rec.values.shape[1]
+    rate = rec.sample_rate_hz
+    if not regular_axis_ok(rate, n, trigger):
+        raise IngestError(f"sample_rate_hz = {rate:g} gives no strictly increasing, finite time axis for "
+                          f"{n} samples{f' from trigger_s = {trigger:g} s' if trigger else ''}: expected a rate "
+                          f"whose sample period 1/rate is a number of seconds that the times can resolve",
+                          path=path, line=rec.header_lines.get("sample_rate_hz"))
+    return np.arange(n) / rate
 
 
 def _from_column(rec: RawRecording, path: Path, notes: list, numba: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +155,8 @@ def time_axis(rec: RawRecording, path: Path, notes: list, *, numba: bool = True)
     ------
     IngestError
         For a time column with no readable value, a step backwards, a spacing that disagrees with
-        the sample rate, naming the line.
+        the sample rate, or (no time column) a sample rate that gives no strictly increasing,
+        finite axis for the file's samples, naming the line.
     """
     trigger = float(rec.header["trigger_s"]) if "trigger_s" in rec.header else 0.0
     if rec.time is None:

@@ -254,3 +254,68 @@ def test_too_many_fields_in_the_first_row_is_refused(tmp_path, small_text):
     with pytest.raises(IngestError, match="expected 3 fields") as err:
         read_gauge_file(write(tmp_path, "\n".join(lines)), FLUME)
     assert err.value.line == FIRST_DATA_LINE
+
+
+def _without_time_column(text):
+    """small_text with its time column left out (times from the sample rate)."""
+    head, body = text.split("time,WG1,WG2\n")
+    return head + "WG1,WG2\n" + "\n".join(row.split(",", 1)[1] for row in body.strip().split("\n")) + "\n"
+
+
+@pytest.mark.parametrize("rate", ["1e308", "1e-310", "5e-324", "1e-307"])
+def test_sample_rate_with_no_time_axis_is_refused_at_its_line(tmp_path, small_text, rate):
+    """No time column: 1e308 Hz gives steps of 1e-308 s, lost next to the 0.5 s trigger; 1e-310 Hz and
+    5e-324 Hz have no finite period; 1e-307 Hz (a period of 1e307 s) overflows by the 60th sample."""
+    text = _without_time_column(small_text).replace("# sample_rate_hz: 10", f"# sample_rate_hz: {rate}")
+    with pytest.raises(IngestError, match="sample_rate_hz") as err:
+        read_gauge_file(write(tmp_path, text), FLUME)
+    assert err.value.line == 3 and "run.txt" in str(err.value)
+
+
+def test_sample_rate_refused_for_the_files_sample_count(tmp_path, small_text):
+    """1e-300 Hz (a period of 1e300 s) gives finite times for 60 samples and is kept; it is the sample
+    count that makes 1e-307 Hz fail."""
+    text = _without_time_column(small_text).replace("# sample_rate_hz: 10", "# sample_rate_hz: 1e-300")
+    ds = read_gauge_file(write(tmp_path, text), FLUME)
+    validate_gauge_dataset(ds)
+    assert np.isfinite(ds.time.values).all() and (np.diff(ds.time.values) > 0).all()
+
+
+def test_a_time_axis_lost_in_the_trigger_is_an_ingest_error(tmp_path, small_text):
+    """A trigger so far from the logging clock's times that their 0.1 s steps are lost in its rounding:
+    the dataset would fail the schema, and the error names the file."""
+    text = small_text.replace("# trigger_s: 0.5", "# trigger_s: 1e20")
+    with pytest.raises(IngestError, match="increase strictly") as err:
+        read_gauge_file(write(tmp_path, text), FLUME)
+    assert "run.txt" in str(err.value)
+
+
+def test_a_readers_rate_with_no_time_axis_is_an_ingest_error(tmp_path):
+    """A reader of another format that gives a rate with no usable time axis: an IngestError naming
+    the file (its header has no line to name)."""
+    from labwave.gauges.readers import READERS, RawRecording, register_reader
+
+    def read(path, flume=None):
+        return RawRecording(path=str(path), reader="rate", channels=["WG1"], values=np.ones((1, 50)), units="mm",
+                            sample_rate_hz=1e308, time=None, first_line=1,
+                            header={"run": "r", "start": "", "trigger_s": 0.5, "positions_m": [1.0],
+                                    "depth_m": 0.3})
+
+    register_reader("rate", lambda head: head.startswith(b"RATE"), read)
+    try:
+        path = tmp_path / "run.rate"
+        path.write_bytes(b"RATE")
+        with pytest.raises(IngestError, match="sample_rate_hz = 1e\\+308") as err:
+            read_gauge_file(path, None)
+        assert "run.rate" in str(err.value) and err.value.line is None
+    finally:
+        READERS.pop("rate")
+
+
+def test_validator_refuses_a_time_axis_that_is_not_finite(small_text, tmp_path):
+    from labwave.errors import SchemaError
+
+    ds = read_gauge_file(write(tmp_path, small_text), FLUME).isel(time=slice(0, 2))
+    validate_gauge_dataset(ds)
+    with pytest.raises(SchemaError, match="finite"):
+        validate_gauge_dataset(ds.assign_coords(time=("time", [0.0, np.inf], ds.time.attrs)))

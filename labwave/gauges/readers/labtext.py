@@ -115,7 +115,8 @@ def _checked(header: dict, lines: dict, path, column_line: int) -> dict:
         rate = float(header["sample_rate_hz"])
     except ValueError:
         rate = float("nan")
-    if not (math.isfinite(rate) and rate > 0):
+    # a positive, finite rate whose sample period 1/rate [s] is a positive, finite number too
+    if not (math.isfinite(rate) and rate > 0 and 0.0 < 1.0 / rate < math.inf):
         raise IngestError(f"header key 'sample_rate_hz' = {header['sample_rate_hz']!r}: expected a "
                           f"positive number of Hz", path=path, line=where("sample_rate_hz"))
     parsed["sample_rate_hz"] = rate
