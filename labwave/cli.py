@@ -287,7 +287,8 @@ def _run_ingest(args) -> int:
                "gauges": [str(g) for g in ds.gauge.values], "x_m": ds.x.values.tolist(),
                "samples": int(ds.sizes["time"]), "sample_rate_hz": float(ds.attrs["sample_rate_hz"]),
                "still_water_level_m": ds["still_water_level"].values.tolist(),
-               "quality_summary": str(ds.attrs.get("quality_summary", "")),
+               "quality_summary": (" | ".join(ds["quality_summary"].values.tolist()) if "quality_summary" in ds
+                                   else str(ds.attrs.get("quality_summary", ""))),  # per run where they differ
                "warnings": [str(w.message) for w in caught]}
     if "repeatability_amplitude_pct" in ds:
         summary["repeatability_amplitude_pct"] = ds["repeatability_amplitude_pct"].values.tolist()

@@ -29,7 +29,8 @@ from labwave.analysis.profile import profile_rms
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError, LabwaveWarning
-from labwave.gauges.schema import QUALITY_FLAGS
+from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
+from labwave.gauges.stacking import run_attribute
 from labwave.theory import THEORIES, get_theory
 
 #: quality bits that take a sample out of the analysis (missing is NaN already)
@@ -168,22 +169,19 @@ def _masked_eta(ds: xr.Dataset) -> xr.DataArray:
     return eta
 
 
-def _width(ds: xr.Dataset, width):
+def _width(ds: xr.Dataset, width, run: int = 0) -> float:
+    """Flume width B [m] of run ``run``: as given, else the dataset's ``flume_width``, else its profile's."""
     if width is not None:
         return float(width)
-    w = ds.attrs.get("flume_width", math.nan)
-    try:
-        w = float(np.atleast_1d(w)[0])
-    except (TypeError, ValueError):
-        w = math.nan
+    w = float(run_attribute(ds, "flume_width", run, math.nan))
     if math.isfinite(w) and w > 0:
         return w
-    name = ds.attrs.get("flume", "")
+    name = str(run_attribute(ds, "flume", run, ""))
     if name:
         from labwave.flume import load_flume
 
         try:
-            return load_flume(name.split(" | ")[0]).width
+            return load_flume(name).width
         except ConfigError:
             pass
     return math.nan
@@ -219,25 +217,25 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
     -------
     AnalysisResult
     """
-    from labwave.gauges.schema import validate_gauge_dataset
-
     validate_gauge_dataset(ds)
     if theory is not None:
         get_theory(theory)  # refuse an unknown name early, listing the valid ones
-    depth = float(np.atleast_1d(ds.attrs["depth"])[0])
-    eps_target = float(np.atleast_1d(ds.attrs.get("epsilon", math.nan))[0])
-    B = _width(ds, width)
+    depth = float(ds.attrs["depth"])
     eta_all = _masked_eta(ds)
     runs = list(ds["run"].values) if "run" in eta_all.dims else [str(ds.attrs.get("run", "run"))]
     t = ds["time"].values
     x = ds["x"].values
     names = [str(g) for g in ds["gauge"].values]
-    letter = THEORY_LETTERS.get(str(ds.attrs.get("theory", "")).lower(), str(ds.attrs.get("theory", "")))
-    case = " ".join(p for p in (letter, str(ds.attrs.get("method", "")).upper()) if p)
     rows = []
     run_out = []
     exact_name = None
     for r, run in enumerate(runs):
+        # the run's own provenance (a stacked dataset holds what differs between its runs over ``run``)
+        eps_target = float(run_attribute(ds, "epsilon", r, math.nan))
+        B = _width(ds, width, r)
+        target = str(run_attribute(ds, "theory", r, ""))
+        letter = THEORY_LETTERS.get(target.lower(), target)
+        case = " ".join(p for p in (letter, str(run_attribute(ds, "method", r, "")).upper()) if p)
         eta = eta_all.isel(run=r).values if "run" in eta_all.dims else eta_all.values
         pulses = [main_pulse(t, eta[g]) for g in range(len(names))]
         live = np.array([math.isfinite(p.amplitude) for p in pulses])
@@ -315,9 +313,10 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
         else:
             warnings.warn(f"run {run}: fewer than two live gauges; no celerity", LabwaveWarning, stacklevel=2)
         run_out.append(info)
-    meta = {"depth_m": depth, "epsilon_target": eps_target, "theory": theory or "",
-            "target_theory": str(ds.attrs.get("theory", "")), "method": str(ds.attrs.get("method", "")),
-            "flume_width_m": B, "source": str(ds.attrs.get("source", "")),
+    meta = {"depth_m": depth, "epsilon_target": float(run_attribute(ds, "epsilon", 0, math.nan)),
+            "theory": theory or "", "target_theory": str(run_attribute(ds, "theory", 0, "")),
+            "method": str(run_attribute(ds, "method", 0, "")), "flume_width_m": _width(ds, width, 0),
+            "source": str(ds.attrs.get("source", "")),
             "exact_celerity_from": exact_name or ("exact" if "exact" in THEORIES else "fenton")}
     return AnalysisResult(gauges=pd.DataFrame(rows), runs=run_out, meta=meta)
 

@@ -1,7 +1,9 @@
 """Several runs of one condition on one ``run`` dimension.
 
-Stacking is reshaping: the runs are put on one time grid and along ``run``
-(``file`` and ``start`` are coordinates of it). Figures over the runs (the
+Stacking is reshaping: the runs are put on one time grid and along ``run``;
+what differs from run to run in their attributes becomes a variable of
+dimension ``run`` (``file`` and ``start`` are coordinates of it), and what is
+the same for all runs stays an attribute. Figures over the runs (the
 repeatability) are the analysis' (:func:`labwave.analysis.repeatability.with_repeatability`).
 """
 
@@ -13,11 +15,11 @@ import numpy as np
 import xarray as xr
 
 from labwave.errors import ConfigError, IngestError
-from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
+from labwave.gauges.schema import QUALITY_FLAGS, REQUIRED_ATTRS, validate_gauge_dataset
 
 #: attributes of the runs that become coordinates along ``run``
 RUN_COORDS = ("file", "start")
-#: attributes that must agree between the runs to within a relative 1e-9
+#: attributes that must agree between the runs to within a relative 1e-9 (the first run's is kept)
 SHARED_NUMBERS = ("sample_rate_hz", "depth")
 
 
@@ -35,6 +37,75 @@ def _attr_equal(a, b) -> bool:
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return True
     return a == b
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+
+
+def run_variable(key: str, values: list, n_gauge: int):
+    """One attribute's values in each run as a variable over ``run``.
+
+    Parameters
+    ----------
+    key : str
+        The attribute's name.
+    values : list
+        Its value in each run (None where a run lacks it).
+    n_gauge : int
+        Number of gauges: a 1-D array value of that length is per gauge.
+
+    Returns
+    -------
+    tuple
+        ``(dims, values, attrs)`` for :meth:`xarray.Dataset.assign`: numbers over ``("run",)``
+        (int when all are, else float, NaN where missing); 1-D arrays over ``("run", "gauge")``
+        when n_gauge long, else over ``("run", key + "_index")`` (NaN-padded); anything else as
+        text over ``("run",)``.
+    """
+    attrs = {"long_name": f"{key} of each run"}
+    present = [v for v in values if v is not None]
+    if present and all(_is_number(v) for v in present):
+        if len(present) == len(values) and all(isinstance(v, (int, np.integer)) for v in values):
+            return ("run",), np.array(values, dtype=np.int64), attrs
+        return ("run",), np.array([np.nan if v is None else float(v) for v in values]), attrs
+    if present and all(isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype.kind in "iuf" for v in present):
+        width = max(v.size for v in present)
+        table = np.full((len(values), width), np.nan)
+        for r, v in enumerate(values):
+            if v is not None:
+                table[r, : v.size] = v
+        dims = ("run", "gauge") if width == n_gauge else ("run", f"{key}_index")
+        return dims, table, attrs
+    text = ["" if v is None else (",".join(f"{x:g}" for x in v) if isinstance(v, np.ndarray) else str(v))
+            for v in values]
+    return ("run",), np.array(text, dtype=str), attrs
+
+
+def run_attribute(ds: xr.Dataset, key: str, run: int = 0, default=None):
+    """The value of provenance ``key`` for one run of ``ds``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A GaugeDataset, stacked along ``run`` or not.
+    key : str
+        An attribute name (e.g. ``flume``, ``epsilon``, ``trigger_s``).
+    run : int
+        Index along ``run`` (ignored without that dimension).
+    default
+        When neither a variable over ``run`` nor an attribute has that name.
+
+    Returns
+    -------
+    object
+        The run's value of the variable ``key`` over ``run`` (an attribute that differed between
+        the runs), else the attribute ``key`` (the same for all runs), else ``default``.
+    """
+    if key in ds.variables and ds[key].dims[:1] == ("run",):
+        value = ds[key].values[run]
+        return value.item() if isinstance(value, np.generic) else value
+    return ds.attrs.get(key, default)
 
 
 def _check_one_condition(datasets) -> None:
@@ -72,6 +143,8 @@ def _on_grid(ds: xr.Dataset, grid: np.ndarray, dt: float, time_attrs: dict):
     is it exact)."""
     t = ds.time.values
     idx = np.clip(np.searchsorted(grid, t), 0, grid.size - 1)
+    below = np.maximum(idx - 1, 0)  # the nearer of the grid's neighbours (t may sit a rounding above one)
+    idx = np.where(np.abs(grid[below] - t) < np.abs(grid[idx] - t), below, idx)
     exact = np.all(np.abs(grid[idx] - t) <= 1e-6 * dt + 1e-12) and np.unique(idx).size == t.size
     new = {}
     for var in ("eta", "raw", "quality"):
@@ -112,22 +185,46 @@ def _run_names(datasets, names) -> list:
     return run_names
 
 
-def _joined_attributes(datasets) -> dict:
-    """The first run's attributes; where the runs differ, numbers as an array over the runs and
-    anything else joined with `` | ``."""
-    first = datasets[0]
+def split_attributes(datasets, n_gauge: int, taken=()):
+    """The runs' attributes: those equal in every run, and the others as variables over ``run``.
+
+    Parameters
+    ----------
+    datasets : sequence of xarray.Dataset
+    n_gauge : int
+    taken : collection of str
+        Variable names already used (an attribute of that name becomes ``<name>_attr``).
+
+    Returns
+    -------
+    attrs : dict
+        The attributes equal in every run (NaN equal to NaN), and the first run's
+        :data:`SHARED_NUMBERS` (checked to agree by :func:`stack_runs`).
+    per_run : dict
+        Name -> ``(dims, values, attrs)`` (:func:`run_variable`) for the others, but ``run`` (the
+        coordinate's names) and :data:`RUN_COORDS`.
+
+    Raises
+    ------
+    IngestError
+        When a required attribute of the schema (``source``, ``labwave_version``, ...) differs.
+    """
+    keys = list(dict.fromkeys(key for ds in datasets for key in ds.attrs))
     attrs = {}
-    for key, value in first.attrs.items():
+    per_run = {}
+    for key in keys:
         values = [ds.attrs.get(key) for ds in datasets]
-        if all(_attr_equal(v, value) for v in values):
-            attrs[key] = value
-        elif all(isinstance(v, (int, float, np.integer, np.floating)) for v in values):
-            attrs[key] = np.array(values, dtype=float)
-        else:
-            attrs[key] = " | ".join(str(v) if not isinstance(v, np.ndarray) else
-                                    ",".join(f"{x:g}" for x in v) for v in values)
-    attrs["files"] = " | ".join(str(ds.attrs.get("file", "")) for ds in datasets)
-    return attrs
+        if key in SHARED_NUMBERS or all(_attr_equal(v, values[0]) for v in values[1:]):
+            attrs[key] = values[0]
+            continue
+        if key in REQUIRED_ATTRS:
+            r = next(r for r, v in enumerate(values) if not _attr_equal(v, values[0]))
+            raise IngestError(f"{key} = {values[r]!r} differs from the first run's {values[0]!r} "
+                              f"(expected runs of one condition)", path=datasets[r].attrs.get("file", "a run"))
+        if key == "run" or key in RUN_COORDS:
+            continue
+        per_run[key if key not in taken else f"{key}_attr"] = run_variable(key, values, n_gauge)
+    return attrs, per_run
 
 
 def stack_runs(datasets, *, names=None) -> xr.Dataset:
@@ -149,15 +246,16 @@ def stack_runs(datasets, *, names=None) -> xr.Dataset:
     -------
     xarray.Dataset
         With coordinates ``run`` (names), ``file`` and ``start`` over ``run``;
-        the per-gauge variables over ``(run, gauge)``; the per-run provenance
-        attributes joined with `` | ``. Repeatability figures are not computed
-        here: the analysis adds them
-        (:func:`labwave.analysis.repeatability.with_repeatability`).
+        the per-gauge variables over ``(run, gauge)``; each attribute that
+        differs between the runs as a variable over ``run`` (``(run, gauge)``
+        for a per-gauge array; see :func:`run_attribute`), the others as
+        attributes. Repeatability figures are not computed here: the analysis
+        adds them (:func:`labwave.analysis.repeatability.with_repeatability`).
 
     Raises
     ------
     IngestError
-        When the runs differ in gauges, positions, sample rate or depth.
+        When the runs differ in gauges, positions, sample rate, depth or source.
     """
     datasets = [validate_gauge_dataset(ds) for ds in datasets]
     if not datasets:
@@ -179,7 +277,8 @@ def stack_runs(datasets, *, names=None) -> xr.Dataset:
         run=("run", np.array(_run_names(datasets, names), dtype=str), {"long_name": "run name"}),
         **{key: ("run", np.array([str(ds.attrs.get(key, "")) for ds in datasets], dtype=str))
            for key in RUN_COORDS})
-    attrs = _joined_attributes(datasets)
+    attrs, per_run = split_attributes(datasets, stacked.sizes["gauge"], taken=set(stacked.variables))
+    stacked = stacked.assign(per_run)
     attrs["stack_notes"] = "\n".join(notes)
     stacked.attrs = attrs
     stacked.time.attrs.update(first.time.attrs)

@@ -203,3 +203,23 @@ def test_measured_epsilon_outside_the_exact_range_gives_nan_delta(amplitude, why
     assert math.isfinite(run["celerity_m_s"]) and len(result.gauges) == 2
     assert "δ not computed" in format_report(result)
     assert result.to_json()["celerity_deviation_pct"] is None
+
+
+def test_each_run_of_a_stack_is_measured_with_its_own_provenance():
+    """Runs stacked with different target ε and flume widths (variables over ``run``): each run's
+    celerity reference and Keulegan prediction use its own, as when it is analysed alone."""
+    from labwave.gauges.ingest import stack_runs
+
+    x = np.array([3.0, 24.0])
+    runs = [_moving_pulse_dataset(x, 2.0 + x / 1.9, epsilon=eps) for eps in (0.3, 0.31)]
+    for ds, width in zip(runs, (1.0, 0.5)):
+        ds.attrs["flume_width"] = width
+    stacked = stack_runs(runs, names=["a", "b"])
+    assert stacked["epsilon"].dims == ("run",) and stacked["flume_width"].dims == ("run",)
+    result = analyse(stacked)
+    assert [r["celerity_reference_epsilon"] for r in result.runs] == [0.3, 0.31]
+    for name, ds in zip(("a", "b"), runs):
+        alone = analyse(ds).gauges
+        rows = result.gauges[result.gauges["run"] == name]
+        np.testing.assert_allclose(rows["keulegan_amplitude_m"].values, alone["keulegan_amplitude_m"].values)
+    assert result.meta["flume_width_m"] == 1.0 and result.meta["epsilon_target"] == 0.3
