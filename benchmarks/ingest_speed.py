@@ -227,10 +227,10 @@ def main(argv=None):
         order = [label for _, _, label in STAGES]
         order[order.index("channel passes") + 1: order.index("channel passes") + 1] = [p for _, _, p in PARTS]
         for label in order:
-            print(f"  {label:28s} {best[label] * 1e3:7.1f} ms")
+            print(f"  {label:30s} {best[label] * 1e3:7.1f} ms")
         stages = sum(value for label, value in best.items() if label not in parts)
-        print(f"  {'rest (total - stages)':28s} {(total - stages) * 1e3:7.1f} ms")
-        print(f"  {'total':28s} {total * 1e3:7.1f} ms")
+        print(f"  {'rest (total - stages)':30s} {(total - stages) * 1e3:7.1f} ms")
+        print(f"  {'total':30s} {total * 1e3:7.1f} ms")
         return ratios
 
 

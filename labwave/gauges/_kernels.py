@@ -188,8 +188,8 @@ def scan(values, gain, offset, lo, hi, tol, base, floor, block, bits, quality, s
                 varies = high - low >= floor[j]
             # block sums of |cal - base| (missing as 0), each block summed in file order, in a
             # branch-free loop (for the ingest's block of 5 without an inner loop, which the
-            # compiler vectorises: the hour's 16 channels, in cache, 4.3 -> 3.4 ms); then the mean,
-            # only for a sum that can beat the best mean so far
+            # compiler vectorises: 3.4 ms for the hour's 16 channels in cache, 4.3 ms with the inner
+            # loop); then the mean, only for a sum that can beat the best mean so far
             n_full = size // block
             if block == 5:
                 for k in range(n_full):

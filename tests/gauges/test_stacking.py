@@ -83,7 +83,7 @@ def test_stacking_adds_no_analysis_and_the_analysis_adds_repeatability(runs):
 
 
 def _in_the_older_layout(ds):
-    """``ds`` as stack_runs used to write it: differing strings joined with " | ", differing numbers as
+    """``ds`` in the older stacked layout: differing strings joined with " | ", differing numbers as
     an array over the runs, differing per-gauge arrays joined as comma-separated numbers, and the
     files listed in a ``files`` attribute."""
     old = ds.copy()

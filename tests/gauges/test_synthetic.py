@@ -108,7 +108,7 @@ def test_stacked_runs_and_repeatability(tmp_path, flume):
 def test_synthetic_and_twin_share_one_clock(tmp_path, flume, theory, method, periods):
     """The trigger is the start of the stroke phase (Programme.trigger_time, the twin's t = 0): a
     lab-format synthetic recording's crest reaches the first gauge (10 d) when an SGN twin run of the
-    same scene says it does (before, the generator took the programme start: 92 s apart).
+    same scene says it does (the programme's start is 92 s earlier).
 
     Keulegan's decay (synthetic only; the twin is inviscid) changes A, not the celerity, so it adds
     nothing here. What remains is the sampling and how far the twin's wave is from the target's:
