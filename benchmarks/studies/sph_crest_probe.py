@@ -1,4 +1,4 @@
-"""Cheapest scene that shows the SPH twin's resolution anomaly: crest kept at 3d and 10d.
+"""Cheapest scene that shows how the SPH twin's crest height depends on resolution: crest kept at 3d and 10d.
 
 Scene: Rayleigh GM, d = 0.3 m (``--depth``), ε = 0.3 on the IIT Bombay flume,
 gauges at 3d and 10d (``--gauges``, in depths), the far wall only half a wave

@@ -10,15 +10,15 @@ with the theories (:mod:`labwave.theory.damping`); it is re-exported here.
 """
 
 from labwave.analysis.celerity import celerity_from_crests, celerity_from_xcorr, xcorr_lag
-from labwave.theory.damping import keulegan_amplitude, keulegan_loss_pct, keulegan_rate
 from labwave.analysis.profile import profile_rms, theory_at_gauge
 from labwave.analysis.pulse import MainPulse, TrailingWave, main_pulse, noise_level, trailing_wave
-from labwave.analysis.repeatability import repeatability
+from labwave.analysis.repeatability import repeatability, with_repeatability
 from labwave.analysis.report import AnalysisResult, analyse, exact_celerity, format_report, write_table
+from labwave.theory.damping import keulegan_amplitude, keulegan_loss_pct, keulegan_rate
 
 __all__ = [
     "AnalysisResult", "MainPulse", "TrailingWave", "analyse", "celerity_from_crests",
     "celerity_from_xcorr", "exact_celerity", "format_report", "keulegan_amplitude", "keulegan_loss_pct",
     "keulegan_rate", "main_pulse", "noise_level", "profile_rms", "repeatability", "theory_at_gauge",
-    "trailing_wave", "write_table", "xcorr_lag",
+    "trailing_wave", "with_repeatability", "write_table", "xcorr_lag",
 ]

@@ -30,6 +30,7 @@ from labwave.analysis import report
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import validate_gauge_dataset
+from labwave.gauges.stacking import run_attribute
 
 
 @dataclass(frozen=True)
@@ -134,8 +135,8 @@ def source_metrics(ds, *, label: str | None = None) -> SourceMetrics:
         raise ConfigError(f"compare: no run of {label or ds.attrs.get('source', '?')} has two live gauges")
     mean = {k: float(np.nanmean([r[k] for r in per_run])) if any(np.isfinite(r[k]) for r in per_run)
             else math.nan for k in per_run[0]}
-    depth = float(np.atleast_1d(ds.attrs["depth"])[0])
-    eps = float(np.atleast_1d(ds.attrs.get("epsilon", math.nan))[0])
+    depth = float(run_attribute(ds, "depth"))
+    eps = float(run_attribute(ds, "epsilon", default=math.nan))
     return SourceMetrics(
         label=label or str(ds.attrs.get("source", "?")),
         amplitude_first=mean["a1"], amplitude_last=mean["a2"], x_first=mean["x1"], x_last=mean["x2"],
@@ -163,7 +164,7 @@ def compare_table(datasets, names=None):
     for ds, label in zip(datasets, _labels(datasets, names)):
         m = source_metrics(ds, label=label)
         theory = str(ds.attrs.get("theory", "")).strip()[:1].upper()
-        eps = float(np.atleast_1d(ds.attrs.get("epsilon", math.nan))[0])
+        eps = float(run_attribute(ds, "epsilon", default=math.nan))
         method = str(ds.attrs.get("method", "")).upper()
         rows.append({
             "case": " ".join(p for p in (theory, method, f"ε={eps:g}") if p),
