@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from labwave.gauges.stillwater import block_departure
+from labwave.gauges.blocks import block_departure
 
 
 def scan(values, gain, offset, lo, hi, tol, base, floor, block, bits, quality, stats, peak, cal):

@@ -10,38 +10,11 @@ import numpy as np
 
 from labwave.errors import IngestError
 from labwave.gauges._backend import kernels
+from labwave.gauges.blocks import block_departure
 from labwave.gauges.readers.recording import RawRecording
 
 #: samples per block of the block means of |η − still water| used to find the wave's arrival
 ARRIVAL_BLOCK = 5
-
-
-def block_departure(cal, base, block):
-    """Block means of |cal − base| (NaN as 0) over blocks of ``block`` samples, the last one shorter.
-
-    Parameters
-    ----------
-    cal : numpy.ndarray, shape (n_channel, n)
-        Calibrated values [m] (NaN where missing).
-    base : numpy.ndarray, shape (n_channel,)
-        Still-water estimate [m].
-    block : int
-        Samples per block.
-
-    Returns
-    -------
-    numpy.ndarray, shape (n_channel, ceil(n / block))
-        The block means [m].
-    """
-    dev = np.abs(cal - base[:, None])
-    dev[np.isnan(dev)] = 0.0
-    m, n = dev.shape
-    k = -(-n // block)
-    padded = np.zeros((m, k * block))
-    padded[:, :n] = dev
-    sizes = np.full(k, block)
-    sizes[-1] = n - (k - 1) * block
-    return padded.reshape(m, k, block).sum(axis=2) / sizes
 
 
 def nanmedian_rows(a: np.ndarray) -> np.ndarray:

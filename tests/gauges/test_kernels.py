@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 from labwave.errors import IngestError
-from labwave.gauges import _kernels, _reference, channels, ingest, stillwater, timeaxis
+from labwave.gauges import _kernels, _reference, blocks, channels, ingest, stillwater, timeaxis
 from labwave.gauges.calibration import calibrate
 from labwave.gauges.readers import read_lab_text
 from labwave.gauges.schema import QUALITY_FLAGS
@@ -184,7 +184,7 @@ def test_arrival_kernel_matches_numpy():
     cal = calibrated(values, gain, offset, lo, hi)
     base = np.nanmedian(cal[:, :200], axis=1)
     threshold = np.full(cal.shape[0], 0.01)
-    peak = np.argmax(stillwater.block_departure(cal, base, 5), axis=1).astype(np.int64)
+    peak = np.argmax(blocks.block_departure(cal, base, 5), axis=1).astype(np.int64)
     a = _kernels.arrival(cal, base, threshold, peak, 5)
     b = _reference.arrival(cal, base, threshold, peak, 5)
     np.testing.assert_array_equal(a, b)
@@ -204,7 +204,7 @@ def test_arrival_of_the_first_of_several_waves():
     cal = 0.005 + noise + np.array([[0.05], [0.06]]) * first_wave + np.array([[0.06], [0.05]]) * second_wave
     cal[0, 4795:4800] = np.nan  # a dropout inside the first wave's rise
     base, threshold = np.full(2, 0.005), np.full(2, 0.012)
-    peak = np.argmax(stillwater.block_departure(cal, base, 5), axis=1).astype(np.int64)
+    peak = np.argmax(blocks.block_departure(cal, base, 5), axis=1).astype(np.int64)
     assert peak[0] * 5 / 80 > 170 and peak[1] * 5 / 80 < 70
     for cal_dtype in (np.float64, np.float32):
         for fn in (_kernels.arrival, _reference.arrival):
