@@ -36,7 +36,8 @@ from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDAT
 from benchmarks.studies.convergence_laws import SGN_FIT_FINEST, sgn_law
 from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare
 from labwave.theory.rayleigh import Rayleigh
-from labwave.twin.sgn import ORDER, FixedWall, SGNFlume, rayleigh_soliton_test, run_sgn
+from labwave.twin.fd import FixedWall
+from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
 
 
 def fit_order(n, err):

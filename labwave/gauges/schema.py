@@ -19,7 +19,7 @@ import xarray as xr
 from labwave import __version__
 from labwave.errors import SchemaError
 
-SOURCES = ("lab", "sph", "sgn", "synthetic")
+SOURCES = ("lab", "sgn", "potential", "sph", "synthetic")
 
 #: dtype of ``eta`` as every labwave producer stores it. float32 spaces values at most 3e-8 m apart
 #: below 0.5 m, thousands of times finer than a resistance gauge resolves (0.1 mm) or a twin's

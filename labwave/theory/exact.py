@@ -405,6 +405,28 @@ class ExactSolution:
         out = poly(np.minimum(x, x_end))
         return np.where(x > x_end, eta_end * np.exp(-self.decay * (x - x_end)), out)
 
+    def surface_potential(self, x):
+        """Lab-frame velocity potential on the surface [d √(gd)] at distance x [d] from the crest.
+
+        In the lab frame the surface potential is F (X − α) at the node of abscissa X
+        (the wave travels towards +x); it is odd in x and constant in the still tails.
+        Interpolated by a cubic spline through the nodes; beyond the computed domain
+        the water is at rest and the potential keeps its last node's value.
+        """
+        x = np.asarray(x, dtype=float)
+        spline, x_end, tail = self._potential_table
+        return np.sign(x) * np.where(np.abs(x) > x_end, tail, spline(np.minimum(np.abs(x), x_end)))
+
+    @cached_property
+    def _potential_table(self):
+        from scipy.interpolate import CubicSpline
+
+        x = np.asarray(self.x, dtype=float)
+        values = self.froude * (x - np.asarray(self.alpha, dtype=float))
+        # odd about the crest: extend to negative x so that the spline's slope at 0 is free
+        spline = CubicSpline(np.concatenate([-x[:0:-1], x]), np.concatenate([-values[:0:-1], values]))
+        return spline, float(x[-1]), float(values[-1])
+
     def cumulative_mass(self, x):
         """∫ from −∞ to x of η [d²], for x [d] scalar or array."""
         x = np.asarray(x, dtype=float)
@@ -651,6 +673,16 @@ class Exact(SolitaryWave):
 
     def _cumulative_volume(self, theta):
         return self.depth**2 * self.solution.cumulative_mass(np.asarray(theta, dtype=float) / self.depth)
+
+    def surface_potential(self, theta):
+        """Velocity potential on the surface φ̃ [m²/s] at θ = c t − x [m] (0 at the crest).
+
+        The lab-frame potential of the wave travelling towards +x, so that with
+        :meth:`eta` it places the wave in a potential-flow tank (:mod:`labwave.twin.potential`).
+        """
+        theta = np.asarray(theta, dtype=float)
+        scale = self.depth * math.sqrt(self.g * self.depth)
+        return scale * self.solution.surface_potential(-theta / self.depth)
 
     @property
     def kinetic_energy(self) -> float:

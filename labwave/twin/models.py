@@ -7,7 +7,10 @@ all read it, and a new model is one module and one entry here.
 
 * ``sgn`` (:mod:`labwave.twin.sgn`) — a 1-D Serre–Green–Naghdi flume: seconds
   per scene, exact for Rayleigh's solitary wave, but one dimension: no gap
-  under the paddle, no overturning crest, no flow field under the surface.
+  under the paddle, no overturning crest, no flow field under the surface;
+* ``potential`` (:mod:`labwave.twin.potential`) — a 2-D fully nonlinear
+  potential-flow flume: tens of seconds, exact for inviscid irrotational water
+  up to its discretisation (the inviscid truth), but no gap, no breaking;
 * ``sph`` (:mod:`labwave.twin.sph`) — the 2-D weakly compressible SPH flume of
   the seed paper: minutes to hours, but it holds all three.
 
@@ -129,6 +132,20 @@ def _sgn_run(scene, resolution, *, progress, checkpoint_path=None, resume=False,
     return run_sgn(scene, cells_per_depth=resolution, progress=progress, **options)
 
 
+def _potential_size(scene, resolution) -> ModelSize:
+    from labwave.twin.potential import size_potential
+
+    size = size_potential(scene, resolution)
+    return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)
+
+
+def _potential_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
+    from labwave.twin.potential import run_potential
+
+    # a potential-flow run takes well under a minute and is not checkpointed
+    return run_potential(scene, points_per_depth=resolution, progress=progress, **options)
+
+
 def _sph_module():
     try:
         from labwave.twin.sph import solver
@@ -155,6 +172,11 @@ MODELS: dict[str, TwinModel] = {m.name: m for m in (
               scope="one dimension", holds=frozenset(), cost="seconds",
               resolution_unit="cells per depth", integer_resolution=False, options=("cfl",),
               size=_sgn_size, runner=_sgn_run),
+    TwinModel(name="potential", description="2-D fully nonlinear potential flow (σ-transform, Chebyshev "
+                                            "over the depth)",
+              scope="two dimensions, inviscid and irrotational", holds=frozenset(), cost="tens of seconds",
+              resolution_unit="points per depth", integer_resolution=False, options=("levels", "cfl"),
+              size=_potential_size, runner=_potential_run),
     TwinModel(name="sph", description="2-D weakly compressible SPH flume (seed §5)",
               scope="two dimensions", holds=frozenset({"gap", "flow_field", "breaking"}),
               cost="minutes to hours", resolution_unit="particles over the depth", integer_resolution=True,

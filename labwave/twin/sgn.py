@@ -52,6 +52,7 @@ from scipy.linalg import solve_banded
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError, SimulationError
+from labwave.twin.fd import FixedWall, crest, derivative_matrix, lagrange_sample
 from labwave.twin.sizing import size_for_tolerance
 
 ORDER = 4
@@ -60,91 +61,10 @@ ORDER = 4
 _HALF_BAND = 5  # one-sided 2nd-derivative stencils at a wall reach 5 nodes away
 
 
-def fd_weights(z: float, x, m: int) -> np.ndarray:
-    """Finite-difference weights of derivatives 0..m at ``z`` on nodes ``x`` (Fornberg 1988).
-
-    Parameters
-    ----------
-    z : float
-        Where the derivative is wanted (in the nodes' units).
-    x : array_like
-        Stencil nodes.
-    m : int
-        Highest derivative order.
-
-    Returns
-    -------
-    numpy.ndarray, shape (m + 1, len(x))
-        Row k holds the weights of the k-th derivative.
-    """
-    x = np.asarray(x, dtype=float)
-    n = len(x)
-    c = np.zeros((n, m + 1))
-    c1, c4 = 1.0, x[0] - z
-    c[0, 0] = 1.0
-    for i in range(1, n):
-        mn = min(i, m)
-        c2, c5, c4 = 1.0, c4, x[i] - z
-        for j in range(i):
-            c3 = x[i] - x[j]
-            c2 *= c3
-            if j == i - 1:
-                for k in range(mn, 0, -1):
-                    c[i, k] = c1 * (k * c[i - 1, k - 1] - c5 * c[i - 1, k]) / c2
-                c[i, 0] = -c1 * c5 * c[i - 1, 0] / c2
-            for k in range(mn, 0, -1):
-                c[j, k] = (c4 * c[j, k] - k * c[j, k - 1]) / c3
-            c[j, 0] = c4 * c[j, 0] / c3
-        c1 = c2
-    return c.T
-
-
-def _stencils(derivative: int):
-    """(offsets, weights) of the 4th-order stencil of ``derivative`` at each node class.
-
-    Node classes: 0 (the wall), 1 (next to it), and 'interior'. The right wall uses
-    the mirror image (weights × (−1)^derivative).
-    """
-    if derivative == 1:
-        width = 5
-    elif derivative == 2:
-        width = 6
-    else:  # pragma: no cover
-        raise ValueError(derivative)
-    out = {}
-    for node in (0, 1):
-        offs = np.arange(width) - node
-        out[node] = (offs, fd_weights(0.0, offs, derivative)[derivative])
-    offs = np.arange(-2, 3)
-    out["interior"] = (offs, fd_weights(0.0, offs, derivative)[derivative])
-    return out
-
-
-@lru_cache(maxsize=32)
-def _derivative_matrix(n_nodes: int, derivative: int) -> sparse.csr_matrix:
-    """The 4th-order ``derivative`` matrix on ``n_nodes`` unit-spaced nodes (CSR)."""
-    st = _stencils(derivative)
-    sign = (-1.0) ** derivative
-    rows, cols, vals = [], [], []
-    offs, w = st["interior"]
-    inner = np.arange(2, n_nodes - 2)
-    for o, wk in zip(offs, w):
-        rows.append(inner)
-        cols.append(inner + o)
-        vals.append(np.full(inner.size, wk))
-    for node in (0, 1):
-        offs, w = st[node]
-        rows += [np.full(len(offs), node), np.full(len(offs), n_nodes - 1 - node)]
-        cols += [node + offs, n_nodes - 1 - node - offs]
-        vals += [w, sign * w]
-    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                             shape=(n_nodes, n_nodes))
-
-
 @lru_cache(maxsize=32)
 def _derivative_band(n_nodes: int, derivative: int) -> np.ndarray:
     """The same matrix in LAPACK band storage with half-bandwidth 5: ab[5 + i − j, j] = D[i, j]."""
-    coo = _derivative_matrix(n_nodes, derivative).tocoo()
+    coo = derivative_matrix(n_nodes, derivative).tocoo()
     ab = np.zeros((2 * _HALF_BAND + 1, n_nodes))
     ab[_HALF_BAND + coo.row - coo.col, coo.col] = coo.data
     return ab
@@ -156,50 +76,6 @@ def _band_row_index(n_nodes: int) -> np.ndarray:
     k = np.arange(2 * _HALF_BAND + 1)[:, None]
     j = np.arange(n_nodes)[None, :]
     return np.clip(j + k - _HALF_BAND, 0, n_nodes - 1)
-
-
-def lagrange_sample(values: np.ndarray, position: np.ndarray, points: int = 6) -> np.ndarray:
-    """Interpolate nodal ``values`` (unit spacing, nodes 0..n−1) at fractional ``position``.
-
-    Parameters
-    ----------
-    values : numpy.ndarray, shape (n,)
-    position : numpy.ndarray
-        Fractional node indices in [0, n − 1].
-    points : int
-        Stencil width (6 gives 6th-order interpolation, above the scheme's 4th).
-
-    Returns
-    -------
-    numpy.ndarray
-        Interpolated values, shape of ``position``.
-    """
-    n = values.shape[-1]
-    position = np.asarray(position, dtype=float)
-    start = np.clip(np.floor(position).astype(int) - (points // 2 - 1), 0, n - points)
-    nodes = start[..., None] + np.arange(points)
-    s = position[..., None] - nodes  # distance to each node
-    weights = np.ones(nodes.shape)
-    for m in range(points):
-        for k in range(points):
-            if k != m:
-                weights[..., m] *= s[..., k] / (m - k)
-    return np.sum(weights * values[nodes], axis=-1)
-
-
-class FixedWall:
-    """A paddle that never moves, at position ``x`` [m] (for tests with a standing wall)."""
-
-    def __init__(self, x: float = 0.0):
-        self.x = float(x)
-
-    def position(self, t):
-        """Position [m] at time t [s]."""
-        return np.full(np.shape(t), self.x)
-
-    def velocity(self, t):
-        """Velocity [m/s] at time t [s] (zero)."""
-        return np.zeros(np.shape(t))
 
 
 class SGNFlume:
@@ -235,8 +111,8 @@ class SGNFlume:
         n = self.cells + 1
         self.xi = np.linspace(0.0, 1.0, n)
         self.dxi = 1.0 / self.cells
-        self._d1 = _derivative_matrix(n, 1) * (1.0 / self.dxi)
-        self._d2 = _derivative_matrix(n, 2) * (1.0 / self.dxi**2)
+        self._d1 = derivative_matrix(n, 1) * (1.0 / self.dxi)
+        self._d2 = derivative_matrix(n, 2) * (1.0 / self.dxi**2)
         self._d1b = _derivative_band(n, 1) / self.dxi
         self._d2b = _derivative_band(n, 2) / self.dxi**2
         self._rows = _band_row_index(n)
@@ -555,18 +431,6 @@ class SolitonResult:
     volume_error: float
     wall_s: float
     steps: int
-
-
-def crest(x: np.ndarray, eta: np.ndarray) -> tuple[float, float]:
-    """Crest position [m] and height [m] of a sampled pulse by a local quartic fit (7 nodes)."""
-    i = int(np.clip(np.argmax(eta), 3, eta.size - 4))
-    xs, ys = x[i - 3:i + 4], eta[i - 3:i + 4]
-    scale = xs[-1] - xs[0]
-    p = np.polynomial.Polynomial.fit((xs - x[i]) / scale, ys, 4)
-    dp = p.deriv()
-    roots = [r.real for r in dp.roots() if abs(r.imag) < 1e-12 and abs(r.real) <= 0.5]
-    s = min(roots, key=abs) if roots else 0.0
-    return float(x[i] + s * scale), float(p(s))
 
 
 def rayleigh_soliton_test(epsilon: float = 0.3, depth: float = 0.3, cells_per_depth: float = 8.0, *,

@@ -8,16 +8,9 @@ import pytest
 
 from labwave.gauges.schema import validate_gauge_dataset
 from labwave.theory import get_theory
+from labwave.twin.fd import derivative_matrix, fd_weights, lagrange_sample
 from labwave.twin.scene import make_scene
-from labwave.twin.sgn import (
-    ORDER,
-    SGNFlume,
-    _derivative_matrix,
-    fd_weights,
-    lagrange_sample,
-    rayleigh_soliton_test,
-    run_sgn,
-)
+from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
 
 
 def test_fornberg_weights_reproduce_taylor_conditions():
@@ -42,8 +35,8 @@ def test_derivative_matrices_are_fourth_order():
         f = np.sin(3.0 * x) * np.exp(x)
         d1 = np.exp(x) * (np.sin(3 * x) + 3 * np.cos(3 * x))
         d2 = np.exp(x) * (-8 * np.sin(3 * x) + 6 * np.cos(3 * x))
-        e1 = np.max(np.abs(_derivative_matrix(n + 1, 1) @ f / dx - d1))
-        e2 = np.max(np.abs(_derivative_matrix(n + 1, 2) @ f / dx**2 - d2))
+        e1 = np.max(np.abs(derivative_matrix(n + 1, 1) @ f / dx - d1))
+        e2 = np.max(np.abs(derivative_matrix(n + 1, 2) @ f / dx**2 - d2))
         errors.append((e1, e2))
     # the one-sided wall rows are 4th order for D1 and 4th for D2 (6 points): ratio ≥ 2^3.5
     assert errors[0][0] / errors[1][0] > 2**3.5

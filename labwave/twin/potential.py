@@ -1,0 +1,679 @@
+"""A 2-D fully nonlinear potential-flow (FNPF) flume driven by a piston.
+
+Equations. Inviscid, irrotational water over a flat bed, between the piston
+face X_p(t) and a far wall L: a velocity potential φ(x, z, t) with ∇²φ = 0,
+φ_z = 0 on the bed, φ_x = Ẋ_p on the piston face, φ_x = 0 on the far wall,
+and on the free surface z = η(x, t), in Zakharov's variables η and the surface
+potential φ̃(x, t) = φ(x, η, t) (with w = φ_z there)::
+
+    η_t = −η_x φ̃_x + w (1 + η_x²)
+    φ̃_t = −g η − ½ φ̃_x² + ½ w² (1 + η_x²)
+
+Nothing in them is approximated: the only errors are the discretisation's.
+
+Moving piston. As in the SGN model (:mod:`labwave.twin.sgn`), the water is
+mapped onto a fixed rectangle: ξ = (x − X_p)/ℓ with ℓ = L − X_p(t), and
+σ = (z + d)/(d + η) ∈ [0, 1] (σ-transform), so no mass crosses either wall and
+the full stroke is held (S/d ≈ 1.4 at ε = 0.3; no small-stroke expansion). In
+the moving frame the surface equations gain the grid speed ẋ = (1 − ξ) Ẋ_p:
+∂_t|ξ = ∂_t|x + ẋ ∂_x.
+
+Discretisation (the σ-transformed finite-difference formulation of
+Engsig-Karup, Bingham & Lindberg 2009, J. Comput. Phys. 228, with a spectral
+vertical):
+
+* ξ: equally spaced nodes, 4th-order finite differences (central 5-point
+  stencils, one-sided at the walls; :mod:`labwave.twin.fd`);
+* σ: Chebyshev–Gauss–Lobatto collocation with ``levels`` points (spectral: a
+  long wave's vertical structure is a low-degree polynomial, so 8 levels are
+  ample for the solitary wave and 10–12 for short waves, kd ≤ 2);
+* the transformed Laplace equation, with the two wall conditions and the bed
+  condition, is one banded matrix (unknowns ordered column by column),
+  factorised by LAPACK's banded LU at every Runge–Kutta stage;
+* classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most,
+  not tied to the DAQ rate: gauges are read at the DAQ times by cubic Hermite
+  interpolation in time (values and rates at the step ends) and 6-point
+  Lagrange interpolation in space.
+
+Why this method. A boundary-element tank (Grilli & Svendsen 1990) needs dense
+solves of the boundary's size and careful corner treatment; conformal mapping
+with a moving wall (Akselsen 2025) is elegant but young. The σ-transform keeps
+the moving piston a coordinate line, reuses the SGN model's paddle-following
+grid and stencils, and with a spectral vertical the whole Laplace problem of
+the seed's scene is a banded system of a few thousand unknowns: a millisecond
+solve, so the scene runs in well under a minute on two cores.
+
+Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
+
+* ``volume`` ∫η dx [m²] (per unit width) — equals the volume the piston has
+  displaced, d (X_p(t) − X_p(0)), in exact flow;
+* ``energy`` [J/m], kinetic plus gravitational potential energy relative to
+  the still tank before the stroke: ½ρ∮φ ∂φ/∂n ds + ½ρg∫η² dx + ½ρg d² (X_p − X_p(0));
+* ``piston_work`` [J/m], ∫∫ p Ẋ_p dz dt over the piston face, with p from
+  Bernoulli's equation and φ_t from a second Laplace solve with the same
+  factorisation (φ_t = −gη − ½|∇φ|² on the surface, ∂φ_t/∂x = Ẍ_p + Ẋ_p φ_zz
+  on the piston), integrated with the same Runge–Kutta weights as the state.
+
+In exact inviscid flow energy and piston work are equal; their difference,
+``energy_error`` (relative to the work done), is the model's own error.
+
+Where it fails, it says so: a crest steepening towards overturning (surface
+slope past :data:`MAX_SLOPE`), a trough touching the bed, a crest past the
+highest solitary wave, or a state that is no longer finite raise
+:class:`~labwave.errors.SimulationError` with the step, time and cause, and
+the gauges recorded until then (``.partial``).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.linalg import lapack
+
+from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
+from labwave.errors import ConfigError, SimulationError
+from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
+from labwave.twin.sizing import size_for_tolerance
+
+DEFAULT_LEVELS = 8
+"""Chebyshev levels over the depth."""
+
+DEFAULT_CFL = 0.5
+"""Courant number of the time step against the long-wave speed √(g(d + A)) [-]."""
+
+MAX_SLOPE = 1.0
+"""Largest surface slope |η_x| [-] (45°) before the run is stopped as overturning: the
+highest solitary wave's steepest slope is 30° (tan 30° = 0.58)."""
+
+MIN_DEPTH_FRACTION = 0.05
+"""Smallest local water depth (d + η)/d [-] before the run is stopped (the surface touches the bed)."""
+
+
+@lru_cache(maxsize=16)
+def chebyshev(levels: int):
+    """Chebyshev–Gauss–Lobatto nodes σ on [0, 1] (σ = 0 the bed), d/dσ and Clenshaw–Curtis weights.
+
+    Parameters
+    ----------
+    levels : int
+        Number of nodes (≥ 3).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        σ_k increasing, shape (levels,); the derivative matrix, shape (levels, levels);
+        quadrature weights q_k with Σ q_k f(σ_k) ≈ ∫₀¹ f dσ.
+    """
+    n = levels - 1
+    k = np.arange(levels)
+    s = np.cos(np.pi * k / n)                        # 1 … −1
+    c = np.where((k == 0) | (k == n), 2.0, 1.0) * (-1.0) ** k
+    diff = s[:, None] - s[None, :]
+    dmat = (c[:, None] / c[None, :]) / (diff + np.eye(levels))
+    dmat -= np.diag(dmat.sum(axis=1))
+    theta = np.pi * k / n
+    w = np.ones(levels)                              # Clenshaw–Curtis on [−1, 1]
+    v = np.ones(n - 1)
+    inner = slice(1, n)
+    if n % 2 == 0:
+        w[0] = w[n] = 1.0 / (n * n - 1)
+        for j in range(1, n // 2):
+            v -= 2.0 * np.cos(2 * j * theta[inner]) / (4 * j * j - 1)
+        v -= np.cos(n * theta[inner]) / (n * n - 1)
+    else:
+        w[0] = w[n] = 1.0 / (n * n)
+        for j in range(1, (n - 1) // 2 + 1):
+            v -= 2.0 * np.cos(2 * j * theta[inner]) / (4 * j * j - 1)
+    w[inner] = 2.0 * v / n
+    # σ = (1 − s)/2 increases with k; d/dσ = −2 d/ds; ∫₀¹ dσ = ½ ∫₋₁¹ ds
+    return (1.0 - s) / 2.0, -2.0 * dmat, w / 2.0
+
+
+def gregory_weights(nodes: int) -> np.ndarray:
+    """4th-order Gregory quadrature weights on ``nodes`` unit-spaced nodes (trapezoid with end corrections)."""
+    if nodes < 8:
+        raise ConfigError(f"potential flume: at least 8 nodes are needed, got {nodes}")
+    w = np.ones(nodes)
+    ends = np.array([3.0 / 8.0, 7.0 / 6.0, 23.0 / 24.0])
+    w[:3] = ends
+    w[-3:] = ends[::-1]
+    return w
+
+class PotentialFlume:
+    """The FNPF flume between a moving piston and a far wall (see the module docstring).
+
+    Parameters
+    ----------
+    length : float
+        Far wall's distance from mid-stroke L [m].
+    depth : float
+        Still-water depth d [m].
+    nodes : int
+        Nodes along the tank (ξ), walls included [-].
+    levels : int
+        Chebyshev levels over the depth (σ), bed and surface included [-].
+    paddle : object
+        ``position(t)`` [m], ``velocity(t)`` [m/s] and ``acceleration(t)`` [m/s²] of the piston face.
+    g : float
+        Gravitational acceleration [m/s²].
+    rho : float
+        Water density [kg/m³] (energy and work only).
+    """
+
+    def __init__(self, length: float, depth: float, nodes: int, levels: int, paddle, *,
+                 g: float = GRAVITY, rho: float = WATER_DENSITY):
+        if levels < 4:
+            raise ConfigError(f"potential flume: at least 4 levels over the depth, got {levels}")
+        x0 = float(paddle.position(0.0))
+        if not length > x0:
+            raise ConfigError(f"potential flume: far wall L = {length} m must lie beyond the paddle at {x0} m")
+        self.length, self.depth, self.g, self.rho = float(length), float(depth), float(g), float(rho)
+        self.nodes, self.levels = int(nodes), int(levels)
+        self.paddle = paddle
+        self.x_paddle0 = x0
+        self.xi = np.linspace(0.0, 1.0, self.nodes)
+        self.dxi = 1.0 / (self.nodes - 1)
+        self.d1 = derivative_matrix(self.nodes, 1) / self.dxi
+        self.d2 = derivative_matrix(self.nodes, 2) / self.dxi ** 2
+        self.quad_x = gregory_weights(self.nodes) * self.dxi
+        self.sigma, self.dsig, self.quad_z = chebyshev(self.levels)
+        self.dsig2 = self.dsig @ self.dsig
+        self._pattern()
+        self.t = 0.0
+        self.steps = 0
+        self.eta = np.zeros(self.nodes)
+        self.phis = np.zeros(self.nodes)
+        self.work = 0.0
+        self._rates = None
+
+    # ---- the Laplace problem ------------------------------------------------------
+    def _pattern(self) -> None:
+        """Sparsity of the banded Laplace matrix and, per entry, its weight and which coefficient scales it.
+
+        Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx.
+        """
+        nx, nz = self.nodes, self.levels
+        levels = np.arange(nz)
+        d1, d2 = self.d1.tocsr(), self.d2.tocsr()                    # d/dξ, d²/dξ²
+        rows, cols, weights, kinds = [], [], [], []
+
+        def add(row, col, weight, kind):
+            col = np.atleast_1d(col)
+            rows.append(np.full(col.size, row))
+            cols.append(col)
+            weights.append(np.broadcast_to(weight, col.shape).astype(float))
+            kinds.append(np.full(col.size, kind))
+
+        for i in range(nx):
+            base = i * nz
+            add(base, base + levels, self.dsig[0], 0)                 # bed: Φ_σ = 0
+            add(base + nz - 1, base + nz - 1, 1.0, 0)                 # surface: Φ = φ̃
+            j1 = d1.indices[d1.indptr[i]:d1.indptr[i + 1]]
+            w1 = d1.data[d1.indptr[i]:d1.indptr[i + 1]]
+            for k in range(1, nz - 1):
+                row = base + k
+                if i in (0, nx - 1):                                  # walls: φ_x = Φ_ξ/ℓ + σ_x Φ_σ
+                    add(row, j1 * nz + k, w1, 1)
+                    add(row, base + levels, self.dsig[k], 2)
+                    continue
+                j2 = d2.indices[d2.indptr[i]:d2.indptr[i + 1]]
+                w2 = d2.data[d2.indptr[i]:d2.indptr[i + 1]]
+                add(row, j2 * nz + k, w2, 3)                          # Φ_ξξ / ℓ²
+                add(row, (j1[:, None] * nz + levels[None, :]).ravel(),
+                    (w1[:, None] * self.dsig[k][None, :]).ravel(), 4)  # 2 σ_x Φ_ξσ / ℓ
+                add(row, base + levels, self.dsig2[k], 5)             # (σ_x² + 1/D²) Φ_σσ
+                add(row, base + levels, self.dsig[k], 6)              # σ_xx Φ_σ
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        self._rows, self._weights, self._kinds = rows, np.concatenate(weights), np.concatenate(kinds)
+        self.kl = int(np.max(rows - cols))
+        self.ku = int(np.max(cols - rows))
+        self.unknowns = nx * nz
+        band_rows = 2 * self.kl + self.ku + 1                         # LAPACK's LU storage
+        self._flat = (self.kl + self.ku + rows - cols) * self.unknowns + cols
+        self._band_size = band_rows * self.unknowns
+        self._band_shape = (band_rows, self.unknowns)
+
+    def _factorise(self, eta, ell):
+        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (lu, pivots, geometry)."""
+        depth = self.depth + eta
+        eta_x = self.d1 @ eta / ell
+        eta_xx = self.d2 @ eta / ell ** 2
+        a = (eta_x / depth)[:, None]
+        sig = self.sigma[None, :]
+        s_x = -sig * a
+        s_xx = sig * (2.0 * a ** 2 - (eta_xx / depth)[:, None])
+        coeff = np.empty((7, self.unknowns))
+        coeff[0] = 1.0
+        coeff[1] = 1.0 / ell
+        coeff[2] = s_x.ravel()
+        coeff[3] = 1.0 / ell ** 2
+        coeff[4] = (2.0 * s_x / ell).ravel()
+        coeff[5] = (s_x ** 2 + 1.0 / depth[:, None] ** 2).ravel()
+        coeff[6] = s_xx.ravel()
+        values = self._weights * coeff[self._kinds, self._rows]
+        band = np.bincount(self._flat, weights=values, minlength=self._band_size).reshape(self._band_shape)
+        lu, piv, info = lapack.dgbtrf(band, self.kl, self.ku, overwrite_ab=True)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
+        return lu, piv, (depth, eta_x, s_x)
+
+    def _solve(self, lu, piv, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
+        """Φ on the grid, shape (nodes, levels), for surface values and the x-derivatives at the walls."""
+        nz = self.levels
+        rhs = np.zeros(self.unknowns)
+        rhs[nz - 1::nz] = surface
+        rhs[1:nz - 1] = wall_paddle
+        rhs[self.unknowns - nz + 1:self.unknowns - 1] = wall_far
+        phi, info = lapack.dgbtrs(lu, self.kl, self.ku, rhs, piv)
+        return phi.reshape(self.nodes, nz)
+
+    # ---- the evolution ------------------------------------------------------------
+    def rates(self, t: float, eta: np.ndarray, phis: np.ndarray):
+        """Time derivatives at fixed ξ of η and φ̃, the piston's power [W/m], and the surface fields.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, float, dict)
+            dη/dt, dφ̃/dt [m/s, m²/s²], power [W/m], and ``w``, ``eta_x``, ``phis_x``,
+            ``eta_t_x`` (η_t at fixed x), ``phi_paddle`` (Φ on the piston face) for the diagnostics.
+        """
+        xp = float(self.paddle.position(t))
+        u_p = float(self.paddle.velocity(t))
+        a_p = float(self.paddle.acceleration(t))
+        ell = self.length - xp
+        lu, piv, (depth, eta_x, s_x) = self._factorise(eta, ell)
+        phi = self._solve(lu, piv, phis, u_p)
+        phi_s = phi @ self.dsig.T                                     # Φ_σ on every node
+        w = phi_s[:, -1] / depth
+        phis_x = self.d1 @ phis / ell
+        # at the contact points the wall's condition holds on the surface too: φ_x = Ẋ_p, 0
+        phis_x[0] = u_p + w[0] * eta_x[0]
+        phis_x[-1] = w[-1] * eta_x[-1]
+        slope2 = 1.0 + eta_x ** 2
+        eta_t = -eta_x * phis_x + w * slope2                          # at fixed x
+        phis_t = -self.g * eta - 0.5 * phis_x ** 2 + 0.5 * w ** 2 * slope2
+        grid_speed = (1.0 - self.xi) * u_p
+        # the piston's power: φ_t from the same matrix, then Bernoulli on the face
+        u_s = phis_x - w * eta_x                                      # φ_x on the surface
+        phi_t_surface = -self.g * eta - 0.5 * (u_s ** 2 + w ** 2)
+        w_p = phi_s[0] / depth[0]                                     # φ_z on the face
+        phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
+        phi_t = self._solve(lu, piv, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])
+        z = -self.depth + self.sigma * depth[0]
+        pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
+        power = u_p * depth[0] * float(self.quad_z @ pressure)
+        fields = dict(w=w, eta_x=eta_x, phis_x=phis_x, eta_t_x=eta_t, phi_paddle=phi[0], depth=depth,
+                      u_p=u_p, ell=ell)
+        return eta_t + grid_speed * eta_x, phis_t + grid_speed * phis_x, power, fields
+
+    def _check(self, fields, eta) -> None:
+        """Raise SimulationError where the flow leaves what the model holds."""
+        if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(fields["w"]))):
+            self._fail("the state is no longer finite (diverged)")
+        slope = float(np.max(np.abs(fields["eta_x"])))
+        if slope > MAX_SLOPE:
+            i = int(np.argmax(np.abs(fields["eta_x"])))
+            self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
+                       f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
+        lowest = float(np.min(fields["depth"])) / self.depth
+        if lowest < MIN_DEPTH_FRACTION:
+            i = int(np.argmin(fields["depth"]))
+            self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m")
+        crest = float(np.max(eta)) / self.depth
+        if crest > HIGHEST_WAVE_EPSILON:
+            self._fail(f"the crest reached η/d = {crest:.3f}, past the highest solitary wave "
+                       f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
+
+    def _fail(self, cause: str):
+        raise SimulationError(f"potential model: {cause}", step=self.steps, time=self.t)
+
+    def x_of(self, i):
+        """Physical position [m] of node(s) ``i`` now."""
+        xp = float(self.paddle.position(self.t))
+        return xp + self.xi[i] * (self.length - xp)
+
+    def current_rates(self):
+        """The rates of the present state (cached between a step's end and the next step's start)."""
+        if self._rates is None:
+            self._rates = self.rates(self.t, self.eta, self.phis)
+            self._check(self._rates[3], self.eta)
+        return self._rates
+
+    def step(self, dt: float) -> None:
+        """Advance by ``dt`` [s] with classical RK4 (state, and the piston's work)."""
+        t, eta, phis = self.t, self.eta, self.phis
+        k1 = self.current_rates()
+        k2 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k1[0], phis + 0.5 * dt * k1[1])
+        k3 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k2[0], phis + 0.5 * dt * k2[1])
+        k4 = self.rates(t + dt, eta + dt * k3[0], phis + dt * k3[1])
+        self.eta = eta + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        self.phis = phis + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        self.work += dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+        self.t = t + dt
+        self.steps += 1
+        self._rates = None
+        try:
+            self.current_rates()
+        except np.linalg.LinAlgError:
+            self._fail("the Laplace matrix became singular (diverged)")
+
+    def set_state(self, eta, phis) -> None:
+        """Set η [m] and φ̃ [m²/s] on the nodes (e.g. a wave placed in a still tank)."""
+        self.eta = np.array(eta, dtype=float)
+        self.phis = np.array(phis, dtype=float)
+        self._rates = None
+
+    def place_wave(self, wave, x_crest: float) -> None:
+        """Place the exact solitary wave ``wave`` with its crest at ``x_crest`` [m], travelling towards +x.
+
+        Parameters
+        ----------
+        wave : labwave.theory.exact.Exact
+            Needs ``eta(θ)`` and ``surface_potential(θ)`` (θ = c t − x [m]).
+        x_crest : float
+            Crest position [m].
+        """
+        theta = x_crest - self.x_of(np.arange(self.nodes))
+        self.set_state(wave.eta(theta), wave.surface_potential(theta))
+
+    # ---- diagnostics ----------------------------------------------------------------
+    def volume(self) -> float:
+        """∫η dx over the tank [m²]."""
+        ell = self.length - float(self.paddle.position(self.t))
+        return ell * float(self.quad_x @ self.eta)
+
+    def energy(self) -> float:
+        """Kinetic + potential energy relative to the still tank before the stroke [J/m]."""
+        fields = self.current_rates()[3]
+        ell = fields["ell"]
+        surface = ell * float(self.quad_x @ (self.phis * fields["eta_t_x"]))
+        face = fields["u_p"] * fields["depth"][0] * float(self.quad_z @ fields["phi_paddle"])
+        kinetic = 0.5 * self.rho * (surface - face)
+        moved = float(self.paddle.position(self.t)) - self.x_paddle0
+        potential = 0.5 * self.rho * self.g * (ell * float(self.quad_x @ self.eta ** 2) + self.depth ** 2 * moved)
+        return kinetic + potential
+
+    def surface_at(self, x, t_eta=None) -> np.ndarray:
+        """η [m] at physical positions ``x`` [m] now (6-point Lagrange interpolation)."""
+        eta = self.eta if t_eta is None else t_eta
+        xp = float(self.paddle.position(self.t))
+        pos = (np.asarray(x, dtype=float) - xp) / (self.length - xp) / self.dxi
+        return lagrange_sample(eta, pos)
+
+
+@dataclass(frozen=True)
+class PotentialSize:
+    """The size of a potential-flow run.
+
+    Attributes
+    ----------
+    points_per_depth : float
+        Grid intervals per depth along the tank [-].
+    levels : int
+        Chebyshev levels over the depth [-].
+    nodes : int
+        Nodes along the tank [-].
+    length : float
+        Far wall's distance from mid-stroke [m].
+    dt : float
+        Time step [s].
+    steps : int
+    run_time : float
+        Simulated time [s].
+    """
+
+    points_per_depth: float
+    levels: int
+    nodes: int
+    length: float
+    dt: float
+    steps: int
+    run_time: float
+
+
+def size_potential(scene, points_per_depth: float, *, levels: int = DEFAULT_LEVELS,
+                   cfl: float = DEFAULT_CFL) -> PotentialSize:
+    """Grid, time step and run length of the potential model for ``scene``.
+
+    The far wall is the scene's tank length (the last gauge plus the wave's own
+    length: the reflection from it reaches no gauge before the run ends).
+    """
+    if not points_per_depth > 0:
+        raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
+    d, wave = scene.depth, scene.wave
+    length = float(scene.tank_length)
+    x_start = float(scene.trajectory.position(0.0))
+    nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
+    dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
+    speed = math.sqrt(wave.g * (d + wave.amplitude))
+    steps = max(1, int(math.ceil(scene.run_time / (cfl * dx / speed))))
+    return PotentialSize(points_per_depth=float(points_per_depth), levels=int(levels), nodes=nodes,
+                         length=length, dt=scene.run_time / steps, steps=steps, run_time=float(scene.run_time))
+
+
+def hermite(y0, y1, f0, f1, dt, theta):
+    """Cubic Hermite interpolation at θ ∈ [0, 1] between values y0, y1 with rates f0, f1 over ``dt``."""
+    h00 = (1.0 + 2.0 * theta) * (1.0 - theta) ** 2
+    h10 = theta * (1.0 - theta) ** 2
+    h01 = theta ** 2 * (3.0 - 2.0 * theta)
+    h11 = theta ** 2 * (theta - 1.0)
+    return h00 * y0 + h10 * dt * f0 + h01 * y1 + h11 * dt * f1
+
+
+def _interpolate(t_known, values, t):
+    """Values at the step ends carried to times ``t`` [s]: a cubic spline (linear through < 4 points)."""
+    if len(t_known) < 4:
+        return np.interp(t, t_known, values)
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(t_known, values)(np.clip(t, t_known[0], t_known[-1]))
+
+
+def run_potential(scene, *, points_per_depth: float | None = None, levels: int = DEFAULT_LEVELS,
+                  cfl: float = DEFAULT_CFL, progress: bool = True):
+    """Run the potential-flow twin on ``scene``; gauges at the flume's DAQ rate.
+
+    Parameters
+    ----------
+    scene : labwave.twin.scene.Scene
+    points_per_depth : float, optional
+        Grid intervals per depth along the tank; default ``scene.resolution``, else
+        sized from ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance`.
+    levels : int
+        Chebyshev levels over the depth [-].
+    cfl : float
+        Courant number against √(g(d + A)) [-].
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    xarray.Dataset
+        A GaugeDataset with ``source = "potential"``, ``paddle_x``, the diagnostics
+        ``volume`` [m²], ``energy`` and ``piston_work`` [J/m] over time, and attributes
+        ``nodes``, ``levels``, ``points_per_depth``, ``steps``, ``dt``, ``wall_s``,
+        ``domain_length``, ``volume_error`` (∫η dx against d ΔX_p at the end, relative
+        to d S), ``energy_error`` (energy against work, relative to the work).
+
+    Raises
+    ------
+    SimulationError
+        The flow left what the model holds (see the module docstring); ``.partial``
+        holds the gauges recorded until then.
+    """
+    from labwave.gauges.schema import make_gauge_dataset
+
+    if scene.gap > 0:
+        raise ConfigError(f"the potential model has no gap under the paddle (gap = {scene.gap} m): "
+                          f"use the SPH model")
+    if points_per_depth is None:
+        points_per_depth = scene.resolution
+    if points_per_depth is None:
+        points_per_depth = size_for_tolerance("potential", scene.tolerance, scene)
+    size = size_potential(scene, points_per_depth, levels=levels, cfl=cfl)
+    flume = PotentialFlume(size.length, scene.depth, size.nodes, size.levels, scene.trajectory,
+                           g=scene.wave.g)
+    gx = np.asarray(scene.gauge_x, dtype=float)
+    fs = float(scene.sample_rate)
+    n_samples = int(math.floor(size.run_time * fs + 1e-9)) + 1
+    times = np.arange(n_samples) / fs
+    eta_rec = np.full((gx.size, n_samples), np.nan)
+    history = []                                  # (t, volume, energy, work) at step ends
+    stroke = float(scene.trajectory.x_end - scene.trajectory.x_start)
+    start = _time.perf_counter()
+
+    def record(k, eta_now):
+        xp = float(scene.trajectory.position(times[k]))
+        pos = (gx - xp) / (size.length - xp) / flume.dxi
+        eta_rec[:, k] = lagrange_sample(eta_now, pos)
+
+    def dataset(k_done, **extra):
+        sel = slice(0, k_done + 1)
+        steps = np.array(history).T
+        diag = [_interpolate(steps[0], steps[j], times[sel]) for j in (1, 2, 3)]
+        paddle = np.asarray(scene.trajectory.position(times[sel]), dtype=float)
+        ds = make_gauge_dataset(
+            eta_rec[:, sel], times[sel], scene.gauge_names, gx, depth=scene.depth, sample_rate_hz=fs,
+            source="potential", theory=scene.wave.name, method=scene.method, epsilon=scene.wave.epsilon,
+            flume=scene.flume.name, paddle_x=paddle, model="potential",
+            scheme="FNPF: σ-transform, 4th-order finite differences along the tank, Chebyshev over the "
+                   "depth, banded LU, RK4",
+            nodes=size.nodes, levels=size.levels, points_per_depth=float(size.points_per_depth),
+            steps=flume.steps, dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
+            domain_length=size.length, **extra)
+        for j, (name, units, long_name) in enumerate((
+                ("volume", "m2", "water volume above still water per unit width, ∫η dx"),
+                ("energy", "J m-1", "kinetic + potential energy relative to the still tank"),
+                ("piston_work", "J m-1", "work done by the piston, ∫∫ p u dz dt"))):
+            ds[name] = ("time", diag[j], {"units": units, "long_name": long_name})
+        return ds
+
+    def diagnostics():
+        history.append((flume.t, flume.volume(), flume.energy(), flume.work))
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=size.steps, desc=f"potential {size.nodes}×{size.levels}", unit="step", leave=False)
+    k_next = 0
+    try:
+        flume.current_rates()
+        record(0, flume.eta)
+        diagnostics()
+        k_next = 1
+        for _ in range(size.steps):
+            t0, eta0, rate0 = flume.t, flume.eta, flume.current_rates()[0]
+            flume.step(size.dt)
+            t1, eta1, rate1 = flume.t, flume.eta, flume.current_rates()[0]
+            while k_next < n_samples and times[k_next] <= t1 + 1e-9 * size.dt:
+                theta = min(1.0, (times[k_next] - t0) / (t1 - t0))
+                record(k_next, hermite(eta0, eta1, rate0, rate1, t1 - t0, theta))
+                k_next += 1
+            diagnostics()
+            if bar is not None:
+                bar.update(1)
+    except SimulationError as exc:
+        exc.partial = dataset(max(k_next - 1, 0), complete=0)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    t_end, volume, energy, work = history[-1]
+    moved = float(scene.trajectory.position(t_end)) - float(scene.trajectory.position(0.0))
+    volume_error = (volume - scene.depth * moved) / (scene.depth * stroke) if stroke else 0.0
+    energy_error = (energy - work) / work if work else 0.0
+    return dataset(n_samples - 1, volume_error=float(volume_error), energy_error=float(energy_error))
+
+
+@dataclass(frozen=True)
+class PropagationResult:
+    """How well the potential model keeps the exact solitary wave travelling in a still tank.
+
+    Attributes
+    ----------
+    epsilon : float
+        A/d [-].
+    points_per_depth : float
+    levels : int
+    distance : float
+        Distance travelled [m].
+    amplitude_change : float
+        (A_end − A_start)/A_start of the crest height [-].
+    celerity_error : float
+        (c_num − c)/c of the mean crest speed against the exact celerity [-].
+    volume_error : float
+        Relative change of ∫η dx [-].
+    energy_error : float
+        Relative change of the energy in the tank [-].
+    wall_s : float
+        Wall time [s].
+    steps : int
+    """
+
+    epsilon: float
+    points_per_depth: float
+    levels: int
+    distance: float
+    amplitude_change: float
+    celerity_error: float
+    volume_error: float
+    energy_error: float
+    wall_s: float
+    steps: int
+
+
+def propagation_test(epsilon: float = 0.3, depth: float = 0.3, points_per_depth: float = 4.0, *,
+                     levels: int = DEFAULT_LEVELS, cfl: float = DEFAULT_CFL, distance_depths: float = 80.0,
+                     margin_depths: float = 20.0, g: float = GRAVITY) -> PropagationResult:
+    """Place the exact solitary wave in a still tank and let it travel ``distance_depths`` d.
+
+    Parameters
+    ----------
+    epsilon : float
+        A/d [-].
+    depth : float
+        d [m].
+    points_per_depth : float
+        Grid intervals per depth [-].
+    levels : int
+        Chebyshev levels [-].
+    cfl : float
+        Courant number [-].
+    distance_depths, margin_depths : float
+        Distance to travel, and still water between the walls and the crest at start
+        and end, in depths [-].
+
+    Returns
+    -------
+    PropagationResult
+    """
+    from labwave.theory import get_theory
+    from labwave.twin.fd import FixedWall
+
+    wave = get_theory("exact").from_epsilon(depth, epsilon, g=g)
+    length = (2.0 * margin_depths + distance_depths) * depth
+    nodes = int(round(length / depth * points_per_depth)) + 1
+    flume = PotentialFlume(length, depth, nodes, levels, FixedWall(0.0), g=g)
+    x0 = margin_depths * depth
+    flume.place_wave(wave, x0)
+    x = flume.x_of(np.arange(nodes))
+    xc0, a0 = crest(x, flume.eta)
+    volume0, energy0 = flume.volume(), flume.energy()
+    t_end = distance_depths * depth / wave.celerity
+    dx = length / (nodes - 1)
+    steps = int(math.ceil(t_end / (cfl * dx / math.sqrt(g * (depth + wave.amplitude)))))
+    start = _time.perf_counter()
+    for _ in range(steps):
+        flume.step(t_end / steps)
+    wall = _time.perf_counter() - start
+    xc1, a1 = crest(x, flume.eta)
+    return PropagationResult(
+        epsilon=float(epsilon), points_per_depth=float(points_per_depth), levels=int(levels),
+        distance=distance_depths * depth, amplitude_change=a1 / a0 - 1.0,
+        celerity_error=(xc1 - xc0) / t_end / wave.celerity - 1.0,
+        volume_error=float(flume.volume() / volume0 - 1.0), energy_error=float(flume.energy() / energy0 - 1.0),
+        wall_s=wall, steps=flume.steps)
