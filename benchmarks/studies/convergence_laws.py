@@ -8,6 +8,9 @@ target wave (labwave.twin sizes its runs with it). Both come from the seed's sce
 * sgn — docs/validation/sgn_scene_refinement.csv (benchmarks/studies/sgn_refinement.py):
   2 … 24 cells per depth against the 24-cells run, fitted over 2 … 12 cells per depth;
   also the order of the celerity error over the same runs;
+* potential — docs/validation/potential_refinement.csv
+  (benchmarks/studies/potential_refinement.py): 2 … 8 grid intervals per depth against
+  the finest run, fitted over all but the finest;
 * sph — the SPH rows of docs/validation/speed_accuracy.csv
   (benchmarks/studies/speed_accuracy.py --sph-ny 6,8,10,12,16), against the finest
   SGN run of the same file; fitted only when at least three SPH resolutions converge
@@ -35,6 +38,7 @@ from benchmarks._common import CONVERGENCE, VALIDATION, fit_law, parser, scene_l
     write_text
 
 SGN_RUNS = VALIDATION / "sgn_scene_refinement.csv"
+POTENTIAL_RUNS = VALIDATION / "potential_refinement.csv"
 SPH_RUNS = VALIDATION / "speed_accuracy.csv"
 SGN_FIT_FINEST = 12
 """Finest SGN resolution [cells per depth] inside the fit; finer runs are stored as points only."""
@@ -72,6 +76,29 @@ def sgn_law(frame: pd.DataFrame, beta_d: float) -> dict:
         "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx[fit].min()),
         "points": [[float(b), float(e)] for b, e in zip(bdx[:-1], df.amplitude_error.to_numpy()[:-1])],
         "celerity_order": round(-pc, 4),
+    }
+
+
+def potential_law(frame: pd.DataFrame) -> dict:
+    """The potential model's law from its refinement runs of the seed's scene.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per run: ``points_per_depth``, ``beta_dx`` and ``amplitude_error``
+        against the finest run (its own row, error 0).
+    """
+    df = frame.sort_values("points_per_depth")
+    bdx = df.beta_dx.to_numpy(float)
+    err = df.amplitude_error.to_numpy(float)
+    c, p = fit_law(bdx[:-1], err[:-1])
+    beta_d = float(bdx[0] * df.points_per_depth.iloc[0])
+    return {
+        "metric": "relative error of the amplitude at the last gauge against the finest run",
+        "variable": "beta_dx (decay β of the target wave times the grid spacing Δx)",
+        "C": round(c, 6), "p": round(p, 4), "beta_d": beta_d,
+        "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx[:-1].min()),
+        "points": [[float(b), float(e)] for b, e in zip(bdx[:-1], err[:-1])],
     }
 
 
@@ -117,6 +144,13 @@ def fitted_laws(stored: dict) -> dict:
                    "reference": f"finest run, {n_ref:g} cells per depth",
                    "measured_by": "benchmarks/studies/sgn_refinement.py",
                    **_provenance(sgn_runs, stored.get("sgn"))}
+    if POTENTIAL_RUNS.exists():
+        runs = pd.read_csv(POTENTIAL_RUNS)
+        n_ref = runs.points_per_depth.max()
+        laws["potential"] = {**potential_law(runs), "scene": scene_label(scene),
+                             "reference": f"finest run, {n_ref:g} points per depth",
+                             "measured_by": "benchmarks/studies/potential_refinement.py",
+                             **_provenance(runs, stored.get("potential"))}
     sph_runs = pd.read_csv(SPH_RUNS)
     law = sph_law(sph_runs, beta_d)
     if law is None:

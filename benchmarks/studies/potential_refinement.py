@@ -25,7 +25,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from benchmarks._common import VALIDATION, machine, parser, seed_scene, shown, today, write_csv
+from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
 from labwave.analysis.pulse import main_pulse
 from labwave.twin.potential import run_potential
 from labwave.twin.sgn import run_sgn
@@ -83,7 +83,6 @@ def main(argv=None) -> None:
     else:
         print(f"no run but the reference meets {args.tolerance:g}; SGN took {sgn_wall:.1f} s")
     write_csv(df, RUNS, index=False, float_format="%.10g")
-    print(f"wrote {shown(RUNS)}")
 
 
 if __name__ == "__main__":
