@@ -178,8 +178,8 @@ def _add_twin(sub) -> None:
                                     f"{', '.join(MODELS)})")
     _wave_options(p)
     p.add_argument("--ny", type=float, default=None,
-                   help="resolution: SPH particles over the depth, SGN cells per depth "
-                        "(default: the coarsest that meets --tolerance)")
+                   help="resolution: SPH particles over the depth, SGN cells per depth, potential "
+                        "points per depth (default: the coarsest that meets --tolerance)")
     p.add_argument("--gap", type=float, default=0.0, help="gap between paddle and bed [m] (default 0)")
     p.add_argument("--drive", help="follow this drive file instead of the computed trajectory")
     p.add_argument("--model", default=None,

@@ -57,7 +57,7 @@ def main(argv=None) -> None:
                      "steps": ds.attrs["steps"], "wall_s": wall,
                      **{f"A_{x / scene.depth:.0f}d_over_target": a / scene.wave.amplitude
                         for x, a in zip(scene.gauge_x, amplitudes(ds))},
-                     "volume_error": ds.attrs["volume_error"], "energy_error": ds.attrs["energy_error"]})
+                     "volume_error": ds.attrs["displaced_volume_error"], "energy_error": ds.attrs["energy_error"]})
         print(f"ppd {ppd:g}: {ds.attrs['nodes']} nodes × {ds.attrs['levels']} levels, {ds.attrs['steps']} steps, "
               f"{wall:.1f} s", flush=True)
     df = pd.DataFrame(rows)

@@ -1,6 +1,6 @@
 """Lab, twin and theory side by side: the seed's Tables 1–2 per source, and profiles at each gauge.
 
-For each GaugeDataset (lab, sgn, sph, synthetic) :func:`source_metrics` measures,
+For each GaugeDataset (lab, sgn, potential, sph, synthetic) :func:`source_metrics` measures,
 with :func:`labwave.analysis.analyse` (the numbers ``labwave analyse`` prints;
 several runs of one recording are averaged):
 

@@ -38,6 +38,7 @@ def write_gauge_dataset(ds: xr.Dataset, path, *, force: bool = False) -> Path:
     Returns
     -------
     pathlib.Path
+        The file written.
 
     Raises
     ------

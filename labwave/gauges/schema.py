@@ -61,7 +61,7 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
         Still-water depth d [m].
     sample_rate_hz : float
         Sampling rate [Hz].
-    source : {'lab', 'sph', 'sgn', 'synthetic'}
+    source : {'lab', 'sgn', 'potential', 'sph', 'synthetic'}
     theory, method : str
         Target theory and generation method ('' when unknown).
     epsilon : float

@@ -180,14 +180,12 @@ def stored_outcomes(out: Path, name: str) -> list[Outcome]:
 
 
 def current_outcome(out: Path, name: str, digest: str | None = None) -> Outcome | None:
-    """The outcome that stands for case ``name``: the newest of those computed for its current hash.
+    """The outcome that stands for case ``name`` in ``out``: the newest of those computed for its current hash.
 
     Parameters
     ----------
-    out : pathlib.Path
-        Output folder.
-    name : str
-        Case name.
+    out, name
+        As for :func:`stored_outcomes`.
     digest : str, optional
         The case's current :func:`case_hash`; outcomes of another hash (another
         labwave version, profile or setting) do not count. None: every outcome counts.

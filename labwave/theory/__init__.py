@@ -6,7 +6,7 @@ subclass; a new theory is one module and one line here.
 
 from __future__ import annotations
 
-from labwave.errors import ConfigError
+from labwave._registry import lookup
 from labwave.theory.base import SolitaryWave, Validity
 from labwave.theory.boussinesq import Boussinesq
 from labwave.theory.exact import Exact
@@ -27,11 +27,7 @@ def get_theory(name: str) -> type[SolitaryWave]:
     ConfigError
         If no theory has that name; the message lists the valid names.
     """
-    key = str(name).strip().lower()
-    try:
-        return THEORIES[key]
-    except KeyError:
-        raise ConfigError(f"unknown theory {name!r}; valid theories: {', '.join(sorted(THEORIES))}") from None
+    return lookup(THEORIES, name, kind="theory", plural="theories", names=sorted(THEORIES))
 
 
 def solitary_wave(name: str, depth: float, epsilon: float) -> SolitaryWave:

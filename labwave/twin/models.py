@@ -27,6 +27,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from labwave._registry import lookup
 from labwave.errors import ConfigError
 
 CAPABILITIES = {
@@ -40,21 +41,10 @@ CAPABILITIES = {
 
 @dataclass(frozen=True)
 class ModelSize:
-    """How big a run of one model on one scene will be (before it runs).
-
-    Attributes
-    ----------
-    cells : int or None
-        Grid intervals (grid models) [-].
-    particles : int or None
-        Particles (particle models) [-].
-    steps : int or None
-        Time steps [-] (None where the model sizes its step as it runs).
-    run_time : float
-        Simulated time [s].
-    domain_length : float
-        Far wall's distance from mid-stroke [m].
-    """
+    """How big a run of one model on one scene will be (before it runs): grid intervals ``cells``
+    (grid models, else None) or ``particles`` (particle models, else None) [-], time ``steps`` [-]
+    (None where the model sizes its step as it runs), simulated ``run_time`` [s], and the far wall's
+    distance from mid-stroke ``domain_length`` [m]."""
 
     cells: int | None
     particles: int | None
@@ -136,7 +126,7 @@ def _potential_size(scene, resolution) -> ModelSize:
     from labwave.twin.potential import size_potential
 
     size = size_potential(scene, resolution)
-    return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)
+    return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)  # intervals
 
 
 def _potential_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
@@ -193,8 +183,4 @@ def get_model(name: str) -> TwinModel:
     ConfigError
         If no model has that name; the message lists the valid names.
     """
-    key = str(name).strip().lower()
-    try:
-        return MODELS[key]
-    except KeyError:
-        raise ConfigError(f"unknown twin model {name!r}; valid models: {', '.join(MODELS)}") from None
+    return lookup(MODELS, name, kind="twin model", plural="models")

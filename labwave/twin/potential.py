@@ -41,7 +41,7 @@ with a moving wall (Akselsen 2025) is elegant but young. The σ-transform keeps
 the moving piston a coordinate line, reuses the SGN model's paddle-following
 grid and stencils, and with a spectral vertical the whole Laplace problem of
 the seed's scene is a banded system of a few thousand unknowns: a millisecond
-solve, so the scene runs in well under a minute on two cores.
+solve, so the seed's scene runs in about half a minute on two cores.
 
 Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
 
@@ -55,11 +55,13 @@ Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
   on the piston), integrated with the same Runge–Kutta weights as the state.
 
 In exact inviscid flow energy and piston work are equal; their difference,
-``energy_error`` (relative to the work done), is the model's own error.
+``energy_error`` (relative to the work done), is the model's own error, as is
+``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S.
 
 Where it fails, it says so: a crest steepening towards overturning (surface
-slope past :data:`MAX_SLOPE`), a trough touching the bed, a crest past the
-highest solitary wave, or a state that is no longer finite raise
+slope past :data:`MAX_SLOPE`), a trough touching the bed, a crest in the open
+tank (farther than :data:`WALL_RUNUP_DEPTHS` from a wall) past the highest
+solitary wave, or a state that is no longer finite raise
 :class:`~labwave.errors.SimulationError` with the step, time and cause, and
 the gauges recorded until then (``.partial``).
 """
@@ -88,6 +90,9 @@ DEFAULT_CFL = 0.5
 MAX_SLOPE = 1.0
 """Largest surface slope |η_x| [-] (45°) before the run is stopped as overturning: the
 highest solitary wave's steepest slope is 30° (tan 30° = 0.58)."""
+
+WALL_RUNUP_DEPTHS = 3.0
+"""Distance from either wall, in depths, inside which a high crest is taken for run-up on the wall [-]."""
 
 MIN_DEPTH_FRACTION = 0.05
 """Smallest local water depth (d + η)/d [-] before the run is stopped (the surface touches the bed)."""
@@ -309,7 +314,7 @@ class PotentialFlume:
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = u_p * depth[0] * float(self.quad_z @ pressure)
-        fields = dict(w=w, eta_x=eta_x, phis_x=phis_x, eta_t_x=eta_t, phi_paddle=phi[0], depth=depth,
+        fields = dict(w=w, eta_x=eta_x, eta_t_x=eta_t, phi_paddle=phi[0], depth=depth,
                       u_p=u_p, ell=ell)
         return eta_t + grid_speed * eta_x, phis_t + grid_speed * phis_x, power, fields
 
@@ -326,7 +331,10 @@ class PotentialFlume:
         if lowest < MIN_DEPTH_FRACTION:
             i = int(np.argmin(fields["depth"]))
             self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m")
-        crest = float(np.max(eta)) / self.depth
+        # a wave running up a wall rises far above the highest solitary wave without breaking:
+        # only crests in the open tank count
+        open_tank = np.abs(fields["ell"] * (self.xi - 0.5)) < 0.5 * fields["ell"] - WALL_RUNUP_DEPTHS * self.depth
+        crest = float(np.max(eta[open_tank], initial=-np.inf)) / self.depth
         if crest > HIGHEST_WAVE_EPSILON:
             self._fail(f"the crest reached η/d = {crest:.3f}, past the highest solitary wave "
                        f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
@@ -349,17 +357,17 @@ class PotentialFlume:
     def step(self, dt: float) -> None:
         """Advance by ``dt`` [s] with classical RK4 (state, and the piston's work)."""
         t, eta, phis = self.t, self.eta, self.phis
-        k1 = self.current_rates()
-        k2 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k1[0], phis + 0.5 * dt * k1[1])
-        k3 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k2[0], phis + 0.5 * dt * k2[1])
-        k4 = self.rates(t + dt, eta + dt * k3[0], phis + dt * k3[1])
-        self.eta = eta + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-        self.phis = phis + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-        self.work += dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-        self.t = t + dt
-        self.steps += 1
-        self._rates = None
         try:
+            k1 = self.current_rates()
+            k2 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k1[0], phis + 0.5 * dt * k1[1])
+            k3 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k2[0], phis + 0.5 * dt * k2[1])
+            k4 = self.rates(t + dt, eta + dt * k3[0], phis + dt * k3[1])
+            self.eta = eta + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            self.phis = phis + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            self.work += dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            self.t = t + dt
+            self.steps += 1
+            self._rates = None
             self.current_rates()
         except np.linalg.LinAlgError:
             self._fail("the Laplace matrix became singular (diverged)")
@@ -400,10 +408,14 @@ class PotentialFlume:
         potential = 0.5 * self.rho * self.g * (ell * float(self.quad_x @ self.eta ** 2) + self.depth ** 2 * moved)
         return kinetic + potential
 
-    def surface_at(self, x, t_eta=None) -> np.ndarray:
-        """η [m] at physical positions ``x`` [m] now (6-point Lagrange interpolation)."""
-        eta = self.eta if t_eta is None else t_eta
-        xp = float(self.paddle.position(self.t))
+    def surface_at(self, x, t: float | None = None, eta=None) -> np.ndarray:
+        """η [m] at physical positions ``x`` [m] (6-point Lagrange interpolation on the nodes).
+
+        ``t`` [s] and ``eta`` (node values at that time) default to the present state.
+        """
+        t = self.t if t is None else t
+        eta = self.eta if eta is None else eta
+        xp = float(self.paddle.position(t))
         pos = (np.asarray(x, dtype=float) - xp) / (self.length - xp) / self.dxi
         return lagrange_sample(eta, pos)
 
@@ -442,13 +454,13 @@ def size_potential(scene, points_per_depth: float, *, levels: int = DEFAULT_LEVE
                    cfl: float = DEFAULT_CFL) -> PotentialSize:
     """Grid, time step and run length of the potential model for ``scene``.
 
-    The far wall is the scene's tank length (the last gauge plus the wave's own
-    length: the reflection from it reaches no gauge before the run ends).
+    The far wall is the scene's :attr:`~labwave.twin.scene.Scene.far_wall`, as for
+    SGN: its reflection reaches no gauge before the run ends.
     """
     if not points_per_depth > 0:
         raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
     d, wave = scene.depth, scene.wave
-    length = float(scene.tank_length)
+    length = scene.far_wall
     x_start = float(scene.trajectory.position(0.0))
     nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
     dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
@@ -499,7 +511,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         A GaugeDataset with ``source = "potential"``, ``paddle_x``, the diagnostics
         ``volume`` [m²], ``energy`` and ``piston_work`` [J/m] over time, and attributes
         ``nodes``, ``levels``, ``points_per_depth``, ``steps``, ``dt``, ``wall_s``,
-        ``domain_length``, ``volume_error`` (∫η dx against d ΔX_p at the end, relative
+        ``domain_length``, ``displaced_volume_error`` (∫η dx against d ΔX_p at the end, relative
         to d S), ``energy_error`` (energy against work, relative to the work).
 
     Raises
@@ -530,9 +542,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     start = _time.perf_counter()
 
     def record(k, eta_now):
-        xp = float(scene.trajectory.position(times[k]))
-        pos = (gx - xp) / (size.length - xp) / flume.dxi
-        eta_rec[:, k] = lagrange_sample(eta_now, pos)
+        eta_rec[:, k] = flume.surface_at(gx, times[k], eta_now)
 
     def dataset(k_done, **extra):
         sel = slice(0, k_done + 1)
@@ -589,7 +599,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     moved = float(scene.trajectory.position(t_end)) - float(scene.trajectory.position(0.0))
     volume_error = (volume - scene.depth * moved) / (scene.depth * stroke) if stroke else 0.0
     energy_error = (energy - work) / work if work else 0.0
-    return dataset(n_samples - 1, volume_error=float(volume_error), energy_error=float(energy_error))
+    return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error))
 
 
 @dataclass(frozen=True)
@@ -632,23 +642,10 @@ class PropagationResult:
 def propagation_test(epsilon: float = 0.3, depth: float = 0.3, points_per_depth: float = 4.0, *,
                      levels: int = DEFAULT_LEVELS, cfl: float = DEFAULT_CFL, distance_depths: float = 80.0,
                      margin_depths: float = 20.0, g: float = GRAVITY) -> PropagationResult:
-    """Place the exact solitary wave in a still tank and let it travel ``distance_depths`` d.
-
-    Parameters
-    ----------
-    epsilon : float
-        A/d [-].
-    depth : float
-        d [m].
-    points_per_depth : float
-        Grid intervals per depth [-].
-    levels : int
-        Chebyshev levels [-].
-    cfl : float
-        Courant number [-].
-    distance_depths, margin_depths : float
-        Distance to travel, and still water between the walls and the crest at start
-        and end, in depths [-].
+    """Place the exact solitary wave of crest height ``epsilon`` · ``depth`` [-, m] in a still tank
+    and let it travel ``distance_depths`` depths, with ``margin_depths`` of still water between
+    each wall and the crest at the start and at the end; ``points_per_depth``, ``levels`` and
+    ``cfl`` set the grid and the time step as for :func:`run_potential`.
 
     Returns
     -------

@@ -60,16 +60,8 @@ class Plan:
         How the resolution was set (and from which measured law).
     predicted_error : float or None
         The law's prediction of the relative amplitude error at the last gauge [-].
-    cells : int or None
-        SGN grid intervals [-].
-    particles : int or None
-        SPH particles [-].
-    steps : int or None
-        Time steps [-] (None where the model sizes its step as it runs).
-    run_time : float
-        Simulated time [s].
-    domain_length : float
-        Far wall's distance from mid-stroke [m].
+    cells, particles, steps, run_time, domain_length
+        The run's size, as :class:`~labwave.twin.models.ModelSize` gives it.
     """
 
     model: str
@@ -119,11 +111,7 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
 def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
     """The cheapest registered model that can describe ``scene``, and why.
 
-    Parameters
-    ----------
-    scene : labwave.twin.scene.Scene
-    flow_field : bool
-        The velocity/pressure field under the surface is wanted.
+    The parameters are those of :func:`scene_needs`.
 
     Returns
     -------
@@ -168,6 +156,11 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         spec, reason = get_model(auto), why
     else:
         spec = get_model(model)
+        needs = scene_needs(scene, flow_field=flow_field)
+        missing = [need for need in needs if not spec.can_hold({need})]
+        if missing:
+            raise ConfigError(f"the {spec.name} model cannot hold this scene: "
+                              + "; ".join(needs[need] for need in missing) + f" (the chooser takes {auto})")
         reason = f"forced by --model {spec.name}" + ("" if auto == spec.name else
                                                       f" (the chooser would take {auto}: {why})")
     if resolution is None:

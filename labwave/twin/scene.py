@@ -77,6 +77,19 @@ class Scene:
         return float(np.max(self.gauge_x)) + self.wave_length
 
     @property
+    def far_wall(self) -> float:
+        """Far wall of a grid model's tank [m from mid-stroke]: its reflection cannot reach the last gauge in the run.
+
+        The wave's front leaves the paddle at t ≈ 0 and travels at most at the
+        celerity c; it returns to the last gauge x_g at (2L − x_g)/c, which must come
+        after the run's end: L ≥ (x_g + c·T)/2. At least the tank length; at most the
+        flume's real length (a real wall reflects for real).
+        """
+        x_last = float(np.max(self.gauge_x))
+        need = 0.5 * (x_last + 1.05 * self.wave.celerity * self.run_time)
+        return float(min(max(self.tank_length, need), max(self.flume.length, self.tank_length)))
+
+    @property
     def run_time(self) -> float:
         """Simulated time from the trigger until the last gauge has seen pulse and tail [s]."""
         crest_at_last = self.trajectory.crest_time + float(np.max(self.gauge_x)) / self.wave.celerity

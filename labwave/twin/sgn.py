@@ -300,16 +300,8 @@ class SGNSize:
 
 
 def domain_length(scene) -> float:
-    """Far wall [m from mid-stroke] such that its reflection cannot reach the last gauge in the run.
-
-    The wave's front leaves the paddle at t ≈ 0 and travels at most at the
-    celerity c; it returns to the last gauge x_g at (2L − x_g)/c, which must come
-    after the run's end: L ≥ (x_g + c·T)/2. At least the scene's tank length;
-    at most the flume's real length (a real wall reflects for real).
-    """
-    x_last = float(np.max(scene.gauge_x))
-    need = 0.5 * (x_last + 1.05 * scene.wave.celerity * scene.run_time)
-    return float(min(max(scene.tank_length, need), max(scene.flume.length, scene.tank_length)))
+    """Far wall [m from mid-stroke] of an SGN run: the scene's :attr:`~labwave.twin.scene.Scene.far_wall`."""
+    return scene.far_wall
 
 
 def size_sgn(scene, cells_per_depth: float, *, cfl: float = DEFAULT_CFL) -> SGNSize:

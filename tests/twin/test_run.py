@@ -158,3 +158,11 @@ def test_run_sgn_and_run_twin_size_one_request_on_one_grid(flume):
     twin = run_twin(scene, "sgn", progress=False)
     assert alone.attrs["cells_per_depth"] == twin.attrs["resolution"] == planned
     assert alone.attrs["cells"] == twin.attrs["cells"] == plan_twin(scene, "sgn").cells
+
+
+def test_a_forced_model_that_cannot_hold_the_scene_is_refused(flume):
+    gap = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005)
+    for model in ("sgn", "potential"):
+        with pytest.raises(ConfigError, match=r"cannot hold this scene: a gap of 5 mm.*chooser takes sph"):
+            plan_twin(gap, model)
+    assert plan_twin(gap, "sph").model == "sph"

@@ -1,0 +1,95 @@
+"""The potential-flow twin against exact and independent answers.
+
+* steady propagation: the exact solitary wave (Clamond–Dutykh, labwave.theory.exact)
+  placed in a still tank travels 80 d at ε = 0.3 and 0.6, at 3, 4 and 6 grid intervals
+  per depth (default levels and CFL): amplitude change, crest celerity against the
+  exact one, volume and energy change, and the order of the amplitude change;
+* small strokes: a sinusoidal piston motion of stroke 0.005 d at kd = 0.5, 1 and 2,
+  the height-to-stroke ratio of the waves against Biesel's linear theory;
+* where SGN is right: the seed's scene at ε = 0.1 (Rayleigh by GM, d = 0.3 m) in the
+  potential model (4 per depth) and in SGN (16 cells per depth): amplitude at 80 d and
+  the celerity between 10 d and 80 d.
+
+Prints one line per case and writes docs/validation/potential_validation.csv (one row
+per case: kind, parameters, measured, reference, error, wall time, date, machine).
+About 6 minutes on 2 cores.
+
+    python -m benchmarks.studies.potential_validation
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+
+from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
+from labwave.analysis import analyse
+from labwave.twin.potential import propagation_test, run_potential, wavemaker_test
+from labwave.twin.sgn import run_sgn
+
+RUNS = VALIDATION / "potential_validation.csv"
+
+
+def steady(rows) -> None:
+    for eps in (0.3, 0.6):
+        changes = []
+        for ppd in (3.0, 4.0, 6.0):
+            r = propagation_test(eps, points_per_depth=ppd)
+            changes.append(abs(r.amplitude_change))
+            rows.append({"kind": "steady propagation 80 d", "epsilon": eps, "resolution": ppd,
+                         "amplitude_change": r.amplitude_change, "celerity_error": r.celerity_error,
+                         "volume_error": r.volume_error, "energy_error": r.energy_error, "wall_s": r.wall_s})
+            print(f"steady ε = {eps}, {ppd:g} per depth: ΔA/A {r.amplitude_change:+.2e}, Δc/c "
+                  f"{r.celerity_error:+.2e}, volume {r.volume_error:+.1e}, energy {r.energy_error:+.1e}, "
+                  f"{r.wall_s:.1f} s", flush=True)
+        order = np.polyfit(np.log([3.0, 4.0, 6.0]), np.log(changes), 1)[0]
+        rows[-1]["order"] = -order
+        print(f"  order of the amplitude change: {-order:.2f}")
+
+
+def small_strokes(rows) -> None:
+    for kd in (0.5, 1.0, 2.0):
+        r = wavemaker_test(kd)
+        rows.append({"kind": "Biesel H/S", "kd": kd, "measured": r.height_to_stroke, "reference": r.biesel,
+                     "error": r.relative_error, "spread": r.spread, "wall_s": r.wall_s})
+        print(f"Biesel kd = {kd}: H/S {r.height_to_stroke:.5f} against {r.biesel:.5f} "
+              f"({r.relative_error:+.2%}; stations within {r.spread:.2%}), {r.wall_s:.1f} s", flush=True)
+
+
+def against_sgn(rows) -> None:
+    scene = seed_scene(epsilon=0.1)
+    results = {}
+    for model, run in (("potential", lambda: run_potential(scene, points_per_depth=4.0, progress=False)),
+                       ("sgn", lambda: run_sgn(scene, cells_per_depth=16.0, progress=False))):
+        start = time.perf_counter()
+        ds = run()
+        wall = time.perf_counter() - start
+        res = analyse(ds)
+        results[model] = (float(res.gauges["amplitude_m"].iloc[-1]), float(res.runs[0]["celerity_m_s"]), wall)
+    (a_p, c_p, w_p), (a_s, c_s, w_s) = results["potential"], results["sgn"]
+    rows.append({"kind": "SGN at ε = 0.1, 80 d", "epsilon": 0.1, "measured": a_p, "reference": a_s,
+                 "error": a_p / a_s - 1.0, "celerity_error": c_p / c_s - 1.0, "wall_s": w_p})
+    print(f"ε = 0.1 at 80 d: potential A = {a_p * 1e3:.3f} mm, SGN {a_s * 1e3:.3f} mm ({a_p / a_s - 1:+.2%}); "
+          f"celerity {c_p:.4f} against {c_s:.4f} m/s ({c_p / c_s - 1:+.3%}); {w_p:.1f} s against {w_s:.1f} s")
+
+
+def main(argv=None) -> None:
+    parts = {"steady": steady, "biesel": small_strokes, "sgn": against_sgn}
+    ap = parser(__doc__)
+    ap.add_argument("--parts", nargs="+", choices=list(parts), default=list(parts),
+                    help="which parts to run (default all; the CSV is written only when all run)")
+    args = ap.parse_args(argv)
+    rows: list = []
+    for name in args.parts:
+        parts[name](rows)
+    if len(args.parts) < len(parts):
+        return
+    df = pd.DataFrame(rows)
+    df["date"], df["machine"] = today(), machine()
+    write_csv(df, RUNS, float_format="%.8g")
+
+
+if __name__ == "__main__":
+    main()
