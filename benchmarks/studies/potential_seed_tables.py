@@ -9,8 +9,9 @@ resolution its stored law sizes for an amplitude tolerance of 1e-3 on each scene
 (--tolerance), and measures a′/A at 80 d (Table 1), δ % from the exact celerity
 (Table 2), A(80 d)/A and A_R with labwave.analysis. Prints them beside the seed's SPH
 values and labwave's SGN ones (docs/validation/sgn_seed_tables.csv), ranks the drives
-by a′/A at each ε, and writes docs/validation/potential_seed_tables.csv. A case the
-potential model cannot run (SimulationError) is written with its cause.
+by a′/A at each ε, and writes docs/validation/potential_seed_tables.csv (with
+--epsilon, the stored rows of the other ε values are kept). A case the potential
+model cannot run (SimulationError) is written with its cause.
 """
 
 from __future__ import annotations
@@ -72,6 +73,10 @@ def main(argv=None):
                   f"δ = {r.delta_percent:+.2f} % (seed SPH {delta_sph:+.2f} %), A(80d)/A = {r.A_last_over_target:.4f}"
                   f" (SGN {row.get('sgn_A80_over_target', float('nan')):.4f})", flush=True)
     df = pd.DataFrame(rows)
+    if RUNS.exists():  # keep the stored rows of the ε values not run now
+        kept = pd.read_csv(RUNS)
+        df = pd.concat([kept[~kept.epsilon.isin(args.epsilon)], df], ignore_index=True).sort_values(
+            "epsilon", kind="stable")
     write_csv(df, RUNS, float_format="%.5g")
     if "trailing_ratio" in df:
         for eps, sub in df.groupby("epsilon"):

@@ -58,10 +58,11 @@ In exact inviscid flow energy and piston work are equal; their difference,
 ``energy_error`` (relative to the work done), is the model's own error, as is
 ``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S.
 
-Where it fails, it says so: a crest steepening towards overturning (surface
-slope past :data:`MAX_SLOPE`), a trough touching the bed, a crest in the open
-tank (farther than :data:`WALL_RUNUP_DEPTHS` from a wall) past the highest
-solitary wave, or a state that is no longer finite raise
+Where it fails, it says so: in the open tank (farther than
+:data:`WALL_RUNUP_DEPTHS` from a wall, where run-up is no breaking) a crest
+steepening towards overturning (surface slope past :data:`MAX_SLOPE`) or a crest
+past the highest solitary wave; anywhere, a trough touching the bed or a state
+that is no longer finite raise
 :class:`~labwave.errors.SimulationError` with the step, time and cause, and
 the gauges recorded until then (``.partial``).
 """
@@ -322,18 +323,21 @@ class PotentialFlume:
         """Raise SimulationError where the flow leaves what the model holds."""
         if not (np.all(np.isfinite(eta)) and np.all(np.isfinite(fields["w"]))):
             self._fail("the state is no longer finite (diverged)")
-        slope = float(np.max(np.abs(fields["eta_x"])))
-        if slope > MAX_SLOPE:
-            i = int(np.argmax(np.abs(fields["eta_x"])))
-            self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
-                       f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
         lowest = float(np.min(fields["depth"])) / self.depth
         if lowest < MIN_DEPTH_FRACTION:
             i = int(np.argmin(fields["depth"]))
-            self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m")
-        # a wave running up a wall rises far above the highest solitary wave without breaking:
-        # only crests in the open tank count
+            self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m"
+                       if lowest > 0 else f"the surface went below the bed at x = {self.x_of(i):.3f} m (diverged)")
+        # a wave running up a wall rises far above the highest solitary wave, and steeply, without
+        # breaking: slopes and crests count in the open tank only (a run-up the grid cannot hold
+        # shows as a state that is no longer finite)
         open_tank = np.abs(fields["ell"] * (self.xi - 0.5)) < 0.5 * fields["ell"] - WALL_RUNUP_DEPTHS * self.depth
+        slopes = np.where(open_tank, np.abs(fields["eta_x"]), 0.0)
+        slope = float(np.max(slopes))
+        if slope > MAX_SLOPE:
+            i = int(np.argmax(slopes))
+            self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
+                       f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
         crest = float(np.max(eta[open_tank], initial=-np.inf)) / self.depth
         if crest > HIGHEST_WAVE_EPSILON:
             self._fail(f"the crest reached η/d = {crest:.3f}, past the highest solitary wave "
@@ -454,14 +458,17 @@ def size_potential(scene, points_per_depth: float, *, levels: int = DEFAULT_LEVE
                    cfl: float = DEFAULT_CFL) -> PotentialSize:
     """Grid, time step and run length of the potential model for ``scene``.
 
-    The far wall is the scene's :attr:`~labwave.twin.scene.Scene.far_wall`, as for
-    SGN: its reflection reaches no gauge before the run ends.
+    The far wall is at least the scene's :attr:`~labwave.twin.scene.Scene.far_wall`
+    (its reflection reaches no gauge before the run ends) and, within the flume's
+    real length, far enough that the crest does not reach it before the run ends:
+    a steep wave's run-up on a vertical wall is more than the σ-grid holds.
     """
     if not points_per_depth > 0:
         raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
     d, wave = scene.depth, scene.wave
-    length = scene.far_wall
     x_start = float(scene.trajectory.position(0.0))
+    reach = x_start + 1.05 * wave.celerity * scene.run_time + wave.half_length
+    length = max(scene.far_wall, min(reach, float(scene.flume.length)))
     nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
     dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
     speed = math.sqrt(wave.g * (d + wave.amplitude))

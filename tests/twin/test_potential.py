@@ -138,6 +138,19 @@ def test_potential_is_registered_between_sgn_and_sph(short_scene):
     assert "forced" in plan.reason
 
 
+def test_breaking_scene_is_handed_to_sph(flume):
+    """Breaking is expected from ε ≥ 0.723: the chooser sends the scene to SPH, and the potential model,
+    forced, is refused before it runs (where it runs into breaking it stops: the shove above)."""
+    from labwave.errors import ConfigError
+    from labwave.twin.run import choose_model
+
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.76)
+    model, reason = choose_model(scene)
+    assert model == "sph" and "breaking" in reason
+    with pytest.raises(ConfigError, match="potential model cannot hold this scene: breaking expected"):
+        plan_twin(scene, "potential")
+
+
 def test_potential_model_refuses_a_gap(short_scene):
     import dataclasses
 
