@@ -218,7 +218,7 @@ def _run_twin(args) -> int:
         scene.wave.check()
     for w in caught:
         print(f"labwave twin: warning: {w.message}", file=sys.stderr)
-    plan = plan_twin(scene, args.model)
+    plan = plan_twin(scene, args.model, alternatives=bool(args.dry_run))
     summary = plan.as_dict()
     summary.update(dry_run=bool(args.dry_run), output=args.output, warnings=[str(w.message) for w in caught])
     if not args.dry_run:
@@ -239,6 +239,12 @@ def _run_twin(args) -> int:
           + (f"; predicted amplitude error {plan.predicted_error:.1e}" if plan.predicted_error else ""))
     print(f"size: {size}, far wall at {plan.domain_length:.2f} m, {plan.run_time:.2f} s simulated"
           + (f", {plan.steps} steps" if plan.steps else ""))
+    for other in plan.alternatives:
+        what = f"{other['cells']} cells" if other["cells"] is not None else f"{other['particles']} particles"
+        error = ("" if other["model_error"] is None else
+                 f"; measured model error {other['model_error']:.1%} against the tolerance {scene.tolerance:g}")
+        print(f"instead: {other['model']} at {other['resolution']:g} {other['resolution_unit']}: {what}, "
+              f"{other['steps']} steps ({other['cost']}{error})")
     if not args.dry_run:
         print(f"{args.output}: {summary['steps']} steps in {summary['wall_s']:.2f} s wall")
     return 0

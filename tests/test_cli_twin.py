@@ -17,13 +17,21 @@ def _json(capsys):
     return json.loads(capsys.readouterr().out)
 
 
-def test_dry_run_seed_scene_chooses_sgn(capsys, tmp_path):
+def test_dry_run_seed_scene_at_a_loose_tolerance_chooses_sgn(capsys, tmp_path):
     out = tmp_path / "twin.nc"
-    assert main(["twin", *SEED, "--dry-run", "--json", "--output", str(out)]) == 0
+    assert main(["twin", *SEED, "--tolerance", "0.1", "--dry-run", "--json", "--output", str(out)]) == 0
     s = _json(capsys)
     assert s["model"] == "sgn" and "one dimension" in s["reason"]
     assert s["cells"] > 0 and s["steps"] > 0 and s["dry_run"] is True
     assert not out.exists()
+
+
+@pytest.mark.parametrize("tolerance", ["0.01", "0.001"])
+def test_dry_run_seed_scene_at_one_percent_or_less_chooses_potential(capsys, tolerance):
+    assert main(["twin", *SEED, "--tolerance", tolerance, "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("model: potential — sgn's measured model error at ε = 0.3")
+    assert "points per depth" in text
 
 
 def test_dry_run_with_gap_chooses_sph(capsys):
@@ -48,7 +56,7 @@ def test_forced_model_and_resolution(capsys):
 @pytest.fixture(scope="module")
 def twin_file(tmp_path_factory):
     out = tmp_path_factory.mktemp("twin") / "twin.nc"
-    assert main(["twin", *SEED, "--ny", "3", "--json", "--output", str(out)]) == 0
+    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--json", "--output", str(out)]) == 0
     return out
 
 
@@ -61,9 +69,9 @@ def test_twin_writes_a_gauge_dataset(twin_file):
 
 def test_twin_refuses_to_overwrite(twin_file, capsys):
     capsys.readouterr()
-    assert main(["twin", *SEED, "--ny", "3", "--output", str(twin_file)]) == 2
+    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--output", str(twin_file)]) == 2
     assert "exists" in capsys.readouterr().err
-    assert main(["twin", *SEED, "--ny", "3", "--force", "--json", "--output", str(twin_file)]) == 0
+    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--force", "--json", "--output", str(twin_file)]) == 0
     s = _json(capsys)
     assert s["model"] == "sgn" and s["wall_s"] > 0 and s["steps"] > 0
 

@@ -11,6 +11,12 @@ target wave (labwave.twin sizes its runs with it). Both come from the seed's sce
 * potential — docs/validation/potential_refinement.csv
   (benchmarks/studies/potential_refinement.py): 2 … 8 grid intervals per depth against
   the finest run, fitted over all but the finest;
+* sgn's model error — docs/validation/potential_seed_tables.csv
+  (benchmarks/studies/potential_seed_tables.py, which carries SGN's runs of
+  sgn_seed_tables.csv beside the potential model's): at each ε, the largest over the
+  eight theory/method drives of |A_80(SGN)/A_80(potential) − 1| (and, for reading, of
+  the celerity's and a′/A's differences), the error against the inviscid truth that
+  the chooser compares with the tolerance;
 * sph — the SPH rows of docs/validation/speed_accuracy.csv
   (benchmarks/studies/speed_accuracy.py --sph-ny 6,8,10,12,16), against the finest
   SGN run of the same file; fitted only when at least three SPH resolutions converge
@@ -39,6 +45,7 @@ from benchmarks._common import CONVERGENCE, VALIDATION, fit_law, parser, scene_l
 
 SGN_RUNS = VALIDATION / "sgn_scene_refinement.csv"
 POTENTIAL_RUNS = VALIDATION / "potential_refinement.csv"
+MODEL_ERROR_RUNS = VALIDATION / "potential_seed_tables.csv"
 SPH_RUNS = VALIDATION / "speed_accuracy.csv"
 SGN_FIT_FINEST = 12
 """Finest SGN resolution [cells per depth] inside the fit; finer runs are stored as points only."""
@@ -102,6 +109,34 @@ def potential_law(frame: pd.DataFrame) -> dict:
     }
 
 
+def sgn_model_error(frame: pd.DataFrame) -> dict:
+    """SGN's error against the potential model, per ε, from the seed's tables run in both.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per drive and ε: ``A80_over_target`` and ``sgn_A80_over_target``,
+        ``delta_percent`` and ``sgn_delta_percent``, ``trailing_ratio`` and
+        ``sgn_trailing_ratio`` (NaN where none was found, counted as 0).
+    """
+    ok = frame.dropna(subset=["A80_over_target", "sgn_A80_over_target"])
+    rows = []
+    for eps, sub in ok.groupby("epsilon"):
+        amplitude = (sub.sgn_A80_over_target / sub.A80_over_target - 1.0).abs().max()
+        celerity = (sub.sgn_delta_percent - sub.delta_percent).abs().max() / 100.0
+        trailing = (sub.sgn_trailing_ratio.fillna(0.0) - sub.trailing_ratio.fillna(0.0)).abs().max()
+        rows.append((float(eps), float(amplitude), float(celerity), float(trailing), len(sub)))
+    eps, amplitude, celerity, trailing, drives = zip(*rows)
+    return {
+        "reference": "potential",
+        "metric": "largest over the drives measured of the relative error of the amplitude at the last gauge "
+                  "against the potential model (celerity: relative; trailing_ratio: a'/A difference)",
+        "epsilon": list(eps), "amplitude": [round(a, 6) for a in amplitude],
+        "celerity": [round(c, 6) for c in celerity], "trailing_ratio": [round(t, 6) for t in trailing],
+        "drives": list(drives), "measured_by": "benchmarks/studies/potential_seed_tables.py",
+    }
+
+
 def sph_law(frame: pd.DataFrame, beta_d: float) -> dict | None:
     """The SPH law from the SPH rows of the speed-accuracy runs, or None when they do not converge.
 
@@ -144,6 +179,9 @@ def fitted_laws(stored: dict) -> dict:
                    "reference": f"finest run, {n_ref:g} cells per depth",
                    "measured_by": "benchmarks/studies/sgn_refinement.py",
                    **_provenance(sgn_runs, stored.get("sgn"))}
+    if MODEL_ERROR_RUNS.exists():
+        runs = pd.read_csv(MODEL_ERROR_RUNS)
+        laws["sgn"]["model_error"] = {**sgn_model_error(runs), **_provenance(runs, None)}
     if POTENTIAL_RUNS.exists():
         runs = pd.read_csv(POTENTIAL_RUNS)
         n_ref = runs.points_per_depth.max()

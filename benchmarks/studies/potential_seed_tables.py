@@ -21,7 +21,7 @@ import time
 
 import pandas as pd
 
-from benchmarks._common import SEED_FLUME, VALIDATION, parser, write_csv
+from benchmarks._common import SEED_FLUME, VALIDATION, machine, parser, today, write_csv
 from benchmarks.studies.sgn_seed_tables import SEED_SPH, TAIL_LENGTHS, THEORIES
 from labwave.analysis.compare import compare_table
 from labwave.errors import SimulationError
@@ -73,6 +73,7 @@ def main(argv=None):
                   f"δ = {r.delta_percent:+.2f} % (seed SPH {delta_sph:+.2f} %), A(80d)/A = {r.A_last_over_target:.4f}"
                   f" (SGN {row.get('sgn_A80_over_target', float('nan')):.4f})", flush=True)
     df = pd.DataFrame(rows)
+    df["date"], df["machine"] = today(), machine()
     if RUNS.exists():  # keep the stored rows of the ε values not run now
         kept = pd.read_csv(RUNS)
         df = pd.concat([kept[~kept.epsilon.isin(args.epsilon)], df], ignore_index=True).sort_values(

@@ -164,7 +164,7 @@ MODELS: dict[str, TwinModel] = {m.name: m for m in (
               size=_sgn_size, runner=_sgn_run),
     TwinModel(name="potential", description="2-D fully nonlinear potential flow (σ-transform, Chebyshev "
                                             "over the depth)",
-              scope="two dimensions, inviscid and irrotational", holds=frozenset(), cost="tens of seconds",
+              scope="a 2-D inviscid, irrotational flow", holds=frozenset(), cost="tens of seconds",
               resolution_unit="points per depth", integer_resolution=False, options=("levels", "cfl"),
               size=_potential_size, runner=_potential_run),
     TwinModel(name="sph", description="2-D weakly compressible SPH flume (seed §5)",

@@ -15,8 +15,11 @@ The choice (:func:`choose_model`): the scene's needs (:func:`scene_needs`) are
   target at 80 d (seed §6.1). So breaking is expected from
   ε ≥ 0.833 / 1.153 = :data:`BREAKING_EPSILON` ≈ 0.72;
 
-and the chooser takes the cheapest registered model that holds every need
-(SGN where there is none, SPH otherwise).
+and the chooser takes the cheapest registered model that holds every need and
+whose measured model error (:func:`labwave.twin.sizing.model_error`, against the
+converged potential-flow model) at the scene's ε is within ``scene.tolerance``: SGN
+for a long, low wave at a loose tolerance, the potential model for the seed's scene
+at 1 %, SPH where there is a gap, breaking or a flow field to hold.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from labwave.twin.sizing import (  # noqa: F401  (public names of the sizing, al
     DEFAULT_SPH_NY,
     MAX_SPH_NY,
     convergence_laws,
+    model_error,
     predicted_error,
     size_for_tolerance,
     sized_resolution,
@@ -62,6 +66,10 @@ class Plan:
         The law's prediction of the relative amplitude error at the last gauge [-].
     cells, particles, steps, run_time, domain_length
         The run's size, as :class:`~labwave.twin.models.ModelSize` gives it.
+    alternatives : tuple of dict
+        When asked for (``plan_twin(..., alternatives=True)``): what each other model that
+        can hold the scene would be — ``model``, ``resolution``, ``resolution_unit``,
+        ``cells``, ``particles``, ``steps``, ``cost``, ``model_error`` (None: unmeasured).
     """
 
     model: str
@@ -74,6 +82,7 @@ class Plan:
     steps: int | None
     run_time: float
     domain_length: float
+    alternatives: tuple = ()
 
     def as_dict(self) -> dict:
         """The plan as a plain dict (for --json)."""
@@ -124,17 +133,37 @@ def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
         No registered model holds what the scene needs.
     """
     needs = scene_needs(scene, flow_field=flow_field)
+    eps = scene.wave.epsilon
+    too_far = []
     for model in MODELS.values():  # cheapest first
-        if model.can_hold(needs):
-            if needs:
-                return model.name, "; ".join(needs.values())
-            eps = scene.wave.epsilon
-            return model.name, (f"{model.scope} describes this scene: no gap under the paddle, no breaking "
-                                f"expected (ε = {eps:g} < {BREAKING_EPSILON:.3f}), no flow field asked for")
-    raise ConfigError("no twin model holds what this scene needs: " + "; ".join(needs.values()))
+        if not model.can_hold(needs):
+            continue
+        error = model_error(model.name, scene)
+        if error is not None and error > scene.tolerance:
+            reference = convergence_laws()[model.name]["model_error"]["reference"]
+            too_far.append(f"{model.name}'s measured model error at ε = {eps:g} is {error:.1%} of the amplitude "
+                           f"at the last gauge against {reference} flow, more than the tolerance {scene.tolerance:g}")
+            continue
+        why = "; ".join(needs.values()) if needs else (
+            f"{model.scope} describes this scene: no gap under the paddle, no breaking expected "
+            f"(ε = {eps:g} < {BREAKING_EPSILON:.3f}), no flow field asked for")
+        return model.name, "; ".join(too_far + [why])
+    raise ConfigError("no twin model holds what this scene needs within its tolerance: "
+                      + "; ".join(too_far + list(needs.values())))
 
 
-def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, resolution=None) -> Plan:
+def _sized(spec, scene, resolution):
+    """(resolution, sizing text, predicted error, ModelSize) of model ``spec`` on ``scene``."""
+    if resolution is not None:
+        res, sizing = float(resolution), "resolution given by the user"
+        predicted = predicted_error(spec.name, res, scene)
+    else:
+        res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene)
+    return res, sizing, predicted, spec.size(scene, res)
+
+
+def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, resolution=None,
+              alternatives: bool = False) -> Plan:
     """Choose (unless ``model`` is given) and size a twin run without running it.
 
     Parameters
@@ -146,6 +175,8 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         The flow field is wanted (steers the choice to a 2-D model).
     resolution : float, optional
         Force a resolution (default ``scene.resolution``, else sized from ``scene.tolerance``).
+    alternatives : bool
+        Also size every other model that can hold the scene (``Plan.alternatives``).
 
     Returns
     -------
@@ -165,14 +196,19 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
                                                       f" (the chooser would take {auto}: {why})")
     if resolution is None:
         resolution = scene.resolution
-    if resolution is not None:
-        res, sizing = float(resolution), "resolution given by the user"
-        predicted = predicted_error(spec.name, res, scene)
-    else:
-        res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene)
-    size = spec.size(scene, res)
+    res, sizing, predicted, size = _sized(spec, scene, resolution)
+    others = []
+    if alternatives:
+        needs = scene_needs(scene, flow_field=flow_field)
+        for other in MODELS.values():
+            if other is spec or not other.can_hold(needs):
+                continue
+            o_res, _, _, o_size = _sized(other, scene, None)
+            others.append({"model": other.name, "resolution": o_res, "resolution_unit": other.resolution_unit,
+                           "cells": o_size.cells, "particles": o_size.particles, "steps": o_size.steps,
+                           "cost": other.cost, "model_error": model_error(other.name, scene)})
     return Plan(spec.name, reason, res, sizing, predicted, size.cells, size.particles, size.steps,
-                size.run_time, size.domain_length)
+                size.run_time, size.domain_length, tuple(others))
 
 
 def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_field: bool = False,

@@ -21,6 +21,8 @@ import math
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+
 from labwave.errors import ConfigError
 
 CONVERGENCE_FILE = Path(__file__).resolve().parent / "data" / "convergence.json"
@@ -85,6 +87,32 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     if law is None:
         return None
     return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
+
+
+def model_error(model: str, scene, *, laws=None) -> float | None:
+    """The model's measured error against the reference model at the scene's ε [-], or None unmeasured.
+
+    The law (``model_error`` in the model's entry of the convergence file) gives the largest
+    relative error of the amplitude at the last gauge over the drives measured at each ε,
+    against the converged reference model (the potential-flow model for SGN); between the
+    measured ε it is interpolated linearly from 0 at ε = 0, beyond the largest it keeps
+    the last value.
+
+    Parameters
+    ----------
+    model : str
+        A twin model's name.
+    scene : Scene
+        Gives ε.
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+    """
+    law = (convergence_laws() if laws is None else laws).get(model, {}).get("model_error")
+    if law is None:
+        return None
+    eps = [0.0, *map(float, law["epsilon"])]
+    err = [0.0, *map(float, law["amplitude"])]
+    return float(np.interp(scene.wave.epsilon, eps, err))
 
 
 def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -> float:

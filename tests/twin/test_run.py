@@ -27,10 +27,21 @@ def seed_scene(flume):
     return make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
 
 
-def test_seed_scene_chooses_sgn(seed_scene):
-    model, reason = choose_model(seed_scene)
+def test_seed_scene_choice_follows_the_tolerance_and_sgns_measured_model_error(seed_scene):
+    """SGN is taken only where its measured error against potential flow is within the tolerance."""
+    import dataclasses
+
+    from labwave.twin.sizing import model_error
+
+    error = model_error("sgn", seed_scene)
+    assert 0.01 < error < 0.2           # Rayleigh's wave is exact in SGN, not in the Euler equations
+    model, reason = choose_model(dataclasses.replace(seed_scene, tolerance=0.9 * error))
+    assert model == "potential"
+    assert "sgn's measured model error at ε = 0.3" in reason and "no gap" in reason
+    model, reason = choose_model(dataclasses.replace(seed_scene, tolerance=1.1 * error))
     assert model == "sgn"
-    assert "no gap" in reason and "no breaking" in reason
+    assert "no gap" in reason and "no breaking" in reason and "model error" not in reason
+    assert choose_model(seed_scene)[0] == "potential"            # the default 1 %
 
 
 def test_gap_chooses_sph(flume):
@@ -88,21 +99,24 @@ def test_sized_run_meets_its_tolerance(seed_scene):
 
 def test_plan_sizes_without_running(flume, seed_scene):
     plan = plan_twin(seed_scene)
-    assert plan.model == "sgn" and plan.cells > 0 and plan.steps > 0
+    assert plan.model == "potential" and plan.cells > 0 and plan.steps > 0
     assert plan.domain_length >= seed_scene.tank_length
     forced = plan_twin(seed_scene, "sph", resolution=16)
     assert forced.model == "sph" and forced.particles > 0 and "forced" in forced.reason
-    assert "sgn" in forced.reason  # says what the chooser would have taken
+    assert "potential" in forced.reason  # says what the chooser would have taken
     with pytest.raises(ConfigError, match="valid models"):
         plan_twin(seed_scene, "lbm")
 
 
 def test_run_twin_sgn_records_the_choice(seed_scene):
-    ds = run_twin(seed_scene, progress=False)
+    import dataclasses
+
+    loose = dataclasses.replace(seed_scene, tolerance=0.1)
+    ds = run_twin(loose, progress=False)
     validate_gauge_dataset(ds)
     assert ds.attrs["model"] == "sgn" and ds.attrs["source"] == "sgn"
     assert "one dimension" in ds.attrs["reason"]
-    assert ds.attrs["cells"] == plan_twin(seed_scene).cells
+    assert ds.attrs["cells"] == plan_twin(loose).cells
 
 
 def test_run_twin_dispatches_to_sph(flume):
