@@ -1,8 +1,8 @@
 """The potential-flow twin against exact and independent answers.
 
 * steady propagation: the exact solitary wave (Clamond–Dutykh, labwave.theory.exact)
-  placed in a still tank travels 80 d at ε = 0.3 and 0.6, at 3, 4 and 6 grid intervals
-  per depth (default levels and CFL): amplitude change, crest celerity against the
+  placed in a still tank travels 80 d at ε = 0.3 (3, 4 and 6 grid intervals per
+  depth) and 0.6 (4, 6 and 8), default levels and CFL: amplitude change, crest celerity against the
   exact one, volume and energy change, and the order of the amplitude change;
 * small strokes: a sinusoidal piston motion of stroke 0.005 d at kd = 0.5, 1 and 2,
   the height-to-stroke ratio of the waves against Biesel's linear theory;
@@ -12,7 +12,7 @@
 
 Prints one line per case and writes docs/validation/potential_validation.csv (one row
 per case: kind, parameters, measured, reference, error, wall time, date, machine).
-About 6 minutes on 2 cores.
+About 10 minutes on 2 cores.
 
     python -m benchmarks.studies.potential_validation
 """
@@ -32,10 +32,14 @@ from labwave.twin.sgn import run_sgn
 RUNS = VALIDATION / "potential_validation.csv"
 
 
+STEADY = {0.3: (3.0, 4.0, 6.0), 0.6: (4.0, 6.0, 8.0)}
+"""ε → grid intervals per depth of the steady-propagation runs (the steeper wave needs finer grids)."""
+
+
 def steady(rows) -> None:
-    for eps in (0.3, 0.6):
+    for eps, resolutions in STEADY.items():
         changes = []
-        for ppd in (3.0, 4.0, 6.0):
+        for ppd in resolutions:
             r = propagation_test(eps, points_per_depth=ppd)
             changes.append(abs(r.amplitude_change))
             rows.append({"kind": "steady propagation 80 d", "epsilon": eps, "resolution": ppd,
@@ -44,7 +48,7 @@ def steady(rows) -> None:
             print(f"steady ε = {eps}, {ppd:g} per depth: ΔA/A {r.amplitude_change:+.2e}, Δc/c "
                   f"{r.celerity_error:+.2e}, volume {r.volume_error:+.1e}, energy {r.energy_error:+.1e}, "
                   f"{r.wall_s:.1f} s", flush=True)
-        order = np.polyfit(np.log([3.0, 4.0, 6.0]), np.log(changes), 1)[0]
+        order = np.polyfit(np.log(resolutions), np.log(changes), 1)[0]
         rows[-1]["order"] = -order
         print(f"  order of the amplitude change: {-order:.2f}")
 

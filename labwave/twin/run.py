@@ -118,9 +118,11 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
 
 
 def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
-    """The cheapest registered model that can describe ``scene``, and why.
+    """The cheapest registered model that can describe ``scene`` within its tolerance, and why.
 
-    The parameters are those of :func:`scene_needs`.
+    A model must hold every need of :func:`scene_needs` (whose parameters these are), and its
+    measured model error (:func:`~labwave.twin.sizing.model_error`) at the scene's ε, where
+    one is stored, must be within ``scene.tolerance``.
 
     Returns
     -------
@@ -130,7 +132,7 @@ def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
     Raises
     ------
     ConfigError
-        No registered model holds what the scene needs.
+        No registered model holds what the scene needs within the tolerance.
     """
     needs = scene_needs(scene, flow_field=flow_field)
     eps = scene.wave.epsilon
