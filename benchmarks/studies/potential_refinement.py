@@ -12,7 +12,7 @@ against the finest, volume and energy closure, wall time) and the ratio of the
 potential run that meets --tolerance against the finest to SGN's wall time. Writes
 docs/validation/potential_refinement.csv (one row per run, with date and machine),
 from which ``python -m benchmarks.studies.convergence_laws --write`` fits the
-potential model's convergence law. About 6 minutes on 2 cores with the default --ppd.
+potential model's convergence law. About 7 minutes on 2 cores with the default --ppd.
 
     python -m benchmarks.studies.potential_refinement
     python -m benchmarks.studies.potential_refinement --ppd 2 3 4 6 8 --tolerance 1e-3

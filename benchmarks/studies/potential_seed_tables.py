@@ -1,6 +1,6 @@
 """The seed's Tables 1–2 in potential flow: every theory × method × ε beside the seed's lab/SPH and labwave's SGN.
 
-    nice python -m benchmarks.studies.potential_seed_tables      # ≈ 15 min on 2 cores
+    nice python -m benchmarks.studies.potential_seed_tables      # ≈ 8 min on 2 cores
 
 Runs the seed's scene (flume iitb_hr_wallingford, d = 0.3 m, gauges 10 d … 80 d,
 recorded 8 wave half-lengths past the crest at 80 d, as benchmarks/studies/sgn_seed_tables.py)

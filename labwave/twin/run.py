@@ -59,7 +59,7 @@ class Plan:
         Why this model.
     resolution : float
         The model's resolution (its ``resolution_unit``: SGN grid intervals per depth,
-        SPH particles over the depth ny) [-].
+        potential points per depth, SPH particles over the depth ny) [-].
     sizing : str
         How the resolution was set (and from which measured law).
     predicted_error : float or None

@@ -38,7 +38,7 @@ class Scene:
     gap : float
         Gap between the paddle's lower edge and the bed [m] (0: none).
     resolution : int or None
-        Model resolution (SPH: particles over the depth; SGN: cells per depth);
+        Model resolution (SPH: particles over the depth; SGN: cells per depth; potential: points per depth);
         None lets the twin choose from ``tolerance``.
     tolerance : float
         Relative accuracy asked for (amplitude at the last gauge) [-].

@@ -77,7 +77,7 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     model : str
         A twin model's name.
     resolution : float
-        Grid intervals per depth (SGN) or particles over the depth (SPH) [-].
+        Grid intervals per depth (SGN, potential) or particles over the depth (SPH) [-].
     scene : Scene, optional
         Gives β d (default: the law's own scene's).
     laws : dict, optional
@@ -121,7 +121,7 @@ def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -
     Parameters
     ----------
     model : str
-        A twin model's name (``sgn``, ``sph``).
+        A twin model's name (``sgn``, ``potential``, ``sph``).
     tolerance : float
         Relative error allowed on the amplitude at the last gauge [-].
     scene : Scene, optional
@@ -133,7 +133,7 @@ def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -
     Returns
     -------
     float
-        Grid intervals per depth (SGN) or particles over the depth (SPH) [-].
+        Grid intervals per depth (SGN, potential) or particles over the depth (SPH) [-].
     """
     return sized_resolution(model, tolerance, scene, laws=laws)[0]
 
