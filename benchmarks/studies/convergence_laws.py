@@ -144,7 +144,8 @@ def sph_law(frame: pd.DataFrame, beta_d: float) -> dict | None:
     ----------
     frame : pandas.DataFrame
         One row per run: ``model``, ``resolution`` (particles over the depth for SPH)
-        and ``amplitude_error`` against the converged (finest SGN) answer.
+        and ``amplitude_error_sgn`` (older files: ``amplitude_error``) against the
+        converged (finest SGN) answer.
     beta_d : float
         Decay of the target wave times the depth, β d [-].
 
@@ -154,7 +155,8 @@ def sph_law(frame: pd.DataFrame, beta_d: float) -> dict | None:
         None unless at least three SPH runs have errors falling with resolution.
     """
     sph = frame[frame.model == "sph"].sort_values("resolution")
-    err = sph.amplitude_error.to_numpy(float)
+    column = "amplitude_error_sgn" if "amplitude_error_sgn" in sph else "amplitude_error"
+    err = sph[column].to_numpy(float)
     if len(sph) < 3 or not np.all(np.diff(err) < 0):
         return None
     bdx = beta_d / sph.resolution.to_numpy(float)

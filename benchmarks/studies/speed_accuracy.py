@@ -1,8 +1,8 @@
-"""Speed against accuracy: the seed's scene in both twins at several resolutions, on one chart.
+"""Speed against accuracy: the seed's scene in every twin model at several resolutions, on one chart.
 
-    nice python -m benchmarks.studies.speed_accuracy                  # SGN 2…24 cells/d, SPH ny = 6, 8 (≈ 5 min)
-    nice python -m benchmarks.studies.speed_accuracy --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 28 min)
-    nice python -m benchmarks.studies.speed_accuracy --sph-ny ""      # SGN only
+    nice python -m benchmarks.studies.speed_accuracy                  # SGN, potential, SPH ny = 6, 8 (≈ 10 min)
+    nice python -m benchmarks.studies.speed_accuracy --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 35 min)
+    nice python -m benchmarks.studies.speed_accuracy --sph-ny ""      # SGN and potential only
 
 The scene: the bundled flume iitb_hr_wallingford, Rayleigh by GM, d = 0.3 m,
 ε = 0.3, gauges at 10 d, 30 d, 50 d, 80 d, run until the pulse and its tail
@@ -11,9 +11,10 @@ compare with each other (on a shared machine they are noisy, ±30 %).
 
 For each run (metrics by :mod:`labwave.analysis.pulse`, as for lab data):
 
-* amplitude error: |A(80 d)/A_ref − 1|, A_ref the finest SGN run's amplitude
-  at 80 d (the converged answer; for SPH this includes the difference between
-  its Euler physics and SGN's, which keeps Rayleigh's wave exactly);
+* amplitude error: |A(80 d)/A_ref − 1|, A_ref the finest potential-flow run's
+  amplitude at 80 d (the converged inviscid truth, for every model: for SGN and
+  SPH this includes their model error; ``amplitude_error_sgn`` is the same against
+  the finest SGN run, from which the SPH law is fitted);
 * celerity deviation: |δ| = |c(10 d → 80 d)/c_exact − 1| (seed Table 2; c_exact
   of the exact solitary wave at the target ε);
 * trailing ratio a′/A at 80 d (seed Table 1); where labwave.analysis detects
@@ -41,13 +42,14 @@ from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDAT
 from benchmarks.studies.convergence_laws import sph_law
 from labwave.analysis.compare import compare_table
 from labwave.errors import SimulationError
+from labwave.twin.potential import run_potential
 from labwave.twin.sgn import run_sgn
 
 
 def measure(model, resolution, ds, wall, wave):
     row = compare_table([ds]).iloc[0]
     return dict(model=model, resolution=resolution, wall_s=wall,
-                size=int(ds.attrs.get("cells", ds.attrs.get("particles", -1))),
+                size=int(ds.attrs.get("cells", ds.attrs.get("particles", ds.attrs.get("nodes", -1)))),
                 steps=int(ds.attrs.get("steps", -1)),
                 A_10d=row.A_first_m, A_80d=row.A_last_m, celerity=row.celerity_m_s,
                 delta_percent=row.delta_percent, trailing_ratio=row.trailing_ratio,
@@ -64,6 +66,8 @@ def keep(folder, ds, name):
 def main(argv=None):
     ap = parser(__doc__)
     ap.add_argument("--sgn", default="2,3,4,6,8,12,16,24", help="SGN cells per depth")
+    ap.add_argument("--potential", default="2,3,4,6", help="potential-flow points per depth (the last is the "
+                                                           "reference; '' for none: then the finest SGN is)")
     ap.add_argument("--keep", default=None, help="folder to keep every run's GaugeDataset in (netCDF)")
     ap.add_argument("--sph-ny", default="6,8", help="SPH particles over the depth ('' for none)")
     ap.add_argument("--from-kept", default=None,
@@ -77,7 +81,7 @@ def main(argv=None):
         for path in sorted(Path(args.from_kept).glob("s*.nc")):
             ds = open_gauge_dataset(path)
             model = ds.attrs["source"]
-            res = float(ds.attrs["cells_per_depth"] if model == "sgn" else ds.attrs["ny"])
+            res = float(ds.attrs[{"sgn": "cells_per_depth", "potential": "points_per_depth", "sph": "ny"}[model]])
             rows.append(measure(model, res, ds, float(ds.attrs["wall_s"]), scene.wave))
             rows[-1]["date"] = date.fromtimestamp(path.stat().st_mtime).isoformat()
         finish(rows, scene, "")
@@ -88,6 +92,13 @@ def main(argv=None):
         rows.append(measure("sgn", n, ds, time.perf_counter() - t0, scene.wave))
         keep(args.keep, ds, f"sgn_n{n:g}")
         print(f"sgn {n:4g} cells/d: {rows[-1]['wall_s']:7.2f} s, A(80d)/A = {rows[-1]['A_80d'] / (EPS * DEPTH):.5f}")
+    for n in [float(v) for v in args.potential.split(",") if v.strip()]:
+        t0 = time.perf_counter()
+        ds = run_potential(scene, points_per_depth=n, progress=False)
+        rows.append(measure("potential", n, ds, time.perf_counter() - t0, scene.wave))
+        keep(args.keep, ds, f"potential_n{n:g}")
+        print(f"potential {n:4g} per depth: {rows[-1]['wall_s']:7.2f} s, "
+              f"A(80d)/A = {rows[-1]['A_80d'] / (EPS * DEPTH):.5f}", flush=True)
     sph_note = ""
     ny_list = [int(v) for v in args.sph_ny.split(",") if v.strip()]
     try:
@@ -112,9 +123,13 @@ def main(argv=None):
 
 def finish(rows, scene, sph_note):
     df = pd.DataFrame(rows).sort_values(["model", "resolution"])
-    ref = df[df.model == "sgn"].sort_values("resolution").iloc[-1]
+    finest_sgn = df[df.model == "sgn"].sort_values("resolution").iloc[-1]
+    reference = df[df.model == "potential"] if (df.model == "potential").any() else df[df.model == "sgn"]
+    ref = reference.sort_values("resolution").iloc[-1]
     df["amplitude_error"] = (df.A_80d / ref.A_80d - 1.0).abs()
+    df["reference"] = f"{ref.model} {ref.resolution:g}"
     df["reference_A_80d"] = ref.A_80d
+    df["amplitude_error_sgn"] = (df.A_80d / finest_sgn.A_80d - 1.0).abs()
     if "date" not in df:
         df["date"] = today()
     df["machine"] = machine()
@@ -134,12 +149,14 @@ def plot(df, scene, note):
     fig = Figure(figsize=(13.5, 4.6))
     axes = fig.subplots(1, 3, gridspec_kw={"wspace": 0.38})
     style = {"sgn": ("tab:blue", "o", "SGN (label: cells per depth)"),
+             "potential": ("tab:purple", "D", "potential flow (label: points per depth)"),
              "sph": ("tab:red", "s", "SPH (label: particles over the depth)")}
+    reference = str(df.reference.iloc[0]).split()[0]
     for model, sub in df.groupby("model"):
         colour, mk, lab = style[model]
         sub = sub.sort_values("resolution")
         amp = np.maximum(sub.amplitude_error.to_numpy(), 1e-9)
-        amp = np.where(sub.resolution == sub.resolution.max(), np.nan, amp) if model == "sgn" else amp
+        amp = np.where(sub.resolution == sub.resolution.max(), np.nan, amp) if model == reference else amp
         series = [(axes[0], amp), (axes[1], sub.delta_percent.abs().to_numpy() / 100.0)]
         for ax, y in series:
             ax.loglog(sub.wall_s, y, mk + "-", color=colour, label=lab)
@@ -161,7 +178,7 @@ def plot(df, scene, note):
                                  color=colour)
     axes[0].axhline(scene.tolerance, color="k", ls=":", lw=0.8)
     axes[0].text(axes[0].get_xlim()[0], scene.tolerance * 1.15, f" tolerance {scene.tolerance:g}", fontsize=7)
-    axes[0].set_title("amplitude at 80 d vs converged (finest SGN)", fontsize=9)
+    axes[0].set_title(f"amplitude at 80 d vs converged ({df.reference.iloc[0]})", fontsize=9)
     axes[0].set_ylabel("|A/A_ref − 1|")
     axes[1].set_title("celerity 10 d → 80 d vs exact solitary wave: |δ|", fontsize=9)
     axes[1].axhline(0.0015, color="tab:red", ls="--", lw=0.8)
