@@ -126,7 +126,7 @@ def _potential_size(scene, resolution) -> ModelSize:
     from labwave.twin.potential import size_potential
 
     size = size_potential(scene, resolution)
-    return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)  # intervals
+    return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)
 
 
 def _potential_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):

@@ -338,9 +338,9 @@ class PotentialFlume:
             i = int(np.argmax(slopes))
             self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
                        f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
-        crest = float(np.max(eta[open_tank], initial=-np.inf)) / self.depth
-        if crest > HIGHEST_WAVE_EPSILON:
-            self._fail(f"the crest reached η/d = {crest:.3f}, past the highest solitary wave "
+        highest = float(np.max(eta[open_tank], initial=-np.inf)) / self.depth
+        if highest > HIGHEST_WAVE_EPSILON:
+            self._fail(f"the crest reached η/d = {highest:.3f}, past the highest solitary wave "
                        f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
 
     def _fail(self, cause: str):

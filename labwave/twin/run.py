@@ -185,11 +185,11 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
     Plan
     """
     auto, why = choose_model(scene, flow_field=flow_field)
+    needs = scene_needs(scene, flow_field=flow_field)
     if model is None:
         spec, reason = get_model(auto), why
     else:
         spec = get_model(model)
-        needs = scene_needs(scene, flow_field=flow_field)
         missing = [need for need in needs if not spec.can_hold({need})]
         if missing:
             raise ConfigError(f"the {spec.name} model cannot hold this scene: "
@@ -201,7 +201,6 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
     res, sizing, predicted, size = _sized(spec, scene, resolution)
     others = []
     if alternatives:
-        needs = scene_needs(scene, flow_field=flow_field)
         for other in MODELS.values():
             if other is spec or not other.can_hold(needs):
                 continue
