@@ -47,7 +47,7 @@ def _header(programme) -> dict:
     }
 
 
-def write_hrw_csv(programme, path, *, force: bool = False) -> Path:
+def write_hrw_csv(programme, path, *, force: bool = False, notes: dict | None = None) -> Path:
     """Write ``programme`` as an ``hrw_csv`` drive file (see the module docstring).
 
     Parameters
@@ -57,6 +57,9 @@ def write_hrw_csv(programme, path, *, force: bool = False) -> Path:
         The drive file; written through a temporary file renamed into place.
     force : bool
         Replace an existing file.
+    notes : dict, optional
+        More ``key: value`` header lines after the standard ones (a tuned drive's target and
+        history, :mod:`labwave.tuning`); a key may not repeat a standard one.
 
     Returns
     -------
@@ -65,9 +68,15 @@ def write_hrw_csv(programme, path, *, force: bool = False) -> Path:
     Raises
     ------
     ConfigError
-        The file exists without ``force``, or cannot be written.
+        The file exists without ``force``, or cannot be written; a note repeats a standard key.
     """
-    lines = [f"# {k}: {v}" for k, v in _header(programme).items()]
+    header = _header(programme)
+    for key, value in (notes or {}).items():
+        if key in header or ":" in str(key) or "\n" in f"{key}{value}":
+            raise ConfigError(f"drive-file note {key!r}: repeats a standard header key, or has a ':' in "
+                              f"the key or a line break")
+        header[str(key)] = str(value)
+    lines = [f"# {k}: {v}" for k, v in header.items()]
     table = pd.DataFrame({"time_s": programme.t, "position_mm": programme.x * 1e3,
                           "velocity_mm_s": programme.velocity * 1e3, "phase": programme.phase})
     body = table.to_csv(index=False, float_format="%.5f", lineterminator="\n")
@@ -77,15 +86,17 @@ def write_hrw_csv(programme, path, *, force: bool = False) -> Path:
 WRITERS = {"hrw_csv": write_hrw_csv}
 
 
-def write_drive_file(programme, path, *, force: bool = False) -> Path:
-    """Write the drive file in the format the programme's flume names (``wavemaker.drive_format``)."""
+def write_drive_file(programme, path, *, force: bool = False, notes: dict | None = None) -> Path:
+    """Write the drive file in the format the programme's flume names (``wavemaker.drive_format``).
+
+    ``notes``: more ``key: value`` header lines (see :func:`write_hrw_csv`)."""
     fmt = programme.flume.drive_format
     try:
         writer = WRITERS[fmt]
     except KeyError:
         raise ConfigError(f"{programme.flume.source}: wavemaker.drive_format = {fmt!r}; "
                           f"known formats: {', '.join(WRITERS)}") from None
-    return writer(programme, path, force=force)
+    return writer(programme, path, force=force, notes=notes)
 
 
 @dataclass(frozen=True, eq=False)

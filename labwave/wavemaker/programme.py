@@ -111,7 +111,8 @@ def linear_move(t, x0: float, x1: float, duration: float, blend: float):
     return x0 + np.where(t < blend, start, np.where(t > duration - blend, end, middle))
 
 
-def build_programme(flume: Flume, wave: SolitaryWave, method: str = "gm") -> Programme:
+def build_programme(flume: Flume, wave: SolitaryWave, method: str = "gm", *,
+                    trajectory: Trajectory | None = None) -> Programme:
     """Build the five-phase programme for ``wave`` by ``method`` on ``flume``.
 
     Parameters
@@ -121,6 +122,9 @@ def build_programme(flume: Flume, wave: SolitaryWave, method: str = "gm") -> Pro
     wave : SolitaryWave
         Target wave.
     method : {'gm', 'mmtm'}
+    trajectory : Trajectory, optional
+        A stroke phase to send instead of ``stroke_trajectory(wave, method)`` (a
+        tuned one, :mod:`labwave.tuning`); its ``wave`` and ``method`` should be these.
 
     Returns
     -------
@@ -128,7 +132,7 @@ def build_programme(flume: Flume, wave: SolitaryWave, method: str = "gm") -> Pro
         Not yet checked against the flume's limits: see
         :func:`labwave.wavemaker.limits.check_limits`.
     """
-    traj = stroke_trajectory(wave, check_method(method))
+    traj = stroke_trajectory(wave, check_method(method)) if trajectory is None else trajectory
     dt = 1.0 / flume.controller_rate
     bounds = np.cumsum([0.0, flume.ramp, flume.hold_before, traj.duration,
                         flume.hold_after, flume.retract])
