@@ -161,6 +161,10 @@ class Flume:
     daq_units : str
         Unit of the logged channel values (``mm`` or ``V``).
     gauges : tuple of Gauge
+    readers : tuple
+        The profile's optional ``[readers.tdms]`` / ``[readers.mat]`` tables (:data:`READER_MAP_KEYS`),
+        frozen as ``((reader, ((key, value), ...)), ...)`` with a table value as its own tuple of
+        pairs; read them with :meth:`reader_map`. Empty when the profile has none.
     """
 
     name: str
@@ -183,6 +187,15 @@ class Flume:
     sample_rate: float
     daq_units: str
     gauges: tuple[Gauge, ...]
+    readers: tuple = ()
+
+    def reader_map(self, reader: str) -> dict:
+        """The profile's ``[readers.<reader>]`` table (see :data:`READER_MAP_KEYS`) as a dict (a table
+        key's value a dict too), ``{}`` when absent."""
+        for name, items in self.readers:
+            if name == reader:
+                return {k: dict(v) if isinstance(v, tuple) else v for k, v in items}
+        return {}
 
     @property
     def half_stroke(self) -> float:
@@ -222,6 +235,71 @@ _SCHEMA = {
 _MAY_BE_ZERO = {"programme.hold_before", "programme.hold_after", "programme.ramp_blend"}
 _GAUGE_KEYS = {"name": None, "position": "length", "range": "length", "resolution": "length",
                "gain": "gain", "offset": "offset"}
+
+#: the optional ``[readers.<name>]`` tables of a profile (docs/flume_profiles.md): reader -> key -> what
+#: it holds. ``channels`` maps a channel (TDMS) or variable (MAT) name of the file to a gauge of the
+#: profile; ``properties`` (TDMS) and ``variables`` (MAT) map the names labwave reads
+#: (:data:`READER_NAMES`) to the names the lab's files use.
+READER_MAP_KEYS = {
+    "tdms": {"group": "the group (run) to read when a file holds several",
+             "time_channel": "the channel of times [s] (default 'time')",
+             "trigger_channel": "the digital trigger channel (default 'trigger')",
+             "channels": "table: file channel -> profile gauge",
+             "properties": "table: labwave property name -> the file's property name"},
+    "mat": {"struct": "the struct variable holding the run (default: the file's only struct, else the top level)",
+            "channels": "table: file variable (or 'NAME(:,K)', column K of a matrix) -> profile gauge",
+            "variables": "table: labwave variable name -> the file's variable (a dotted path into structs)"},
+}
+#: the names each reader reads by default (what ``properties`` / ``variables`` may map)
+READER_NAMES = {
+    "tdms": ("wf_increment", "wf_start_time", "unit_string", "gain", "offset", "position_m", "trigger_s",
+             "depth_m", "theory", "method", "epsilon", "quiet_window_s", "run"),
+    "mat": ("time", "sample_rate_hz", "units", "channels", "start", "run", "trigger_s", "depth_m",
+            "positions_m", "gain", "offset", "quiet_window_s", "theory", "method", "epsilon"),
+}
+_READER_TABLES = {"tdms": ("channels", "properties"), "mat": ("channels", "variables")}
+
+
+def _reader_maps(data, where: str) -> tuple:
+    """The ``[readers]`` section checked (known readers and keys, string values; ConfigError otherwise),
+    frozen as :attr:`Flume.readers` holds it."""
+    if data is None:
+        return ()
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: [readers] must be a table of [readers.tdms] / [readers.mat]")
+    out = []
+    for reader, table in data.items():
+        if reader not in READER_MAP_KEYS:
+            close = difflib.get_close_matches(reader, list(READER_MAP_KEYS), n=1)
+            hint = f" (did you mean [readers.{close[0]}]?)" if close else ""
+            raise ConfigError(f"{where}: unknown section [readers.{reader}]{hint}; readers: "
+                              f"{', '.join(READER_MAP_KEYS)}")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where}: [readers.{reader}] must be a table")
+        checked = []
+        for key, value in table.items():
+            full = f"readers.{reader}.{key}"
+            if key not in READER_MAP_KEYS[reader]:
+                close = difflib.get_close_matches(key, list(READER_MAP_KEYS[reader]), n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                raise ConfigError(f"{where}: unknown key '{full}'{hint}")
+            if key in _READER_TABLES[reader]:
+                if not isinstance(value, dict) or not all(isinstance(v, str) and v.strip() for v in value.values()):
+                    raise ConfigError(f"{where}: key '{full}' must be a table of names (\"name\" = \"name\")")
+                if key != "channels":
+                    unknown = [k for k in value if k not in READER_NAMES[reader]]
+                    if unknown:
+                        raise ConfigError(f"{where}: key '{full}' maps {', '.join(map(repr, unknown))}; it maps "
+                                          f"the names labwave reads: {', '.join(READER_NAMES[reader])}")
+                elif len(set(value.values())) != len(value):
+                    raise ConfigError(f"{where}: key '{full}' maps two file channels to one gauge")
+                checked.append((key, tuple(value.items())))
+            elif not isinstance(value, str) or not value.strip():
+                raise ConfigError(f"{where}: key '{full}' must be a non-empty string, got {value!r}")
+            else:
+                checked.append((key, value))
+        out.append((reader, tuple(checked)))
+    return tuple(out)
 
 
 def profiles_dir() -> Path:
@@ -299,8 +377,8 @@ def load_flume(name_or_path) -> Flume:
                 values[full] = parse_quantity(raw, dim, where=where, key=full,
                                               allow_zero=full in _MAY_BE_ZERO)
     for section, content in data.items():
-        if isinstance(content, (dict, list)) and section not in _SCHEMA and section != "gauges":
-            close = difflib.get_close_matches(section, list(_SCHEMA) + ["gauges"], n=1)
+        if isinstance(content, (dict, list)) and section not in _SCHEMA and section not in ("gauges", "readers"):
+            close = difflib.get_close_matches(section, list(_SCHEMA) + ["gauges", "readers"], n=1)
             hint = f" (did you mean [{close[0]}]?)" if close else ""
             raise ConfigError(f"{where}: unknown section [{section}]{hint}")
 
@@ -350,4 +428,5 @@ def load_flume(name_or_path) -> Flume:
         ramp=values["programme.ramp"], hold_before=values["programme.hold_before"],
         hold_after=values["programme.hold_after"], retract=values["programme.retract"],
         ramp_blend=values["programme.ramp_blend"],
-        sample_rate=values["daq.sample_rate"], daq_units=daq_units, gauges=tuple(gauges))
+        sample_rate=values["daq.sample_rate"], daq_units=daq_units, gauges=tuple(gauges),
+        readers=_reader_maps(data.get("readers"), where))
