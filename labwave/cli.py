@@ -543,9 +543,40 @@ def _run_theory(args) -> int:
     return 0
 
 
+def _add_report(sub) -> None:
+    p = sub.add_parser("report", help="one self-contained HTML page of a run: programme and limits, drive, "
+                                      "gauges with twins and theory, the seed's tables, quality, provenance")
+    p.add_argument("run", help="the run's GaugeDataset (netCDF from labwave ingest; several runs stacked or one)")
+    p.add_argument("twins", nargs="*", help="twin GaugeDatasets (netCDF from labwave twin) to overlay")
+    p.add_argument("--drive", help="the drive file the run was driven by (from labwave drive)")
+    p.add_argument("--theory", default=None,
+                   help=f"compare the profiles with this theory: {', '.join(THEORIES)} "
+                        f"(default: each recording's target theory, no profile RMS)")
+    p.add_argument("--title", default=None, help="page title (default: from the run's file name)")
+    p.add_argument("--output", required=True, help="HTML file to write")
+    p.add_argument("--json", action="store_true", help="print a JSON summary (path, size, time) on stdout")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.set_defaults(func=_run_report)
+
+
+def _run_report(args) -> int:
+    from labwave.report import write_report
+
+    check_writable(args.output, force=args.force)
+    written = write_report(args.output, args.run, args.twins, drive=args.drive, theory=args.theory,
+                           title=args.title, force=args.force)
+    summary = written.as_dict()
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"{args.output}: {written.size_bytes / 1e6:.2f} MB in {written.wall_s:.2f} s "
+              f"({written.figures} figures, {written.tables} tables, {written.warnings} warnings)")
+    return 0
+
+
 # ---- the command ----------------------------------------------------------
 VERBS = (_add_drive, _add_envelope, _add_theory, _add_figures, _add_ingest, _add_analyse, _add_twin,
-         _add_compare, _add_sweep)
+         _add_compare, _add_sweep, _add_report)
 """Each verb's parser builder, in the order of ``labwave --help``."""
 
 def build_parser() -> argparse.ArgumentParser:

@@ -39,7 +39,7 @@ class WrittenReport:
     ----------
     path : pathlib.Path
     size_bytes : int
-    seconds : float
+    wall_s : float
         Wall time from reading the inputs to the renamed file [s].
     figures, tables, warnings : int
         How many of each the page holds.
@@ -47,14 +47,14 @@ class WrittenReport:
 
     path: Path
     size_bytes: int
-    seconds: float
+    wall_s: float
     figures: int
     tables: int
     warnings: int
 
     def as_dict(self) -> dict:
         """Plain dict (the path as text)."""
-        return {"output": str(self.path), "size_bytes": self.size_bytes, "seconds": self.seconds,
+        return {"output": str(self.path), "size_bytes": self.size_bytes, "wall_s": self.wall_s,
                 "figures": self.figures, "tables": self.tables, "warnings": self.warnings}
 
 
@@ -81,5 +81,5 @@ def write_report(path, run, twins=(), *, drive=None, theory=None, title=None, fo
     out = atomic_write_text(path, text, force=force)
     figures = len(ctx.programme_figures) + len(ctx.gauge_figures)
     tables = len(ctx.programme_tables) + len(ctx.analysis_tables) + len(ctx.gauge_tables) + len(ctx.quality_tables)
-    return WrittenReport(path=out, size_bytes=out.stat().st_size, seconds=time.perf_counter() - start,
+    return WrittenReport(path=out, size_bytes=out.stat().st_size, wall_s=time.perf_counter() - start,
                          figures=figures, tables=tables, warnings=len(ctx.warnings))
