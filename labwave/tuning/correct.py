@@ -1,0 +1,575 @@
+"""Closed-loop drive correction: from a recorded run and the drive that made it to the drive that is needed.
+
+The lab's loop is drive → run → ingest → correct → run (docs/lab_loop.md). The
+correction moves one number, the drive's ε (``epsilon_drive``: the theory's wave whose
+stroke the paddle makes; a tuned drive keeps its shape coefficients), so that the
+amplitude at one gauge (default the first) becomes the target:
+
+* **first step (Newton)** — the twin gives the sensitivity dA/dε_drive of that gauge's
+  amplitude from two cheap runs about the drive, ε_drive (1 ± ``step``), on a scene
+  cut down to that one gauge; the measured deficit A_target − A_measured divided by it
+  is the change of ε_drive. The twin's slope is the only thing taken from the twin:
+  the deficit is the lab's own, so whatever the twin leaves out (losses, a leak, a
+  gauge's gain, a servo that falls short) is corrected for as long as it acts on the
+  slope by little.
+* **later steps (secant)** — each corrected drive file carries the ε_drive and the
+  amplitude measured of the drive it was corrected from; a run of the corrected drive,
+  fed back in, gives the lab's own slope from those two runs, with no twin run.
+
+The corrected programme is limit-checked like any other: a correction that would pass
+the stroke, velocity or acceleration limit is refused with the limit named and the
+largest feasible correction offered (:class:`~labwave.errors.LimitError`), or written
+when asked for (``largest_feasible=True``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from labwave.analysis.pulse import main_pulse
+from labwave.analysis.report import EXCLUDED_FLAGS
+from labwave.constants import HIGHEST_WAVE_EPSILON
+from labwave.errors import ConfigError, IngestError, LimitError
+from labwave.flume import load_flume
+from labwave.gauges.netcdf import open_gauge_dataset
+from labwave.tuning.shape import format_coefficients, parse_coefficients, tuned_programme, tuned_trajectory
+from labwave.wavemaker import read_drive_file, violations, write_drive_file
+
+DEFAULT_MODEL = "sgn"
+"""Twin model of the sensitivity runs: the slope, not the amplitude, is taken from it, and SGN's
+slope is the potential model's to a few per cent (docs/lab_loop.md), which the secant step removes."""
+
+DEFAULT_STEP = 0.03
+"""Relative step of ε_drive between the two sensitivity runs, ε_drive (1 ± step) [-]."""
+
+MIN_PULSE_SNR = 10.0
+"""A clear pulse stands at least this many noise standard deviations above still water [-]."""
+
+MIN_PULSE_FRACTION = 0.25
+"""... and reaches at least this fraction of the target amplitude [-] (a smaller one is another wave)."""
+
+GAUGE_MATCH_DEPTHS = 1.0
+"""``x=`` picks the nearest gauge when it lies within this many depths of x [-]."""
+
+
+@dataclass(frozen=True)
+class TunedDrive:
+    """What a drive file says about the drive, as far as the correction needs it.
+
+    Attributes
+    ----------
+    flume : Flume
+    theory, method : str
+    depth : float
+        Still-water depth d [m].
+    epsilon_drive : float
+        The ε of the theory's wave whose stroke it makes [-].
+    coefficients : tuple of float
+        Shape coefficients of a tuned drive (:mod:`labwave.tuning.shape`); empty for a theory's drive.
+    target_amplitude : float
+        The amplitude it was made for [m] (the drive's own A when it was never corrected).
+    iteration : int
+        Corrections behind it (0: a drive from ``labwave drive`` or ``labwave optimise``).
+    previous_epsilon, previous_amplitude : float
+        The ε_drive of the drive it was corrected from and the amplitude measured of that
+        drive's run [m] (NaN when not corrected).
+    gauge : str
+        The gauge the last correction aimed at ('' when none).
+    path : str
+    """
+
+    flume: object
+    theory: str
+    method: str
+    depth: float
+    epsilon_drive: float
+    coefficients: tuple = ()
+    target_amplitude: float = math.nan
+    iteration: int = 0
+    previous_epsilon: float = math.nan
+    previous_amplitude: float = math.nan
+    gauge: str = ""
+    path: str = ""
+
+    def programme(self, epsilon_drive: float | None = None):
+        """The drive's programme, or the same drive at another ε_drive (not limit-checked)."""
+        eps = self.epsilon_drive if epsilon_drive is None else epsilon_drive
+        return tuned_programme(self.flume, self.theory, self.method, self.depth, eps, self.coefficients)
+
+    def trajectory(self, epsilon_drive: float | None = None):
+        """The stroke phase of :meth:`programme`."""
+        eps = self.epsilon_drive if epsilon_drive is None else epsilon_drive
+        return tuned_trajectory(self.theory, self.method, self.depth, eps, self.coefficients)
+
+
+def _number(header: dict, key: str, path, default=None) -> float:
+    if key not in header:
+        if default is not None:
+            return default
+        raise IngestError(f"drive file header has no {key!r}: not a labwave drive file, so the drive "
+                          f"cannot be rebuilt at another ε", path=path)
+    try:
+        return float(header[key])
+    except ValueError:
+        raise IngestError(f"drive file header {key}: expected a number, got {header[key]!r}", path=path) from None
+
+
+def read_tuned_drive(path, flume=None) -> TunedDrive:
+    """Read a labwave drive file (``labwave drive``, ``optimise`` or ``correct``) as a :class:`TunedDrive`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    flume : Flume or str, optional
+        The flume (default: the one the header names).
+
+    Raises
+    ------
+    IngestError
+        The header lacks what rebuilding the drive needs (naming the file and key).
+    """
+    drive = read_drive_file(path)
+    h = drive.header
+    for key in ("theory", "method", "flume"):
+        if not h.get(key):
+            raise IngestError(f"drive file header has no {key!r}: not a labwave drive file, so the drive "
+                              f"cannot be rebuilt at another ε", path=path)
+    if flume is None:
+        flume = load_flume(h["flume"])
+    elif isinstance(flume, (str, Path)):
+        flume = load_flume(flume)
+    depth = _number(h, "depth_m", path)
+    eps = _number(h, "epsilon", path)
+    return TunedDrive(
+        flume=flume, theory=h["theory"], method=h["method"], depth=depth, epsilon_drive=eps,
+        coefficients=parse_coefficients(h.get("shape_coefficients", "")),
+        target_amplitude=_number(h, "target_amplitude_m", path, eps * depth),
+        iteration=int(_number(h, "correction_iteration", path, 0.0)),
+        previous_epsilon=_number(h, "correction_previous_epsilon", path, math.nan),
+        previous_amplitude=_number(h, "correction_measured_amplitude_m", path, math.nan),
+        gauge=h.get("correction_gauge", ""), path=str(path))
+
+
+@dataclass(frozen=True)
+class GaugePulse:
+    """The main pulse measured at one gauge of a run.
+
+    Attributes
+    ----------
+    gauge : str
+    x : float
+        Gauge distance from mid-stroke [m].
+    amplitude : float
+        Crest height A [m] (mean over the runs of a stacked dataset).
+    arrival : float
+        Crest time [s] (first run).
+    noise : float
+        Sample-to-sample noise σ [m].
+    runs : int
+        Runs averaged.
+    """
+
+    gauge: str
+    x: float
+    amplitude: float
+    arrival: float
+    noise: float
+    runs: int
+
+
+def _pick_gauge(ds: xr.Dataset, gauge, x, where: str) -> int:
+    names = [str(g) for g in ds["gauge"].values]
+    xs = np.asarray(ds["x"].values, dtype=float)
+    if gauge is not None and x is not None:
+        raise ConfigError("give the gauge by name or by x, not both")
+    if gauge is not None:
+        if str(gauge) not in names:
+            raise ConfigError(f"{where}: no gauge {gauge!r}; its gauges are {', '.join(names)}")
+        return names.index(str(gauge))
+    if x is not None:
+        k = int(np.argmin(np.abs(xs - float(x))))
+        depth = float(ds.attrs["depth"])
+        if abs(xs[k] - float(x)) > GAUGE_MATCH_DEPTHS * depth:
+            raise ConfigError(f"{where}: no gauge within {GAUGE_MATCH_DEPTHS:g} d = {GAUGE_MATCH_DEPTHS * depth:g} m "
+                              f"of x = {float(x):g} m; its gauges are at "
+                              + ", ".join(f"{n} {v:g} m" for n, v in zip(names, xs)))
+        return k
+    return int(np.argmin(xs))
+
+
+def gauge_pulse(recording, *, gauge=None, x=None, target_amplitude: float, path=None) -> GaugePulse:
+    """The main pulse at one gauge of ``recording``, refused where it is not a clear pulse.
+
+    Parameters
+    ----------
+    recording : xarray.Dataset
+        A GaugeDataset (lab, twin or synthetic); a stacked one (dim ``run``) is averaged over its runs.
+    gauge : str, optional
+        Gauge name; or ``x`` [m] (nearest gauge within :data:`GAUGE_MATCH_DEPTHS` depths);
+        default the gauge nearest the paddle.
+    target_amplitude : float
+        The amplitude wanted there [m] (a pulse below :data:`MIN_PULSE_FRACTION` of it is refused).
+    path : str, optional
+        The recording's file, for messages.
+
+    Raises
+    ------
+    IngestError
+        No clear pulse at that gauge: too few samples, a crest within :data:`MIN_PULSE_SNR`
+        noise deviations of still water or below :data:`MIN_PULSE_FRACTION` of the target,
+        or a pulse the record cuts off (it does not fall below half its crest on both sides).
+    ConfigError
+        No such gauge.
+    """
+    where = str(path) if path is not None else "the recording"
+    k = _pick_gauge(recording, gauge, x, where)
+    name = str(recording["gauge"].values[k])
+    gx = float(recording["x"].values[k])
+    eta = recording["eta"]
+    if "quality" in recording:
+        eta = eta.where((recording["quality"] & EXCLUDED_FLAGS) == 0)
+    eta = eta.isel(gauge=k)
+    series = [eta.isel(run=r).values for r in range(recording.sizes["run"])] if "run" in eta.dims else [eta.values]
+    t = np.asarray(recording["time"].values, dtype=float)
+    amplitudes, first = [], None
+    for r, y in enumerate(series):
+        y = np.asarray(y, dtype=float)
+        run = f" (run {r})" if len(series) > 1 else ""
+        pulse = main_pulse(t, y)
+        if not (math.isfinite(pulse.amplitude) and pulse.amplitude > 0):
+            raise IngestError(f"no clear pulse at gauge {name} (x = {gx:g} m){run}: no crest above still water "
+                              f"in {int(np.isfinite(y).sum())} usable samples", path=where)
+        snr = pulse.amplitude / pulse.noise if pulse.noise > 0 else math.inf
+        if snr < MIN_PULSE_SNR:
+            raise IngestError(f"no clear pulse at gauge {name} (x = {gx:g} m){run}: the highest crest, "
+                              f"{pulse.amplitude * 1e3:.2f} mm, is {snr:.1f} noise deviations above still water "
+                              f"(σ = {pulse.noise * 1e3:.2f} mm; a clear pulse needs {MIN_PULSE_SNR:g})", path=where)
+        if pulse.amplitude < MIN_PULSE_FRACTION * target_amplitude:
+            raise IngestError(f"no clear pulse at gauge {name} (x = {gx:g} m){run}: the highest crest, "
+                              f"{pulse.amplitude * 1e3:.2f} mm, is {pulse.amplitude / target_amplitude:.0%} of the "
+                              f"target {target_amplitude * 1e3:.2f} mm (a correction needs at least "
+                              f"{MIN_PULSE_FRACTION:.0%}: is this the right gauge and drive?)", path=where)
+        half = 0.5 * pulse.amplitude
+        before, after = y[:pulse.index], y[pulse.index:]
+        if not (np.nanmin(before, initial=np.inf) < half and np.nanmin(after, initial=np.inf) < half):
+            side = "starts" if not np.nanmin(before, initial=np.inf) < half else "ends"
+            raise IngestError(f"no clear pulse at gauge {name} (x = {gx:g} m){run}: the record {side} before the "
+                              f"pulse has fallen to half its crest ({pulse.amplitude * 1e3:.2f} mm at "
+                              f"t = {pulse.arrival:.2f} s)", path=where)
+        amplitudes.append(pulse.amplitude)
+        first = first or pulse
+    return GaugePulse(name, gx, float(np.mean(amplitudes)), first.arrival, first.noise, len(series))
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """dA/dε_drive at one gauge, from two twin runs about the drive.
+
+    Attributes
+    ----------
+    epsilons : tuple of float
+        The two drive ε of the runs [-].
+    amplitudes : tuple of float
+        The twin's amplitude at the gauge in each [m].
+    slope : float
+        dA/dε_drive [m].
+    model : str
+    resolution : float
+    wall_s : float
+        Wall time of the two runs [s].
+    """
+
+    epsilons: tuple
+    amplitudes: tuple
+    slope: float
+    model: str
+    resolution: float
+    wall_s: float
+
+
+def twin_amplitude(drive: TunedDrive, epsilon_drive: float, gauge: str, x: float, *, model=DEFAULT_MODEL,
+                   resolution=None, lab=None) -> tuple[float, object]:
+    """The twin's amplitude [m] at one gauge for ``drive`` at ``epsilon_drive``, on a scene cut to that gauge.
+
+    The scene is the one of the drive's target wave (its size, run time and the chooser's
+    judgement), with the drive's stroke phase at ``epsilon_drive`` in it.
+
+    ``lab``: a callable ``lab(scene) -> scene`` that changes the scene first (the synthetic
+    lab's drive-side effects, :func:`labwave.tuning.lab.synthetic_lab`). Returns the amplitude
+    and the run's dataset.
+    """
+    from labwave.twin import make_scene, run_twin
+
+    # the scene is sized and judged (breaking expected?) for the wave wanted, which the drive aims at
+    scene = make_scene(drive.flume, drive.theory, drive.method, drive.depth, drive.target_amplitude / drive.depth,
+                       gauges=[(gauge, x)], resolution=resolution)
+    scene = dataclasses.replace(scene, trajectory=drive.trajectory(epsilon_drive))
+    if lab is not None:
+        scene = lab(scene)
+    ds = run_twin(scene, model, progress=False)
+    return main_pulse(ds["time"].values, ds["eta"].values[0]).amplitude, ds
+
+
+def twin_sensitivity(drive: TunedDrive, gauge: str, x: float, *, model=DEFAULT_MODEL, resolution=None,
+                     step: float = DEFAULT_STEP) -> Sensitivity:
+    """dA/dε_drive of the amplitude at gauge ``gauge`` (at ``x`` [m]) from two twin runs, ε_drive (1 ± step)."""
+    if not 0.0 < step < 0.5:
+        raise ConfigError(f"sensitivity step {step:g} must lie in (0, 0.5)")
+    eps = drive.epsilon_drive
+    lo, hi = eps * (1.0 - step), min(eps * (1.0 + step), HIGHEST_WAVE_EPSILON - 1e-3)
+    t0 = time.perf_counter()
+    a_lo, ds = twin_amplitude(drive, lo, gauge, x, model=model, resolution=resolution)
+    a_hi, _ = twin_amplitude(drive, hi, gauge, x, model=model, resolution=resolution)
+    slope = (a_hi - a_lo) / (hi - lo)
+    if not (math.isfinite(slope) and slope > 0):
+        raise ConfigError(f"the {ds.attrs.get('model', model)} twin gives no rising amplitude at {gauge} about "
+                          f"ε_drive = {eps:g} (A = {a_lo:.4g} m at {lo:g}, {a_hi:.4g} m at {hi:g}): "
+                          f"no correction can be found from it")
+    return Sensitivity((lo, hi), (a_lo, a_hi), float(slope), str(ds.attrs.get("model", model)),
+                       float(ds.attrs.get("resolution", math.nan)), time.perf_counter() - t0)
+
+
+def limit_margins(programme) -> dict:
+    """Each limit's use by ``programme``: peak |value| over the flume's limit [-]."""
+    f = programme.flume
+    return {"stroke": float(np.max(np.abs(programme.x)) / f.half_stroke),
+            "velocity": float(np.max(np.abs(programme.velocity)) / f.max_velocity),
+            "acceleration": float(np.max(np.abs(programme.acceleration)) / f.max_acceleration)}
+
+
+def _feasible(drive: TunedDrive, eps: float) -> bool:
+    try:
+        return not violations(drive.programme(eps))
+    except ConfigError:
+        return False
+
+
+def largest_feasible_epsilon(drive: TunedDrive, start: float, wanted: float, *, tolerance: float = 1e-4) -> float:
+    """The ε_drive nearest ``wanted`` on the way from ``start`` whose programme breaks no limit (NaN: none)."""
+    if not _feasible(drive, start):
+        return math.nan
+    good, bad = start, wanted
+    while abs(bad - good) > tolerance * max(abs(start), 1e-3):
+        mid = 0.5 * (good + bad)
+        good, bad = (mid, bad) if _feasible(drive, mid) else (good, mid)
+    return good
+
+
+@dataclass(frozen=True)
+class Correction:
+    """One step of the closed loop.
+
+    Attributes
+    ----------
+    drive : TunedDrive
+        The drive that made the run.
+    pulse : GaugePulse
+        What the run measured at the gauge.
+    target_amplitude : float
+        [m].
+    epsilon_drive : float
+        The corrected drive's ε [-].
+    slope : float
+        dA/dε_drive used [m].
+    step : str
+        ``newton`` (twin slope) or ``secant`` (the lab's own slope from two runs).
+    predicted_amplitude : float
+        Amplitude the corrected drive is predicted to give at the gauge [m] (linear in ε_drive).
+    iteration : int
+        Corrections behind the new drive (1 after the first).
+    margins : dict
+        Peak stroke, velocity and acceleration over the flume's limits [-].
+    sensitivity : Sensitivity or None
+        The twin runs of a Newton step.
+    clipped_from : float
+        The ε_drive the step asked for when the largest feasible one was taken instead (else NaN).
+    programme : Programme
+        The corrected programme (limit-checked).
+    wall_s : float
+        Time the step took [s].
+    """
+
+    drive: TunedDrive
+    pulse: GaugePulse
+    target_amplitude: float
+    epsilon_drive: float
+    slope: float
+    step: str
+    predicted_amplitude: float
+    iteration: int
+    margins: dict
+    sensitivity: Sensitivity | None = None
+    clipped_from: float = math.nan
+    programme: object = field(default=None, repr=False)
+    wall_s: float = math.nan
+
+    @property
+    def measured_error(self) -> float:
+        """Measured amplitude over the target, less one [-]."""
+        return self.pulse.amplitude / self.target_amplitude - 1.0
+
+    def header_notes(self) -> dict:
+        """The drive-file header lines the next step reads (:func:`read_tuned_drive`)."""
+        d = self.drive
+        notes = {"target_amplitude_m": f"{self.target_amplitude:.6g}",
+                 "target_epsilon": f"{self.target_amplitude / d.depth:.6g}",
+                 "correction_iteration": str(self.iteration), "correction_step": self.step,
+                 "correction_gauge": self.pulse.gauge, "correction_gauge_x_m": f"{self.pulse.x:.6g}",
+                 "correction_previous_epsilon": f"{d.epsilon_drive:.10g}",
+                 "correction_measured_amplitude_m": f"{self.pulse.amplitude:.8g}",
+                 "correction_predicted_amplitude_m": f"{self.predicted_amplitude:.8g}",
+                 "correction_slope_m": f"{self.slope:.8g}"}
+        if d.coefficients:
+            notes["shape_coefficients"] = format_coefficients(d.coefficients)
+        if self.sensitivity is not None:
+            notes["correction_twin"] = f"{self.sensitivity.model} at {self.sensitivity.resolution:g}"
+        if math.isfinite(self.clipped_from):
+            notes["correction_clipped_from_epsilon"] = f"{self.clipped_from:.6g}"
+        return notes
+
+    def as_dict(self) -> dict:
+        """The step's figures (SI units) for --json."""
+        out = {"gauge": self.pulse.gauge, "gauge_x_m": self.pulse.x, "runs_averaged": self.pulse.runs,
+               "target_amplitude_m": self.target_amplitude, "measured_amplitude_m": self.pulse.amplitude,
+               "measured_error": self.measured_error, "epsilon_drive_before": self.drive.epsilon_drive,
+               "epsilon_drive": self.epsilon_drive, "slope_m": self.slope, "step": self.step,
+               "predicted_amplitude_m": self.predicted_amplitude,
+               "predicted_error": self.predicted_amplitude / self.target_amplitude - 1.0,
+               "iteration": self.iteration, "limit_margins": self.margins,
+               "clipped_from_epsilon": None if not math.isfinite(self.clipped_from) else self.clipped_from,
+               "wall_s": self.wall_s}
+        if self.sensitivity is not None:
+            s = self.sensitivity
+            out["twin"] = {"model": s.model, "resolution": s.resolution, "epsilons": list(s.epsilons),
+                           "amplitudes_m": list(s.amplitudes), "wall_s": s.wall_s}
+        return out
+
+    def note(self) -> str:
+        """The lines a person reads before sending the corrected drive."""
+        p, A = self.pulse, self.target_amplitude
+        how = (f"Newton step on the twin's slope dA/dε = {self.slope * 1e3:.2f} mm "
+               f"({self.sensitivity.model} at {self.sensitivity.resolution:g}, two runs in "
+               f"{self.sensitivity.wall_s:.1f} s)" if self.step == "newton" else
+               f"secant step on the lab's own slope dA/dε = {self.slope * 1e3:.2f} mm from its last two runs")
+        lines = [f"gauge {p.gauge} (x = {p.x:g} m): measured A = {p.amplitude * 1e3:.3f} mm "
+                 f"({self.measured_error:+.2%} of the target {A * 1e3:.3f} mm"
+                 + (f", mean of {p.runs} runs" if p.runs > 1 else "") + ")",
+                 f"ε_drive {self.drive.epsilon_drive:.5f} → {self.epsilon_drive:.5f} by a {how}",
+                 f"predicted A = {self.predicted_amplitude * 1e3:.3f} mm "
+                 f"({self.predicted_amplitude / A - 1:+.2%} of the target)",
+                 "limits used: " + ", ".join(f"{k} {v:.0%}" for k, v in self.margins.items()),
+                 f"iteration {self.iteration} of the loop"]
+        if math.isfinite(self.clipped_from):
+            lines.insert(2, f"the step asked for ε_drive = {self.clipped_from:.5f}, past a limit: the largest "
+                            f"feasible correction is taken")
+        return "\n".join(lines)
+
+
+def _as_dataset(recording):
+    if isinstance(recording, xr.Dataset):
+        return recording, None
+    return open_gauge_dataset(recording), str(recording)
+
+
+def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None, flume=None,
+                  model=DEFAULT_MODEL, resolution=None, step: float = DEFAULT_STEP, secant: bool = True,
+                  largest_feasible: bool = False) -> Correction:
+    """One correction step: the drive that should give ``target_amplitude`` at the gauge.
+
+    Parameters
+    ----------
+    recording : xarray.Dataset or path
+        The run (GaugeDataset, or a netCDF file of one).
+    drive : TunedDrive or path
+        The drive file that made it.
+    gauge, x
+        The gauge, by name or position x [m] (default the first gauge).
+    target_amplitude : float, optional
+        Amplitude wanted there [m] (default the drive's target A).
+    flume : Flume or str, optional
+        Default: the drive file's.
+    model : str
+        Twin model of the sensitivity runs (a Newton step).
+    resolution : float, optional
+        Their resolution (default: sized by the twin).
+    step : float
+        Relative ε step of the sensitivity runs [-].
+    secant : bool
+        Use the lab's own slope where the drive file carries the previous run (default True).
+    largest_feasible : bool
+        Where the step passes a limit, take the largest feasible correction instead of refusing.
+
+    Returns
+    -------
+    Correction
+
+    Raises
+    ------
+    IngestError
+        No clear pulse at the gauge; a drive file labwave cannot rebuild.
+    LimitError
+        The corrected programme passes a limit (unless ``largest_feasible``): the message names
+        the limit and offers the largest feasible ε_drive and the amplitude it is predicted to give.
+    """
+    t0 = time.perf_counter()
+    ds, where = _as_dataset(recording)
+    if not isinstance(drive, TunedDrive):
+        drive = read_tuned_drive(drive, flume)
+    target = float(target_amplitude) if target_amplitude is not None else drive.target_amplitude
+    if not target > 0:
+        raise ConfigError(f"target amplitude {target:g} m must be positive")
+    pulse = gauge_pulse(ds, gauge=gauge, x=x, target_amplitude=target, path=where)
+    eps = drive.epsilon_drive
+    sens = None
+    have_previous = (secant and drive.iteration >= 1 and drive.gauge == pulse.gauge
+                     and math.isfinite(drive.previous_epsilon) and math.isfinite(drive.previous_amplitude)
+                     and abs(eps - drive.previous_epsilon) > 1e-6 * eps)
+    slope = ((pulse.amplitude - drive.previous_amplitude) / (eps - drive.previous_epsilon)
+             if have_previous else math.nan)
+    if have_previous and slope > 0:
+        kind = "secant"
+    else:
+        sens = twin_sensitivity(drive, pulse.gauge, pulse.x, model=model, resolution=resolution, step=step)
+        slope, kind = sens.slope, "newton"
+    wanted = eps + (target - pulse.amplitude) / slope
+    if not 0.0 < wanted < HIGHEST_WAVE_EPSILON:
+        raise ConfigError(f"the correction asks for ε_drive = {wanted:.4g}, outside (0, {HIGHEST_WAVE_EPSILON}): "
+                          f"measured A = {pulse.amplitude * 1e3:.3f} mm at {pulse.gauge} against the target "
+                          f"{target * 1e3:.3f} mm is more than one drive can correct")
+    programme = drive.programme(wanted)
+    found = violations(programme)
+    clipped = math.nan
+    if found:
+        best = largest_feasible_epsilon(drive, eps, wanted)
+        v = found[0]
+        if not math.isfinite(best) or not largest_feasible:
+            offer = (f"the largest feasible correction is ε_drive = {best:.5f}, predicted A = "
+                     f"{(pulse.amplitude + slope * (best - eps)) * 1e3:.3f} mm "
+                     f"({(pulse.amplitude + slope * (best - eps)) / target - 1:+.2%} of the target); "
+                     f"ask for it with --largest-feasible" if math.isfinite(best) else
+                     "the drive as it is already breaks a limit: no feasible correction")
+            raise LimitError(f"correction refused: ε_drive {eps:.5f} → {wanted:.5f} (to bring {pulse.gauge} from "
+                             f"{pulse.amplitude * 1e3:.3f} mm to {target * 1e3:.3f} mm) breaks the {v['limit']} "
+                             f"limit: |{v['limit']}| = {abs(v['value']):.4g} {v['unit']} > {v['allowed']:.4g} "
+                             f"{v['unit']} at t = {v['time']:.2f} s in the {v['phase']} phase; {offer}",
+                             limit=v["limit"], value=v["value"], allowed=v["allowed"], time=v["time"],
+                             phase=v["phase"], max_feasible_epsilon=best)
+        clipped, wanted = wanted, best
+        programme = drive.programme(wanted)
+    predicted = pulse.amplitude + slope * (wanted - eps)
+    return Correction(drive=drive, pulse=pulse, target_amplitude=target, epsilon_drive=float(wanted),
+                      slope=float(slope), step=kind, predicted_amplitude=float(predicted),
+                      iteration=drive.iteration + 1, margins=limit_margins(programme), sensitivity=sens,
+                      clipped_from=clipped, programme=programme, wall_s=time.perf_counter() - t0)
+
+
+def write_correction(correction: Correction, path, *, force: bool = False) -> Path:
+    """Write the corrected drive file, its header carrying what the next step needs."""
+    return write_drive_file(correction.programme, path, force=force, notes=correction.header_notes())
