@@ -463,6 +463,45 @@ def _run_sweep(args) -> int:
     return 1 if result.failed else 0
 
 
+def _add_correct(sub) -> None:
+    p = sub.add_parser("correct", help="correct a drive from a recorded run so that a gauge gets the target "
+                                       "amplitude (closed loop: Newton on the twin's slope, then secant)")
+    p.add_argument("run", help="the recorded run: a GaugeDataset netCDF (labwave ingest or labwave twin)")
+    p.add_argument("--drive", required=True, help="the drive file that made the run")
+    p.add_argument("--output", required=True, help="corrected drive file to write")
+    p.add_argument("--gauge", default=None, help="gauge name (default: the gauge nearest the paddle)")
+    p.add_argument("--x", type=float, default=None, help="or the gauge nearest this distance from mid-stroke [m]")
+    p.add_argument("--target-amplitude", type=float, default=None,
+                   help="amplitude wanted at the gauge [m] (default: the drive's target A)")
+    p.add_argument("--flume", default=None, help="bundled profile name or .toml path (default: the drive file's)")
+    p.add_argument("--model", default="sgn", help=f"twin model of the sensitivity runs: {', '.join(MODELS)} "
+                                                  f"(default sgn)")
+    p.add_argument("--ny", type=float, default=None, help="their resolution (default: sized by the twin)")
+    p.add_argument("--newton", action="store_true",
+                   help="take the twin's slope even where the drive file carries the previous run")
+    p.add_argument("--largest-feasible", action="store_true",
+                   help="where the correction passes a limit, write the largest feasible one instead")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.set_defaults(func=_run_correct)
+
+
+def _run_correct(args) -> int:
+    from labwave.tuning import correct_drive, write_correction
+
+    check_writable(args.output, force=args.force)
+    result = correct_drive(args.run, args.drive, gauge=args.gauge, x=args.x, target_amplitude=args.target_amplitude,
+                           flume=args.flume, model=args.model, resolution=args.ny, secant=not args.newton,
+                           largest_feasible=args.largest_feasible)
+    write_correction(result, args.output, force=args.force)
+    if args.json:
+        _print_json({**result.as_dict(), "output": str(args.output)})
+    else:
+        print(result.note())
+        print(f"wrote {args.output}")
+    return 0
+
+
 def _add_theory(sub) -> None:
     p = sub.add_parser("theory", help="celerity, Froude number, decay, volume and energy of the solitary "
                                       "wave of every registered theory (or one) at a depth and ε")
@@ -576,7 +615,7 @@ def _run_report(args) -> int:
 
 # ---- the command ----------------------------------------------------------
 VERBS = (_add_drive, _add_envelope, _add_theory, _add_figures, _add_ingest, _add_analyse, _add_twin,
-         _add_compare, _add_sweep, _add_report)
+         _add_compare, _add_correct, _add_sweep, _add_report)
 """Each verb's parser builder, in the order of ``labwave --help``."""
 
 def build_parser() -> argparse.ArgumentParser:
