@@ -105,7 +105,7 @@ def _depth(depth, rec: RawRecording, flume: Flume | None, path: Path, notes: lis
         notes.append(f"depth {depth:g} m: the profile's default depth")
     if depth is None:
         raise IngestError("no still-water depth: give header key 'depth_m', a flume profile or depth=",
-                          path=path, line=rec.first_line - 1)
+                          path=path, line=rec.first_line - 1 if rec.first_line > 1 else None)  # binary: no line
     return float(depth)
 
 
@@ -154,7 +154,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     Parameters
     ----------
     path : str or os.PathLike
-        The file (lab text format, or plain CSV with a flume profile).
+        The file (lab text format, plain CSV with a flume profile, LabVIEW TDMS or MATLAB .mat).
     flume : Flume or str, optional
         The flume profile (or its name): channel positions, calibration, range,
         and for a plain CSV the channel map, sample rate and units.

@@ -19,13 +19,24 @@ One module per format; each ``read_*`` opens the file and calls its ``parse_*``:
     ``# key: value`` lines, a row of column names, then numeric rows;
 ``csv`` (:mod:`~labwave.gauges.readers.plaincsv`)
     a plain CSV with no header block; the flume profile supplies the channel
-    map, the sample rate and the units.
+    map, the sample rate and the units;
+``tdms`` (:mod:`~labwave.gauges.readers.tdms`)
+    LabVIEW TDMS through npTDMS: one group per run, one channel per gauge,
+    rate, start, units, calibration and trigger from the channels' properties;
+``mat`` (:mod:`~labwave.gauges.readers.matfile`)
+    MATLAB v5/v7 ``.mat`` through scipy.io: a struct (or variables) with time,
+    one vector per gauge and the lab text format's header keys.
+
+The binary readers share :mod:`~labwave.gauges.readers.metadata` (their metadata
+checked into the same header keys); a profile's ``[readers.tdms]`` /
+``[readers.mat]`` table maps a lab's own names onto the ones they read.
 
 Both parse their numeric rows with pandas' C parser on the whole file
 (:mod:`~labwave.gauges.readers.table`; no Python loop per row).
 """
 
 from labwave.gauges.readers.labtext import HEADER_KEYS, parse_lab_header, read_lab_text, sniff_lab_text
+from labwave.gauges.readers.matfile import read_mat, sniff_mat, write_mat
 from labwave.gauges.readers.plaincsv import parse_csv_columns, read_plain_csv, sniff_plain_csv
 from labwave.gauges.readers.recording import (
     FILE_UNITS,
@@ -36,9 +47,14 @@ from labwave.gauges.readers.recording import (
     sniff_format,
 )
 from labwave.gauges.readers.table import MAX_LISTED_CELLS
+from labwave.gauges.readers.tdms import read_tdms, sniff_tdms, write_tdms
 
 register_reader("labtext", sniff_lab_text, read_lab_text,
                 "lab text format: '# key: value' header block, column names, numeric rows")
+register_reader("tdms", sniff_tdms, read_tdms,
+                "LabVIEW TDMS: one group per run, one channel per gauge, properties for rate, units, calibration")
+register_reader("mat", sniff_mat, read_mat,
+                "MATLAB v5/v7 .mat: a struct or variables with time, one vector per gauge, and metadata")
 register_reader("csv", sniff_plain_csv, read_plain_csv,
                 "plain CSV; channel map, sample rate and units from the flume profile", fallback=True)
 
@@ -52,9 +68,15 @@ __all__ = [
     "parse_csv_columns",
     "parse_lab_header",
     "read_lab_text",
+    "read_mat",
     "read_plain_csv",
+    "read_tdms",
     "register_reader",
     "sniff_format",
     "sniff_lab_text",
+    "sniff_mat",
     "sniff_plain_csv",
+    "sniff_tdms",
+    "write_mat",
+    "write_tdms",
 ]

@@ -1,0 +1,336 @@
+"""MATLAB v5 / v7 ``.mat`` gauge files, through scipy.io: time, one vector per gauge, and metadata.
+
+The layout read (``docs/gauge_file_format.md``, section MAT; a profile's ``[readers.mat]`` table
+names other layouts, :data:`labwave.flume.READER_MAP_KEYS`)::
+
+    run                  a struct (or the same names as variables at the file's top level)
+      time               [n] seconds on the logging clock     (or sample_rate_hz, or both)
+      sample_rate_hz     the sampling rate [Hz]
+      WG1, WG2, ...      [n] one vector per gauge, in units
+      channels           'WG1, WG2, ...' or {'WG1', 'WG2', ...}  (default: the profile's gauges found)
+      units              'mm' or 'V'                           (default: the profile's daq.units)
+      start, trigger_s, depth_m, positions_m, gain, offset, quiet_window_s, theory, method, epsilon
+
+The metadata are the keys of the lab text format's header, with the same meaning; a list is a
+vector, a cell array of text, or comma-separated text. The struct read is the profile's ``struct``,
+else the file's only variable when it is a struct, else the top level. Any other text or scalar
+there is kept in ``header_extra``. A MATLAB 7.3 (HDF5) file is refused with the advice to save it
+as v7. scipy is imported when a file is read, not with this module.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from labwave import __version__
+from labwave._io import atomic_write
+from labwave.flume import READER_NAMES
+from labwave.gauges.readers.metadata import (
+    channel_matrix,
+    checked_gain,
+    checked_offset,
+    checked_units,
+    iso_start,
+    refuse,
+    samples,
+    to_float,
+    to_float_list,
+    to_text,
+    to_text_list,
+)
+from labwave.gauges.readers.recording import RawRecording
+from labwave.gauges.readers.table import MAX_LISTED_CELLS
+from labwave.gauges.timeaxis import RATE_TOLERANCE
+
+#: the header text of a v5 MAT file (v6 and v7 too); v7.3 files are HDF5 with their own text
+MAT5_TAG = b"MATLAB 5.0 MAT-file"
+MAT73_TAG = b"MATLAB 7.3 MAT-file"
+_COLUMN = re.compile(r"^(?P<name>.+?)\(\s*(?P<i>:|\d+)\s*,\s*(?P<j>:|\d+)\s*\)$")
+
+
+def sniff_mat(head: bytes) -> bool:
+    """Does a file that start with ``head`` (its first bytes) open with a MATLAB MAT-file header?"""
+    return head.startswith(MAT5_TAG) or head.startswith(MAT73_TAG)
+
+
+def _load(path: Path) -> dict:
+    import scipy.io
+
+    try:
+        contents = scipy.io.loadmat(path, squeeze_me=True, simplify_cells=True, chars_as_strings=True)
+    except Exception as exc:  # any failure of the parser on these bytes: the file cannot be read
+        raise refuse(path, "the file", f"scipy.io cannot read it as a v5 MAT file ({type(exc).__name__}: {exc}); "
+                                       f"truncated or damaged?") from None
+    return {k: v for k, v in contents.items() if not k.startswith("__")}
+
+
+class _Root:
+    """The struct (or top level) the names are looked up in, with their place for the messages."""
+
+    def __init__(self, table: dict, name: str, path: Path):
+        self.table, self.name, self.path = table, name, path
+
+    def where(self, name: str) -> str:
+        return f"variable {self.name + '.' + name if self.name else name!r}"
+
+    def get(self, name: str):
+        """The value at ``name`` (a dotted path into structs, or ``NAME(:,K)`` / ``NAME(K,:)``: column or
+        row K of a matrix, from 1), None when absent."""
+        m = _COLUMN.match(name)
+        base = m.group("name") if m else name
+        node = self.table
+        for part in base.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return None
+            node = node[part]
+        if not m:
+            return node
+        arr = np.asarray(node)
+        i, j = m.group("i"), m.group("j")
+        if arr.ndim != 2 or (i == ":") == (j == ":"):
+            raise refuse(self.path, self.where(name), f"{base!r} has shape {arr.shape}: '{name}' needs a matrix "
+                                                      f"and one ':' (a column or a row)")
+        k = int(j if i == ":" else i)
+        size = arr.shape[1] if i == ":" else arr.shape[0]
+        if not 1 <= k <= size:
+            raise refuse(self.path, self.where(name), f"index {k} is outside 1..{size} of {base!r} {arr.shape}")
+        return arr[:, k - 1] if i == ":" else arr[k - 1, :]
+
+
+def _root(contents: dict, struct: str | None, path: Path) -> _Root:
+    if struct is not None:
+        top = _Root(contents, "", path)
+        value = top.get(struct)
+        if not isinstance(value, dict):
+            raise refuse(path, top.where(struct), "is not in the file as a struct (the profile's [readers.mat] struct; "
+                                                  f"variables: {', '.join(contents) or 'none'})")
+        return _Root(value, struct, path)
+    if len(contents) == 1:
+        name, value = next(iter(contents.items()))
+        if isinstance(value, dict):
+            return _Root(value, name, path)
+    return _Root(contents, "", path)
+
+
+def read_mat(path, flume=None) -> RawRecording:
+    """Read a gauge recording from a MATLAB v5/v7 ``.mat`` file (layout: this module's docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    flume : Flume, optional
+        Supplies the gauges (when the file has no ``channels``), the units (when it has no
+        ``units``), calibration and positions; its ``[readers.mat]`` table maps other names.
+
+    Returns
+    -------
+    RawRecording
+        ``reader = "mat"``; ``first_line`` is 1 (sample i is "line" i + 1 in messages).
+
+    Raises
+    ------
+    IngestError
+        Naming the file and the variable that is missing, unreadable or contradicts another.
+    """
+    path = Path(path)
+    with open(path, "rb") as fh:
+        if fh.read(len(MAT73_TAG)) == MAT73_TAG:
+            raise refuse(path, "the file", "is a MATLAB 7.3 (HDF5) MAT file: save it as v7 "
+                                           "(save(file, ..., '-v7')) for labwave to read it")
+    mapping = flume.reader_map("mat") if flume is not None else {}
+    var = {name: name for name in READER_NAMES["mat"]}
+    var.update(mapping.get("variables", {}))
+    root = _root(_load(path), mapping.get("struct"), path)
+    notes: list = []
+    listed = ", ".join(root.table) or "none"
+
+    def get(key):
+        return root.get(var[key])
+
+    def where(key):
+        return root.where(var[key])
+
+    # the gauges: the profile's channel map, else 'channels', else the profile's gauges found
+    cmap = mapping.get("channels")
+    if cmap:
+        sources, names = list(cmap), list(cmap.values())
+    elif get("channels") is not None:
+        names = to_text_list(get("channels"), None, path, where("channels"), "the gauge variables' names")
+        if not all(names) or len(set(names)) != len(names):
+            raise refuse(path, where("channels"), f"{names}: expected distinct, non-empty names")
+        sources = names
+    elif flume is not None:
+        names = [g for g in flume.gauge_names if root.get(g) is not None]
+        if not names:
+            raise refuse(path, root.where(var["channels"]), f"is absent and no gauge of the profile {flume.name} "
+                                                            f"({', '.join(flume.gauge_names)}) is a variable "
+                                                            f"(variables: {listed})")
+        sources = names
+        notes.append(f"gauges from the flume profile {flume.name}: {', '.join(names)}")
+    else:
+        raise refuse(path, where("channels"), f"is absent: expected the names of the gauge variables, or a flume "
+                                              f"profile (--flume) whose gauges they are (variables: {listed})")
+
+    arrays, masks, cells, wheres = [], [], [], []
+    for source, name in zip(sources, names):
+        value = root.get(source)
+        w = root.where(source)
+        if value is None:
+            raise refuse(path, w, f"is not in the file (gauge {name!r}; variables: {listed})")
+        if isinstance(value, (dict, str)):
+            raise refuse(path, w, f"is {'a struct' if isinstance(value, dict) else 'text'}: expected a vector of "
+                                  f"gauge values")
+        v, bad, lst = samples(value, path, w, name)
+        arrays.append(v)
+        masks.append(bad)
+        cells.extend(lst)
+        wheres.append(w)
+    t_value = get("time")
+    if t_value is not None:
+        if isinstance(t_value, (dict, str)):
+            raise refuse(path, where("time"), "is not a vector of times [s]")
+        arrays.append(samples(t_value, path, where("time"), "time")[0])
+        wheres.append(where("time"))
+    matrix, row = channel_matrix(arrays, names + (["time"] if t_value is not None else []), wheres, path,
+                                 truncated=None, notes=notes)
+    m, n = len(names), matrix.shape[1]
+    values = matrix[:m]
+    t_col = matrix[m] if t_value is not None else None
+
+    # units
+    if get("units") is not None:
+        units = checked_units(get("units"), path, where("units"))
+    elif flume is not None:
+        units = flume.daq_units
+        notes.append(f"units ({units}) from the flume profile {flume.name}: no variable {var['units']!r}")
+    else:
+        raise refuse(path, where("units"), "is absent (the unit of the values, mm or V): give it, or a flume "
+                                           "profile (--flume) whose daq.units applies")
+
+    # sample rate: sample_rate_hz, else the time vector; both: they must agree
+    rate = None
+    if get("sample_rate_hz") is not None:
+        rate = to_float(get("sample_rate_hz"), path, where("sample_rate_hz"), "the sampling rate [Hz]", positive=True)
+        if not 0.0 < 1.0 / rate:
+            raise refuse(path, where("sample_rate_hz"), f"{rate!r} Hz has no finite sample period")
+    if t_col is not None:
+        good = t_col[np.isfinite(t_col)]
+        steps = np.diff(good)
+        if steps.size and not (steps > 0).all():
+            i = int(np.flatnonzero(np.isfinite(t_col))[int(np.flatnonzero(steps <= 0)[0]) + 1])
+            raise refuse(path, where("time"), f"sample {i + 1}: time {t_col[i]:.6g} s does not increase "
+                                              f"(expected strictly increasing times)")
+        if steps.size:
+            median = float(np.median(steps))
+            if rate is None:
+                rate = 1.0 / median
+                notes.append(f"sample rate {rate:.6g} Hz from the time vector {var['time']!r}")
+            elif abs(median * rate - 1.0) > RATE_TOLERANCE:
+                raise refuse(path, where("time"), f"steps by {median:.6g} s but {where('sample_rate_hz')} says "
+                                                  f"{rate:g} Hz ({1.0 / rate:.6g} s)")
+    if rate is None:
+        raise refuse(path, where("sample_rate_hz"), f"is absent and there is no {where('time')} of two samples or "
+                                                    f"more: expected one of them")
+
+    header: dict = {"run": root.name or path.stem, "start": "", "sample_rate_hz": rate, "units": units,
+                    "channels": names}
+    if get("run") is not None:
+        header["run"] = to_text(get("run"), path, where("run"), "the run's name")
+    if get("start") is not None:
+        header["start"] = iso_start(get("start"), path, where("start"))
+    else:
+        notes.append(f"no variable {var['start']!r}: the start of logging is not known")
+    if get("positions_m") is not None:
+        header["positions_m"] = to_float_list(get("positions_m"), m, path, where("positions_m"),
+                                              "the gauges' distances from mid-stroke [m]")
+    if get("gain") is not None:
+        header["gain"] = [checked_gain(g, units, path, where("gain"))
+                          for g in to_text_list(get("gain"), m, path, where("gain"), "one gain per gauge")]
+    if get("offset") is not None:
+        header["offset"] = [checked_offset(o, path, where("offset"))
+                            for o in to_text_list(get("offset"), m, path, where("offset"), "one offset per gauge")]
+    if get("trigger_s") is not None:
+        header["trigger_s"] = to_float(get("trigger_s"), path, where("trigger_s"),
+                                       "the paddle trigger on the logging clock [s]")
+    if get("depth_m") is not None:
+        header["depth_m"] = to_float(get("depth_m"), path, where("depth_m"), "the still-water depth [m]",
+                                     positive=True)
+    if get("epsilon") is not None:
+        header["epsilon"] = to_float(get("epsilon"), path, where("epsilon"), "the target relative amplitude A/d")
+    for key in ("theory", "method"):
+        if get(key) is not None:
+            header[key] = to_text(get(key), path, where(key), f"the target {key}'s name")
+    if get("quiet_window_s") is not None:
+        window = to_float_list(get("quiet_window_s"), None, path, where("quiet_window_s"),
+                               "'start, end' of the still-water window [s]")
+        if len(window) != 2 or not window[1] > window[0]:
+            raise refuse(path, where("quiet_window_s"), f"{window}: expected [start, end] with end > start [s]")
+        header["quiet_window_s"] = tuple(window)
+    used = set(var.values()) | set(sources)
+    for key, value in root.table.items():
+        if key not in used and (isinstance(value, str) or np.ndim(value) == 0) and not isinstance(value, dict):
+            header.setdefault(key, str(value))
+
+    if any(b is not None for b in masks):
+        unreadable = np.zeros((m, n), dtype=bool)
+        for j, b in enumerate(masks):
+            if b is not None:
+                unreadable[j, :b.size] = b
+    else:
+        unreadable = np.broadcast_to(np.False_, (m, n))
+    return RawRecording(path=str(path), reader="mat", channels=names, values=values, units=units,
+                        sample_rate_hz=float(rate), time=t_col, first_line=1, header=header, header_lines={},
+                        unreadable=unreadable, unreadable_cells=cells[:MAX_LISTED_CELLS], truncated_row=row,
+                        time_unreadable=None, notes=notes)
+
+
+def _matlab(value):
+    """A value as savemat writes it: a list of text as a cell array, a dict as a struct."""
+    if isinstance(value, dict):
+        return {k: _matlab(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, str) for v in value):
+        return np.array(value, dtype=object)
+    return value
+
+
+def write_mat(path, variables: dict, *, struct: str | None = None, compress: bool = True,
+              force: bool = False) -> Path:
+    """Write variables (or one struct of them) as a MATLAB v5 ``.mat`` file, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    variables : dict
+        Name -> value (arrays, numbers, text; a list of text becomes a cell array, a dict a struct).
+    struct : str, optional
+        Write the variables as the fields of one struct of this name.
+    compress : bool
+        zlib-compress the variables (MATLAB's v7 default; the header is v5's either way).
+    force : bool
+        Replace an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Notes
+    -----
+    The header's free text is labwave's own (no creation date), so a file written twice from the
+    same variables is the same, byte for byte.
+    """
+    import scipy.io
+
+    content = _matlab(variables)
+    if struct is not None:
+        content = {struct: content}
+    text = f"{MAT5_TAG.decode()}, written by labwave {__version__}".encode("ascii")
+
+    def write(tmp):
+        scipy.io.savemat(tmp, content, format="5", do_compression=compress, oned_as="column")
+        with open(tmp, "r+b") as fh:
+            fh.write(text.ljust(116, b" "))
+
+    return atomic_write(path, write, force=force)
