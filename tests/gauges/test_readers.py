@@ -166,7 +166,7 @@ def test_another_format_is_one_more_reader(tmp_path):
         np.testing.assert_allclose(ds["raw"].values.T, values)
     finally:
         READERS.pop("bin1")
-    assert list(READERS) == ["labtext", "csv"]
+    assert list(READERS) == ["labtext", "tdms", "mat", "csv"]
 
 
 def small_rows_values():
