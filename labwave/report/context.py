@@ -44,6 +44,9 @@ from labwave.errors import LabwaveError, LabwaveWarning
 
 #: relative tolerance within which a twin's ε is the run's
 EPSILON_MATCH = 1e-6
+#: numbers smaller than this are shown as 0: the rounding residue of a difference of equal values
+#: (e.g. 3e-14 % of damping at the reference gauge itself), far below anything the tables measure
+ROUNDING_ZERO = 1e-12
 
 
 @dataclass(frozen=True)
@@ -97,7 +100,8 @@ class ReportContext:
 
 
 def fmt(value, digits: int = 5) -> str:
-    """One table cell: numbers to ``digits`` significant figures, missing values (None, NaN) as '–'."""
+    """One table cell: numbers to ``digits`` significant figures, missing values (None, NaN) as '–',
+    magnitudes below :data:`ROUNDING_ZERO` as 0."""
     if value is None:
         return "–"
     if isinstance(value, (bool, np.bool_)):
@@ -106,7 +110,9 @@ def fmt(value, digits: int = 5) -> str:
         return str(int(value))
     if isinstance(value, (float, np.floating)):
         v = float(value)
-        return f"{v:.{digits}g}" if math.isfinite(v) else "–"
+        if not math.isfinite(v):
+            return "–"
+        return "0" if abs(v) < ROUNDING_ZERO else f"{v:.{digits}g}"
     return str(value)
 
 
