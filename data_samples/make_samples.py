@@ -7,6 +7,14 @@ IIT Bombay flume's four gauges (10d, 30d, 50d, 80d at d = 0.3 m) with the
 issue's must-show imperfections: 1 mm noise, a 5 mm calibration offset, 0.5 %
 dropouts, quantised to the gauges' 0.1 mm. The truths come from the generator
 (the noise-free signal), not from labwave's analysis.
+
+One run (:data:`BINARY_RUN`) is also written as a LabVIEW TDMS file and a MATLAB
+.mat file: the same synthetic recording (scene and noise seed) as its .txt, so
+all three ingest to the same η (``tests/gauges/test_readers_tdms.py``,
+``test_readers_mat.py``). The TDMS file holds volts in single precision (SGL), as
+a gauge's conditioning unit at 50 mm/V gives them, with its calibration in the
+channels' properties; the .mat file holds a struct ``run`` of double-precision
+millimetres and the lab text format's header keys.
 """
 
 from __future__ import annotations
@@ -25,6 +33,38 @@ SAMPLES = [
     ("rayleigh_gm_eps0.6.txt", 0.6, "rayleigh", "gm", 0.03, 14),
 ]
 IMPERFECTIONS = dict(noise=0.001, offset=0.005, dropout=0.005)
+#: the sample also written as TDMS and MAT, and the TDMS file's calibration [mm/V]
+BINARY_RUN = "rayleigh_gm_eps0.3.txt"
+TDMS_MM_PER_V = 50.0
+
+
+def write_binary_twins(force: bool) -> list[str]:
+    """Write :data:`BINARY_RUN`'s recording as ``.tdms`` and ``.mat``; return their file names."""
+    import numpy as np
+
+    from labwave.gauges.readers import write_mat, write_tdms
+    from labwave.gauges.synthetic import synthetic_recording
+
+    name, eps, theory, method, ratio, seed = next(s for s in SAMPLES if s[0] == BINARY_RUN)
+    stem = name.removesuffix(".txt")
+    rec = synthetic_recording(epsilon=eps, theory=theory, method=method, trailing_ratio=ratio, seed=seed,
+                              run=stem, **IMPERFECTIONS)
+    h = rec.header
+    gauges = h["channels"].split(", ")
+    positions = [float(v) for v in h["positions_m"].split(",")]
+    meta = {"trigger_s": float(h["trigger_s"]), "depth_m": float(h["depth_m"]), "theory": h["theory"],
+            "method": h["method"], "epsilon": float(h["epsilon"]), "generator": h["generator"]}
+    volts = {g: rec.values[:, j] / TDMS_MM_PER_V for j, g in enumerate(gauges)}
+    write_tdms(HERE / f"{stem}.tdms", volts, group=stem, increment=1.0 / float(h["sample_rate_hz"]), units="V",
+               start=h["start"], dtype=np.float32, segments=4, group_properties=meta, force=force,
+               channel_properties={g: {"gain": f"{TDMS_MM_PER_V:g} mm/V", "offset": "0 mm", "position_m": x}
+                                   for g, x in zip(gauges, positions)})
+    write_mat(HERE / f"{stem}.mat", {"time": rec.time, **{g: rec.values[:, j] for j, g in enumerate(gauges)},
+                                     "channels": gauges, "units": rec.units,
+                                     "sample_rate_hz": float(h["sample_rate_hz"]), "start": h["start"],
+                                     "run": stem, "positions_m": np.array(positions), **meta},
+              struct="run", force=force)
+    return [f"{stem}.tdms", f"{stem}.mat"]
 
 
 def main(argv=None):
@@ -39,6 +79,8 @@ def main(argv=None):
                                           method=method, trailing_ratio=ratio, seed=seed,
                                           run=name.removesuffix(".txt"), **IMPERFECTIONS)
         truths[name] = truth.as_dict()
+    for twin in write_binary_twins(args.force):
+        truths[twin] = dict(truths[BINARY_RUN], same_run_as=BINARY_RUN)
     (HERE / "truth.json").write_text(json.dumps(truths, indent=1) + "\n")
     rows = []
     for name, t in truths.items():
