@@ -99,6 +99,8 @@ def calibrate(rec: RawRecording, flume: Flume | None, path: Path) -> Calibration
     ranges = np.full(n, np.nan)
     resolutions = np.full(n, np.nan)
     sources = []
+    # where a file's own calibration is written: a text file's header, a binary file's properties
+    origin = "header" if rec.reader in ("labtext", "csv") else f"{rec.reader} file"
     for j, name in enumerate(rec.channels):
         gauge = None
         if flume is not None:
@@ -124,7 +126,7 @@ def calibrate(rec: RawRecording, flume: Flume | None, path: Path) -> Calibration
                 raise IngestError(f"header key 'gain' = {header['gain'][j]!r} is per {den}, but 'units' is "
                                   f"{rec.units!r}", path=path, line=line)
             gains[j] = gain
-            source = f"{name}: gain {header['gain'][j]} (header)"
+            source = f"{name}: gain {header['gain'][j]} ({origin})"
         elif gauge is not None:
             if not _same_units(flume.daq_units, rec.units):
                 raise IngestError(f"the file is in {rec.units!r} but the profile {flume.name}'s calibration of "
@@ -146,7 +148,7 @@ def calibrate(rec: RawRecording, flume: Flume | None, path: Path) -> Calibration
             except ConfigError as exc:
                 raise IngestError(str(exc).split(": ", 1)[-1], path=path,
                                   line=rec.header_lines.get("offset")) from None
-            source += f", offset {text} (header)"
+            source += f", offset {text} ({origin})"
         elif gauge is not None:
             offsets[j] = gauge.offset
             source += f", offset {gauge.offset * 1e3:g} mm (profile)"
