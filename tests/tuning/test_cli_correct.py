@@ -1,0 +1,52 @@
+"""labwave correct on files: the note, the JSON, the corrected drive, the refusals' exit status."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from labwave.cli import main
+from labwave.gauges.netcdf import write_gauge_dataset
+from labwave.gauges.schema import make_gauge_dataset
+from labwave.wavemaker import read_drive_file
+
+
+@pytest.fixture()
+def files(tmp_path, flume):
+    drive = tmp_path / "drive.csv"
+    assert main(["drive", "--epsilon", "0.3", "--output", str(drive)]) == 0
+    t = np.arange(0, 20, 1 / flume.sample_rate)
+    eta = np.vstack([0.0855 / np.cosh(1.5 * (t - 8.0)) ** 2, np.zeros_like(t)])  # 5 % short at WG1
+    run = tmp_path / "run.nc"
+    write_gauge_dataset(make_gauge_dataset(eta, t, ["WG1", "WG4"], [3.0, 24.0], depth=0.3,
+                                           sample_rate_hz=flume.sample_rate, source="synthetic"), run)
+    return drive, run
+
+
+def test_correct_writes_a_drive_for_the_target_and_says_why(files, tmp_path, capsys):
+    drive, run = files
+    out = tmp_path / "drive2.csv"
+    assert main(["correct", str(run), "--drive", str(drive), "--output", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["measured_error"] == pytest.approx(-0.05, abs=2e-3)
+    assert summary["step"] == "newton" and summary["iteration"] == 1
+    # Newton: the predicted amplitude is the target; the drive rises by the deficit over the slope
+    assert summary["predicted_amplitude_m"] == pytest.approx(0.09, rel=1e-9)
+    assert summary["epsilon_drive"] - 0.3 == pytest.approx((0.09 - summary["measured_amplitude_m"])
+                                                           / summary["slope_m"], rel=1e-9)
+    header = read_drive_file(out).header
+    assert float(header["epsilon"]) == pytest.approx(summary["epsilon_drive"], rel=1e-5)
+    assert set(summary["limit_margins"]) == {"stroke", "velocity", "acceleration"}
+    assert main(["correct", str(run), "--drive", str(drive), "--output", str(out)]) == 2  # no --force
+    assert "exists" in capsys.readouterr().err
+
+
+def test_correct_refuses_a_gauge_without_a_pulse(files, tmp_path, capsys):
+    drive, run = files
+    code = main(["correct", str(run), "--drive", str(drive), "--gauge", "WG4", "--output", str(tmp_path / "x.csv")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "no clear pulse at gauge WG4" in err and "run.nc" in err
+    assert not (tmp_path / "x.csv").exists()
