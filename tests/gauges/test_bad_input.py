@@ -243,8 +243,8 @@ def test_volts_without_gain(tmp_path, small_text):
 
 
 def test_unknown_reader_name(tmp_path, small_text):
-    with pytest.raises(ConfigError, match="readers: labtext, csv"):
-        read_gauge_file(write(tmp_path, small_text), FLUME, format="tdms")
+    with pytest.raises(ConfigError, match="readers: labtext, tdms, mat, csv"):
+        read_gauge_file(write(tmp_path, small_text), FLUME, format="hdf5")
 
 
 def test_too_many_fields_in_the_first_row_is_refused(tmp_path, small_text):
