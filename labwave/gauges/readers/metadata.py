@@ -25,9 +25,14 @@ UNIT_ALIASES = {"v": "V", "volt": "V", "volts": "V", "mm": "mm", "millimetre": "
                 "millimeter": "mm", "millimeters": "mm"}
 
 
+#: a message that goes on from its place ("channel 'WG2' has 50 samples ...") takes no colon after it
+_GOES_ON = ("has ", "is ", "holds ", "never ", "gives ", "steps ", "should ", "repeats ", "cannot ", "must ")
+
+
 def refuse(path, where: str, message: str) -> IngestError:
-    """An IngestError ``<file>: <where>: <message>`` (no line: a binary file has none)."""
-    return IngestError(f"{where}: {message}", path=path)
+    """An IngestError ``<file>: <where>: <message>``, or ``<file>: <where> <message>`` when the message
+    goes on from the place (``channel 'WG2' has no property ...``); no line: a binary file has none."""
+    return IngestError(f"{where} {message}" if message.startswith(_GOES_ON) else f"{where}: {message}", path=path)
 
 
 def _one(value):

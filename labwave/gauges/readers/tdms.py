@@ -77,11 +77,11 @@ def truncation(path: Path) -> str | None:
         while pos < size:
             fh.seek(pos)
             lead = fh.read(_LEAD_IN)
-            if len(lead) < _LEAD_IN:
-                return f"the lead-in of the segment at byte {pos} stops after {len(lead)} of {_LEAD_IN} bytes"
-            if lead[:4] != TDMS_TAG:
+            if lead[:4] != TDMS_TAG[:len(lead)]:
                 raise refuse(path, f"byte {pos}", f"a segment starts with {lead[:4]!r}, not {TDMS_TAG!r}: "
                                                   f"not a TDMS file, or a damaged one")
+            if len(lead) < _LEAD_IN:
+                return f"the lead-in of the segment at byte {pos} stops after {len(lead)} of {_LEAD_IN} bytes"
             order = "big" if int.from_bytes(lead[4:8], "little") & _BIG_ENDIAN else "little"
             following = int.from_bytes(lead[12:20], order)
             if following == _UNFINISHED:
@@ -120,7 +120,7 @@ def _open(path: Path, messages: list):
         raise refuse(path, "the file", f"npTDMS cannot read it ({type(exc).__name__}: {exc})") from None
 
 
-def _choose_group(tdms, wanted, path):
+def _choose_group(tdms, wanted, path, cut):
     groups = [g for g in tdms.groups() if g.channels()]
     names = [g.name for g in tdms.groups()]
     if wanted is not None:
@@ -129,8 +129,9 @@ def _choose_group(tdms, wanted, path):
                 return g
         raise refuse(path, f"group {wanted!r}", f"is not in the file (groups: {', '.join(map(repr, names)) or 'none'})")
     if not groups:
-        raise refuse(path, "the file", f"no group holds channels (groups: {', '.join(map(repr, names)) or 'none'}): "
-                                       f"expected one group per run, one channel per gauge")
+        raise refuse(path, "the file", f"no group holds channels (groups: {', '.join(map(repr, names)) or 'none'}"
+                                       + (f"; the file is truncated: {cut}" if cut else "")
+                                       + "): expected one group per run, one channel per gauge")
     if len(groups) > 1:
         raise refuse(path, "the file", f"holds {len(groups)} groups with channels "
                                        f"({', '.join(repr(g.name) for g in groups)}): one run is read at a time; "
@@ -195,7 +196,7 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
     cut = truncation(path)
     messages: list = []
     tdms = _open(path, messages)
-    grp = _choose_group(tdms, group or mapping.get("group"), path)
+    grp = _choose_group(tdms, group or mapping.get("group"), path, cut)
     gname = grp.name
     notes: list = []
     chans = grp.channels()
@@ -271,7 +272,7 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
         found = [checked_units(v, path, wh(c, "unit_string")) for c, v in zip(gauges, units_of)]
         for c, u in zip(gauges, found):
             if u != found[0]:
-                raise refuse(path, wh(c, "unit_string"), f"is {u!r} but channel {gauges[0].name!r} is in {found[0]!r}: "
+                raise refuse(path, wh(c, "unit_string"), f"is {u!r} but channel {gauges[0].name!r} says {found[0]!r}: "
                                                          f"expected one unit for every gauge")
         units = found[0]
 
@@ -300,7 +301,7 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
                for c, v in zip(gauges, incs)]
         for c, dt in zip(gauges, dts):
             if abs(dt - dts[0]) > 1e-9 * dts[0]:
-                raise refuse(path, wh(c, "wf_increment"), f"is {dt:g} s but channel {gauges[0].name!r}'s is "
+                raise refuse(path, wh(c, "wf_increment"), f"is {dt:g} s but channel {gauges[0].name!r} says "
                                                           f"{dts[0]:g} s: expected one rate for every gauge")
         rate = 1.0 / dts[0]
     if t_col is not None:
