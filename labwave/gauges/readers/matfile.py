@@ -143,7 +143,11 @@ def read_mat(path, flume=None) -> RawRecording:
     mapping = flume.reader_map("mat") if flume is not None else {}
     var = {name: name for name in READER_NAMES["mat"]}
     var.update(mapping.get("variables", {}))
-    root = _root(_load(path), mapping.get("struct"), path)
+    contents = _load(path)
+    if not contents:
+        raise refuse(path, "the file", "holds no variables (is it cut short after its 128-byte header?): expected "
+                                       "time, one vector per gauge and metadata")
+    root = _root(contents, mapping.get("struct"), path)
     notes: list = []
     listed = ", ".join(root.table) or "none"
 
