@@ -461,7 +461,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
     from labwave.analysis.compare import compare_table, plot_compare
     from labwave.gauges.stacking import run_attribute
     from labwave.plots import plot_programme
-    from labwave.report.figures import data_uri, plot_drive
+    from labwave.report.figures import GAUGE_MARGINS, data_uri, plot_drive
     from labwave.theory import get_theory
 
     if theory is not None:
@@ -506,13 +506,13 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
             ctx.drive_overview = overview
             ctx.programme_tables.append(dtable)
             ctx.programme_figures.append(Figure(
-                data_uri(plot_drive(drive_file, limits)),
+                data_uri(plot_drive(drive_file, limits), tight=False),
                 f"The drive file {Path(drive).name} as written: position and velocity, phases shaded.",
                 "drive file: paddle position and velocity against time"))
         elif programmes:
             p = programmes[0]
             ctx.programme_figures.append(Figure(
-                data_uri(plot_programme(p)),
+                data_uri(plot_programme(p), tight=False),
                 f"The programme labwave builds for {_describe(distinct[0])} on {p.flume.name}: the whole "
                 f"programme, and the stroke with its velocity.",
                 "paddle programme: position against time, and the stroke's velocity"))
@@ -541,7 +541,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                 continue
             who = ", ".join(str(d.attrs.get("source", "")) for d in datasets[1:])
             ctx.gauge_figures.append(Figure(
-                data_uri(fig),
+                data_uri(fig, margins=GAUGE_MARGINS),
                 f"Run {runs[i]} ({_describe(conds[i])}): η/d at each gauge"
                 + (f", with {who}" if who else "") + (f" and {curve}'s profile (target A) dashed" if curve else "")
                 + "; below, the tails magnified.",

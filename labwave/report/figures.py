@@ -19,19 +19,42 @@ from matplotlib.figure import Figure
 DPI = 110
 
 
-def data_uri(fig: Figure, *, dpi: int = DPI) -> str:
-    """``fig`` as a ``data:image/png;base64,...`` URI (the figure is closed afterwards)."""
+def data_uri(fig: Figure, *, dpi: int = DPI, margins=None, tight: bool = True) -> str:
+    """``fig`` as a ``data:image/png;base64,...`` URI (the figure is cleared afterwards).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    dpi : int
+        Resolution [dots per inch].
+    margins : (left, right, top, bottom), optional
+        Margins around the axes [inch], set with ``subplots_adjust`` (one draw of the figure, about
+        half the time of a tight bounding box, which draws it twice).
+    tight : bool
+        Crop to the drawn content (``bbox_inches="tight"``) when no margins are given; a figure
+        already laid out (``tight_layout``) needs neither.
+    """
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    if margins is not None:
+        w, h = fig.get_size_inches()
+        left, right, top, bottom = margins
+        fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h)
+        tight = False
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight" if tight else None)
     fig.clear()
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+#: margins of the gauge figures [inch]: room for the y label and ticks, the titles and the x labels
+GAUGE_MARGINS = (0.85, 0.15, 0.3, 0.5)
 
 
 _PHASE_COLOURS = {"ramp": "#8da0cb", "hold": "#cccccc", "stroke": "#fc8d62", "retract": "#66c2a5"}
 
 
 def plot_drive(drive, limits: dict) -> Figure:
-    """The drive file's position and velocity against time, phases shaded, the limits dashed.
+    """The drive file as written: the whole programme (phases shaded, the stroke limit dashed) and,
+    beside it, the stroke phase with its velocity (the velocity limit dotted).
 
     Parameters
     ----------
@@ -41,30 +64,34 @@ def plot_drive(drive, limits: dict) -> Figure:
         ``half_stroke_m`` [m] and ``velocity_m_s`` [m/s] (NaN where unknown).
     """
     t, x, ph = drive.t, drive.x, drive.phase
-    u = np.gradient(x, t)
-    fig = Figure(figsize=(9.0, 3.4))
-    ax = fig.subplots()
+    fig = Figure(figsize=(10.0, 3.6))
+    ax, ax_st = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1]})
     edges = np.flatnonzero(ph[1:] != ph[:-1]) + 1
     for a, b in zip(np.r_[0, edges], np.r_[edges, len(t) - 1]):
         ax.axvspan(t[a], t[b], color=_PHASE_COLOURS.get(str(ph[a]), "#eeeeee"), alpha=0.35, lw=0)
         if t[b] - t[a] > 0.06 * (t[-1] - t[0]):
             ax.text(0.5 * (t[a] + t[b]), 0.98, str(ph[a]), transform=ax.get_xaxis_transform(),
                     ha="center", va="top", fontsize=8)
-    ax.plot(t, x * 1e3, color="k", lw=1.2, label="position")
+    ax.plot(t, x * 1e3, color="k", lw=1.2)
     half = limits.get("half_stroke_m", np.nan)
     if np.isfinite(half):
         for sign in (-1, 1):
-            ax.axhline(sign * half * 1e3, color="k", ls="--", lw=0.8)
+            ax.axhline(sign * half * 1e3, color="r", ls="--", lw=0.8)
     ax.set_xlabel("drive time t [s]")
     ax.set_ylabel("paddle position from mid-stroke [mm]")
-    ax_u = ax.twinx()
-    ax_u.plot(t, u, color="tab:red", lw=1.0, label="velocity")
-    vmax = limits.get("velocity_m_s", np.nan)
-    if np.isfinite(vmax):
-        ax_u.axhline(vmax, color="tab:red", ls=":", lw=0.8)
-        ax_u.axhline(-vmax, color="tab:red", ls=":", lw=0.8)
-    ax_u.set_ylabel("velocity [m/s]", color="tab:red")
-    ax.set_title(f"drive file {Path(drive.path).name}: position (stroke limit dashed), "
-                 f"velocity (limit dotted)", fontsize=9)
+    ax.set_title(f"{Path(drive.path).name}: the programme (stroke limit dashed)", fontsize=9)
+    stroke = ph == "stroke"
+    if stroke.any():
+        ts = t[stroke] - t[stroke][0]
+        ax_st.plot(ts, x[stroke] * 1e3, color="k")
+        ax_st.set_xlabel("time from the trigger [s]")
+        ax_st.set_ylabel("position [mm]")
+        ax_u = ax_st.twinx()
+        ax_u.plot(ts, np.gradient(x, t)[stroke], color="tab:red")
+        vmax = limits.get("velocity_m_s", np.nan)
+        if np.isfinite(vmax):
+            ax_u.axhline(vmax, color="tab:red", ls=":", lw=0.8)
+        ax_u.set_ylabel("velocity [m/s]", color="tab:red")
+        ax_st.set_title("the stroke: position and velocity (limit dotted)", fontsize=9)
     fig.tight_layout()
     return fig
