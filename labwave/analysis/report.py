@@ -81,7 +81,8 @@ class AnalysisResult:
         """The layout of the seed's Tables 1 and 2: Nonlinearity, Case, a′/A (farthest gauge), δ %."""
         rows = []
         for run in self.runs:
-            rows.append({"Nonlinearity": f"ε = {self.meta.get('epsilon_target', float('nan')):g}",
+            eps = run.get("epsilon_target", self.meta.get("epsilon_target", float("nan")))  # each run's own
+            rows.append({"Nonlinearity": f"ε = {eps:g}",
                          "Case": run.get("case", ""), "Run": run["run"],
                          f"a'/A (x = {run.get('trailing_gauge_x_over_d', float('nan')):.0f}d)":
                              run.get("trailing_ratio_farthest"),
@@ -261,7 +262,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
                 "profile_rms_m": rms, "profile_rms_pct": 100.0 * rms / p.amplitude if theory else math.nan,
             })
         idx = np.flatnonzero(live)
-        info = {"run": str(run), "case": case,
+        info = {"run": str(run), "case": case, "epsilon_target": eps_target,
                 "stability_reference_gauge": names[ref] if ref >= 0 else "",
                 "celerity_m_s": math.nan, "celerity_xcorr_m_s": math.nan}
         if idx.size >= 2:

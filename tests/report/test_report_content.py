@@ -78,6 +78,9 @@ def test_seed_tables_hold_the_analysis_numbers(page, expected, tools):
             got = numbers(row)
             for g, w in zip(got, ref.tolist()):
                 assert close(g, w if isinstance(w, str) else float(w)), (source, row, ref.tolist())
+    # each run's own target ε (a stacked dataset of two conditions), as the synthetic files say
+    caption, header, rows = find_table(page.tables, "lab.nc: the seed's Tables 1–2 layout")
+    assert [r[0] for r in rows] == [f"ε = {eps:g}" for eps in EPSILONS]
     # the numbers are real: a'/A of the synthetic runs recovers the generator's 0.05 trailing trough
     lab = expected["lab.nc"].seed_table()
     assert np.allclose(lab.iloc[:, 3].to_numpy(float), 0.05, atol=0.01)
