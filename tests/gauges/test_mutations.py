@@ -68,3 +68,51 @@ def test_mutated_file_gives_dataset_or_ingest_error(tmp_path, ops):
     assert np.all(np.diff(ds.time.values) > 0)
     finite_eta = np.isfinite(ds["eta"].values)
     assert np.array_equal(finite_eta, np.isfinite(raw))
+
+
+# ---- the same for a TDMS file: truncated segments, a missing property, a channel of another length, bytes changed
+
+
+TDMS_PROPERTIES = ("wf_increment", "unit_string", "wf_start_time", "position_m")
+tdms_mutation = st.one_of(
+    st.tuples(st.just("truncate"), st.integers(0, 10_000), st.just(None)),
+    st.tuples(st.just("byte"), st.integers(0, 10_000), st.integers(0, 255)),
+    st.tuples(st.just("delete"), st.integers(0, 10_000), st.integers(1, 40)),
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(drop=st.lists(st.tuples(st.sampled_from(["WG1", "WG2"]), st.sampled_from(TDMS_PROPERTIES)), max_size=2),
+       short=st.tuples(st.sampled_from(["WG1", "WG2"]), st.integers(0, 60)) | st.none(),
+       segments=st.integers(1, 4), ops=st.lists(tdms_mutation, max_size=3))
+def test_mutated_tdms_gives_dataset_or_ingest_error(tmp_path, drop, short, segments, ops):
+    from .binary_samples import small_columns, small_tdms
+
+    _, cols = small_columns()
+    if short is not None:
+        cols[short[0]] = cols[short[0]][: short[1]]
+    props = {}
+    for channel, name in drop:
+        props.setdefault(channel, {})[name] = None
+    path = small_tdms(tmp_path / "mutated.tdms", channels=cols, channel_properties=props, segments=segments)
+    data = bytearray(path.read_bytes())
+    for op, where, arg in ops:
+        where = min(where, len(data))
+        if op == "truncate":
+            del data[where:]
+        elif op == "byte" and where < len(data):
+            data[where] = arg
+        elif op == "delete":
+            del data[where:where + arg]
+    path.write_bytes(bytes(data))
+    try:
+        ds = read_gauge_file(path, "iitb_hr_wallingford")
+    except IngestError as exc:
+        assert str(path) in str(exc) and exc.line is None or exc.line >= 1
+        return
+    validate_gauge_dataset(ds)
+    raw = ds["raw"].values
+    quality = ds["quality"].values
+    assert np.all((quality[np.isnan(raw)] & QUALITY_FLAGS["missing"]) != 0)
+    assert np.all(np.diff(ds.time.values) > 0)
+    assert np.array_equal(np.isfinite(ds["eta"].values), np.isfinite(raw))

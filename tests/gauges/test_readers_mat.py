@@ -167,7 +167,13 @@ def test_truncated_empty_and_v73_files(tmp_path):
     whole = small_mat(tmp_path / "t.mat").read_bytes()
     cut = tmp_path / "cut.mat"
     cut.write_bytes(whole[: len(whole) // 2])
-    with pytest.raises(IngestError, match=r"cut\.mat: the file: scipy.io cannot read it .*truncated or damaged"):
+    with pytest.raises(IngestError, match=r"cut\.mat: the file is not a readable MAT v5 file: byte 128: a data "
+                                          r"element of \d+ bytes runs past the end"):
+        read_gauge_file(cut, FLUME)
+    broken = bytearray(whole)
+    broken[300] ^= 0xFF  # a byte inside the compressed variable: zlib refuses it
+    cut.write_bytes(bytes(broken))
+    with pytest.raises(IngestError, match=r"cut\.mat: byte 128: a compressed variable does not decompress"):
         read_gauge_file(cut, FLUME)
     header_only = tmp_path / "h.mat"
     header_only.write_bytes(whole[:128])
@@ -186,3 +192,20 @@ def test_written_twice_is_the_same_file(tmp_path):
     a = small_mat(tmp_path / "a.mat").read_bytes()
     b = small_mat(tmp_path / "b.mat").read_bytes()
     assert a == b and a.startswith(b"MATLAB 5.0 MAT-file, written by labwave")
+
+
+def test_corrupt_data_type_is_refused_before_scipy_parses_it(tmp_path):
+    """An uncompressed file whose small element's type is garbage: scipy.io's C reader crashes the
+    interpreter on it (found by mutating files); the layout check refuses it first."""
+    t, cols = small_columns()
+    path = write_mat(tmp_path / "raw.mat", {"run": {"time": t, **cols, "channels": ["WG1", "WG2"], "units": "mm",
+                                                    "positions_m": np.array([3.0, 9.0]), "depth_m": 0.3}},
+                     compress=False, force=True)
+    assert read_gauge_file(path, None).sizes["gauge"] == 2
+    data = bytearray(path.read_bytes())
+    tag = data.index(b"\x10\x00\x03\x00WG2")  # the small element (miUTF8, 3 bytes) of the text 'WG2' in channels
+    data[tag + 1] = 175  # its type becomes 0xAF10
+    path.write_bytes(bytes(data))
+    with pytest.raises(IngestError, match=rf"raw\.mat: the file is not a readable MAT v5 file: .*byte {tag}: "
+                                          r"unknown data type 44816"):
+        read_gauge_file(path, None)

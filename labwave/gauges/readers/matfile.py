@@ -56,9 +56,137 @@ def sniff_mat(head: bytes) -> bool:
     return head.startswith(MAT5_TAG) or head.startswith(MAT73_TAG)
 
 
+#: MAT v5 data types (miINT8 ... miUTF32) -> bytes per element; 14 is miMATRIX, 15 miCOMPRESSED
+_MI_SIZE = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8, 16: 1, 17: 2, 18: 4}
+_MATRIX, _COMPRESSED = 14, 15
+#: mxCLASS numbers: cell, struct, object, char, sparse, then the numeric classes (double ... uint64)
+_CELL, _STRUCT, _OBJECT, _CHAR, _SPARSE = 1, 2, 3, 4, 5
+_NUMERIC_CLASSES = range(6, 16)
+_MAX_DEPTH = 32
+
+
+class _Damaged(Exception):
+    """The bytes do not follow the MAT v5 layout (the message says where)."""
+
+
+def _elements(buf: bytes, pos: int, end: int, order: str):
+    """The data elements in ``buf[pos:end]``: (type, start of data, bytes of data)."""
+    while pos < end:
+        if end - pos < 8:
+            raise _Damaged(f"byte {pos}: {end - pos} stray bytes where a data element's 8-byte tag should be")
+        first = int.from_bytes(buf[pos:pos + 4], order)
+        if first >> 16:  # small data element: type and size in 4 bytes, data in the next 4
+            kind, size, start, following = first & 0xFFFF, first >> 16, pos + 4, pos + 8
+            if size > 4:
+                raise _Damaged(f"byte {pos}: a small data element of {size} bytes (at most 4)")
+        else:
+            kind, size, start = first, int.from_bytes(buf[pos + 4:pos + 8], order), pos + 8
+            following = start + size + (0 if kind == _COMPRESSED else -size % 8)
+        if kind not in _MI_SIZE and kind not in (_MATRIX, _COMPRESSED):
+            raise _Damaged(f"byte {pos}: unknown data type {kind}")
+        if start + size > end:
+            raise _Damaged(f"byte {pos}: a data element of {size} bytes runs past the end ({end - start} left)")
+        yield kind, start, size
+        pos = min(following, end)
+
+
+def _check_matrix(buf: bytes, start: int, size: int, order: str, depth: int) -> None:
+    """Check one miMATRIX element's parts (flags, dimensions, name, then by class) and its children."""
+    if size == 0:
+        return  # an empty matrix
+    if depth > _MAX_DEPTH:
+        raise _Damaged(f"byte {start}: structs and cells nested more than {_MAX_DEPTH} deep")
+    parts = list(_elements(buf, start, start + size, order))
+    if len(parts) < 3 or parts[0][0] != 6 or parts[0][2] != 8 or parts[1][0] != 5 or parts[1][2] % 4:
+        raise _Damaged(f"byte {start}: a matrix without its array flags, dimensions and name")
+    flags = int.from_bytes(buf[parts[0][1]:parts[0][1] + 4], order)
+    cls = flags & 0xFF
+    dims = [int.from_bytes(buf[parts[1][1] + 4 * k:parts[1][1] + 4 * k + 4], order, signed=True)
+            for k in range(parts[1][2] // 4)]
+    if len(dims) < 2 or min(dims) < 0:
+        raise _Damaged(f"byte {start}: matrix dimensions {dims}")
+    count = int(np.prod(dims, dtype=object))
+    rest = parts[3:]
+    if cls in _NUMERIC_CLASSES or cls == _CHAR:
+        want = 2 if flags & 0x0800 else 1  # complex: a real and an imaginary part
+        if len(rest) != want or any(k not in _MI_SIZE or n % _MI_SIZE[k] for k, _, n in rest):
+            raise _Damaged(f"byte {start}: a numeric or char matrix with {len(rest)} data parts of the wrong kind")
+        if cls != _CHAR and any(n // _MI_SIZE[k] != count for k, _, n in rest):
+            raise _Damaged(f"byte {start}: a matrix of {count} elements holds another number of values")
+        return
+    if cls == _SPARSE:
+        if len(rest) not in (3, 4) or any(k not in _MI_SIZE for k, _, _ in rest):
+            raise _Damaged(f"byte {start}: a sparse matrix without its index and value parts")
+        return
+    if cls == _CELL:
+        children = rest
+    elif cls in (_STRUCT, _OBJECT):
+        head = rest[1:] if cls == _OBJECT else rest
+        if len(head) < 2 or head[0][0] != 5 or head[0][2] != 4 or head[1][0] not in (1, 2):
+            raise _Damaged(f"byte {start}: a struct without its field names")
+        width = int.from_bytes(buf[head[0][1]:head[0][1] + 4], order, signed=True)
+        if width <= 0 and head[1][2]:
+            raise _Damaged(f"byte {start}: struct field names of length {width}")
+        fields = head[1][2] // width if width > 0 else 0
+        if width > 0 and head[1][2] % width:
+            raise _Damaged(f"byte {start}: struct field names do not fill their {width}-byte slots")
+        children = head[2:]
+        count *= fields
+    else:
+        raise _Damaged(f"byte {start}: a matrix of class {cls} (function handles and opaque objects are not read)")
+    if len(children) != count or any(k != _MATRIX for k, _, _ in children):
+        raise _Damaged(f"byte {start}: a cell or struct of {count} elements holds {len(children)} matrices")
+    for _, s, n in children:
+        _check_matrix(buf, s, n, order, depth + 1)
+
+
+def check_mat5(path: Path) -> None:
+    """Walk a v5 MAT file's data elements (decompressing the compressed ones) and refuse one that does
+    not follow the layout, before scipy.io parses it: scipy's C reader can crash the interpreter on
+    such bytes (a corrupt data type, seen in labwave's mutation tests) instead of raising.
+
+    Raises
+    ------
+    IngestError
+        Naming the byte (of the file, or of a compressed variable's content) where the layout breaks.
+    """
+    import zlib
+
+    buf = path.read_bytes()
+    if len(buf) < 128:
+        raise refuse(path, "the file", f"has {len(buf)} bytes, fewer than a MAT file's 128-byte header")
+    mark = buf[126:128]
+    if mark not in (b"IM", b"MI"):
+        raise refuse(path, "byte 126", f"endian indicator {mark!r}: expected 'IM' or 'MI' (damaged header)")
+    order = "little" if mark == b"IM" else "big"
+    try:
+        for kind, start, size in _elements(buf, 128, len(buf), order):
+            where = f"byte {start - 8}"
+            if kind == _COMPRESSED:
+                try:
+                    inner = zlib.decompress(buf[start:start + size])
+                except zlib.error as exc:
+                    raise refuse(path, where, f"a compressed variable does not decompress ({exc}): truncated or "
+                                              f"damaged") from None
+                items = list(_elements(inner, 0, len(inner), order))
+                if len(items) != 1 or items[0][0] != _MATRIX:
+                    raise _Damaged(f"byte {start - 8}: a compressed variable that is not one matrix")
+                try:
+                    _check_matrix(inner, items[0][1], items[0][2], order, 0)
+                except _Damaged as exc:
+                    raise _Damaged(f"{where}, in the compressed variable at its {exc}") from None
+            elif kind == _MATRIX:
+                _check_matrix(buf, start, size, order, 0)
+            else:
+                raise _Damaged(f"{where}: a top-level data element of type {kind}, not a variable")
+    except _Damaged as exc:
+        raise refuse(path, "the file", f"is not a readable MAT v5 file: {exc}") from None
+
+
 def _load(path: Path) -> dict:
     import scipy.io
 
+    check_mat5(path)
     try:
         contents = scipy.io.loadmat(path, squeeze_me=True, simplify_cells=True, chars_as_strings=True)
     except Exception as exc:  # any failure of the parser on these bytes: the file cannot be read

@@ -140,8 +140,10 @@ def iso_start(value, path, where: str) -> str:
     if isinstance(value, np.datetime64):
         if np.isnat(value):
             raise refuse(path, where, "is not a time (NaT): expected the start of logging")
-        # TDMS timestamps are UTC
-        return value.astype("datetime64[us]").item().isoformat() + "+00:00"
+        # TDMS timestamps are UTC; numpy's text keeps a time outside Python's years 1-9999 too
+        moment = value.astype("datetime64[us]").item()
+        text = moment.isoformat() if isinstance(moment, datetime) else np.datetime_as_string(value, unit="us")
+        return text + "+00:00"
     if isinstance(value, datetime):
         return value.isoformat()
     text = to_text(value, path, where, "the start of logging in ISO 8601, e.g. 2019-03-04T10:15:00")
