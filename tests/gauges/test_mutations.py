@@ -108,7 +108,8 @@ def test_mutated_tdms_gives_dataset_or_ingest_error(tmp_path, drop, short, segme
     try:
         ds = read_gauge_file(path, "iitb_hr_wallingford")
     except IngestError as exc:
-        assert str(path) in str(exc) and exc.line is None or exc.line >= 1
+        assert str(path) in str(exc)
+        assert exc.line is None or exc.line >= 1
         return
     validate_gauge_dataset(ds)
     raw = ds["raw"].values
@@ -116,3 +117,36 @@ def test_mutated_tdms_gives_dataset_or_ingest_error(tmp_path, drop, short, segme
     assert np.all((quality[np.isnan(raw)] & QUALITY_FLAGS["missing"]) != 0)
     assert np.all(np.diff(ds.time.values) > 0)
     assert np.array_equal(np.isfinite(ds["eta"].values), np.isfinite(raw))
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(compress=st.booleans(), ops=st.lists(tdms_mutation, min_size=1, max_size=3))
+def test_mutated_mat_gives_dataset_or_ingest_error(tmp_path, compress, ops):
+    """The same for a .mat file, compressed (v7) or not (v6): bytes changed, deleted, cut."""
+    from labwave.gauges.readers import write_mat
+
+    from .binary_samples import small_columns
+
+    t, cols = small_columns()
+    path = write_mat(tmp_path / "mutated.mat", {"time": t, **cols, "channels": ["WG1", "WG2"], "units": "mm",
+                                                "positions_m": np.array([3.0, 9.0]), "depth_m": 0.3,
+                                                "trigger_s": 0.5}, struct="run", compress=compress, force=True)
+    data = bytearray(path.read_bytes())
+    for op, where, arg in ops:
+        where = min(where, len(data))
+        if op == "truncate":
+            del data[where:]
+        elif op == "byte" and where < len(data):
+            data[where] = arg
+        elif op == "delete":
+            del data[where:where + arg]
+    path.write_bytes(bytes(data))
+    try:
+        ds = read_gauge_file(path, "iitb_hr_wallingford")
+    except IngestError as exc:
+        assert str(path) in str(exc)
+        return
+    validate_gauge_dataset(ds)
+    raw = ds["raw"].values
+    assert np.all((ds["quality"].values[np.isnan(raw)] & QUALITY_FLAGS["missing"]) != 0)
+    assert np.all(np.diff(ds.time.values) > 0)
