@@ -62,3 +62,34 @@ def test_ingest_bad_quiet_option(tmp_path, synthetic_files, capsys, quiet):
     path, _ = synthetic_files[0]
     assert main(["ingest", str(path), "--output", str(tmp_path / "o.nc"), "--quiet", quiet]) == 2
     assert "--quiet" in capsys.readouterr().err
+
+
+def test_ingest_reads_tdms_and_mat(tmp_path, capsys):
+    """The text, TDMS and MAT recordings of one synthetic run (data_samples/): each ingests, and the three
+    stack as runs of one condition that repeat to float32 precision (they are the same run)."""
+    from .binary_samples import MAT_SAMPLE, TDMS_SAMPLE, TEXT_SAMPLE
+
+    for sample in (TDMS_SAMPLE, MAT_SAMPLE):
+        out = tmp_path / f"{sample.suffix[1:]}.nc"
+        assert main(["ingest", str(sample), "--flume", "iitb_hr_wallingford", "--output", str(out), "--json"]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["gauges"] == ["WG1", "WG2", "WG3", "WG4"] and summary["sample_rate_hz"] == 80.0
+        assert open_gauge_dataset(out).attrs["reader"] == sample.suffix[1:]
+    out = tmp_path / "all.nc"
+    args = ["ingest", str(TEXT_SAMPLE), str(TDMS_SAMPLE), str(MAT_SAMPLE), "--flume", "iitb_hr_wallingford",
+            "--output", str(out), "--json"]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["runs"] == 3
+    # amplitudes within 2e-9 m of each other (float32 volts in the TDMS file): 2e-6 % of 90 mm
+    assert max(summary["repeatability_amplitude_pct"]) < 1e-5
+
+
+def test_ingest_bad_tdms_is_a_one_line_error(tmp_path, capsys):
+    from .binary_samples import small_tdms
+
+    bad = small_tdms(tmp_path / "bad.tdms", channel_properties={"WG2": {"unit_string": "furlongs"}})
+    assert main(["ingest", str(bad), "--output", str(tmp_path / "o.nc")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "bad.tdms: group 'small', channel 'WG2', property 'unit_string'" in err
+    assert not (tmp_path / "o.nc").exists()
