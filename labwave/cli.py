@@ -252,12 +252,13 @@ def _run_twin(args) -> int:
 
 def _add_ingest(sub) -> None:
     p = sub.add_parser("ingest", help="read gauge files into a GaugeDataset (netCDF)")
-    p.add_argument("files", nargs="+", help="gauge files of one condition (several are stacked as runs)")
+    p.add_argument("files", nargs="+", help="gauge files of one condition: lab text, plain CSV, LabVIEW TDMS or "
+                                            "MATLAB .mat (several are stacked as runs)")
     p.add_argument("--flume", default=None,
                    help="flume profile (bundled name or .toml path): positions, calibration, range, and "
                         "for a plain CSV the channel map, sample rate and units")
     p.add_argument("--output", required=True, help="netCDF file to write")
-    p.add_argument("--format", default=None, help="reader name (default: sniffed)")
+    p.add_argument("--format", default=None, help="reader name: labtext, csv, tdms or mat (default: sniffed)")
     p.add_argument("--quiet", default=None,
                    help="still-water window 'start,end' [s] from the trigger (default: automatic)")
     p.add_argument("--strict", action="store_true", help="refuse non-numeric cells instead of flagging them")
