@@ -410,8 +410,9 @@ def _add_sweep(sub) -> None:
                                                                  "(default 0.01)")
     p.add_argument("--tail", type=float, default=None,
                    help="record this many wave half-lengths after the crest at the last gauge (default 3)")
-    p.add_argument("--job", choices=("twin", "drive"), default=None,
-                   help="twin: drive -> twin -> analysis (default); drive: the drive programme only")
+    p.add_argument("--job", choices=("twin", "drive", "correct"), default=None,
+                   help="twin: drive -> twin -> analysis (default); drive: the drive programme only; correct: "
+                        "the closed loop in the twin (drive -> twin -> correct, twice)")
     p.add_argument("--scheduler", default=None,
                    help="'local' for a Dask LocalCluster, or a Dask scheduler address tcp://host:8786 "
                         "(default: a local process pool)")

@@ -18,8 +18,9 @@ from labwave.errors import ConfigError, LabwaveWarning
 from labwave.sweep.cases import AUTO_MODEL, Case
 from labwave.sweep.store import netcdf_attr
 
-#: what a sweep can do with each case: the whole chain, or the drive programme only
-JOBS = ("twin", "drive")
+#: what a sweep can do with each case: the whole chain, the drive programme only, or the closed loop
+#: in the twin (drive → twin → correct, twice: labwave.tuning.loop)
+JOBS = ("twin", "drive", "correct")
 
 
 def case_measures(ds: xr.Dataset, case: Case) -> xr.Dataset:
@@ -66,9 +67,12 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
         Flume profile (bundled name or path).
     tolerance : float
         Relative accuracy asked of the twin when the case gives no resolution [-].
-    job : {'twin', 'drive'}
+    job : {'twin', 'drive', 'correct'}
         ``drive`` stops after the programme (a feasibility sweep: stroke,
-        velocities, largest feasible ε); ``twin`` runs the whole chain.
+        velocities, largest feasible ε); ``twin`` runs the whole chain; ``correct``
+        runs the closed loop in the twin (two corrections at the first gauge,
+        :func:`labwave.tuning.loop.twin_loop`) and returns the last run with the
+        loop's ``correct_error_0`` … ``correct_error_2`` and ``correct_epsilon_drive``.
     tail_lengths : float, optional
         How many wave half-lengths the last gauge records after the crest [-]
         (default: the scene's, 3). Longer records catch trailing waves that
@@ -114,6 +118,14 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
         })
         if job == "drive":
             ds = drive
+        elif job == "correct":
+            from labwave.tuning.loop import loop_measures, twin_loop
+
+            ds, steps = twin_loop(fl, case.theory, case.method, case.depth, case.epsilon, gap=case.gap,
+                                  resolution=case.resolution, tolerance=tolerance,
+                                  model=None if case.model == AUTO_MODEL else case.model,
+                                  tail_lengths=tail_lengths, progress=progress)
+            ds = xr.merge([ds, case_measures(ds, case), loop_measures(ds, steps), drive], combine_attrs="override")
         else:
             from labwave.twin.run import run_twin
             from labwave.twin.scene import make_scene

@@ -63,7 +63,7 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
         Flume profile of every case.
     tolerance : float
         The twin's accuracy when a case gives no resolution [-].
-    job : {'twin', 'drive'}
+    job : {'twin', 'drive', 'correct'}
         See :func:`run_case`.
     tail_lengths : float, optional
         Record length after the crest at the last gauge, in wave half-lengths

@@ -434,6 +434,12 @@ class Correction:
             notes["correction_clipped_from_epsilon"] = f"{self.clipped_from:.6g}"
         return notes
 
+    def corrected_drive(self) -> TunedDrive:
+        """The corrected drive as :func:`read_tuned_drive` reads it back from :func:`write_correction`'s file."""
+        return dataclasses.replace(self.drive, epsilon_drive=self.epsilon_drive, target_amplitude=self.target_amplitude,
+                                   iteration=self.iteration, previous_epsilon=self.drive.epsilon_drive,
+                                   previous_amplitude=self.pulse.amplitude, gauge=self.pulse.gauge, path="")
+
     def as_dict(self) -> dict:
         """The step's figures (SI units) for --json."""
         out = {"gauge": self.pulse.gauge, "gauge_x_m": self.pulse.x, "runs_averaged": self.pulse.runs,
