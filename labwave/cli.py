@@ -504,6 +504,61 @@ def _run_correct(args) -> int:
     return 0
 
 
+def _add_optimise(sub) -> None:
+    p = sub.add_parser("optimise", help="search for the paddle motion with the purest wave at 80 d in the "
+                                        "potential twin (a theory's stroke times a smooth correction)")
+    _wave_options(p)
+    p.add_argument("--output", required=True, help="drive file to write")
+    p.add_argument("--plot", help="also write a PNG: trajectories and 80 d profiles against the exact wave")
+    p.add_argument("--table", help="also write a CSV: a'/A, tail ratio and amplitude error of each drive")
+    p.add_argument("--modes", type=int, default=5, help="shape coefficients searched besides ε_drive (default 5)")
+    p.add_argument("--stages", default="2:14,3:4",
+                   help="points-per-depth:runs of each stage, coarsest first (default 2:14,3:4)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.add_argument("--force", action="store_true", help="overwrite existing files")
+    p.set_defaults(func=_run_optimise)
+
+
+def _run_optimise(args) -> int:
+    from labwave.errors import ConfigError
+    from labwave.flume import load_flume
+    from labwave.wavemaker import check_limits, write_drive_file
+    from labwave.tuning.optimise import optimise_drive
+
+    flume = load_flume(args.flume)
+    depth = args.depth if args.depth is not None else flume.default_depth
+    for path in (args.output, args.plot, args.table):
+        if path:
+            check_writable(path, force=args.force)
+    try:
+        stages = [(float(a), int(b)) for a, b in (part.split(":") for part in args.stages.split(","))]
+    except ValueError:
+        raise ConfigError(f"--stages {args.stages!r}: expected points-per-depth:runs,... e.g. 2:14,3:4") from None
+    log = None if args.json else (lambda line: print(line, flush=True))
+    result = optimise_drive(flume, args.theory, args.method, depth, args.epsilon, modes=args.modes, stages=stages,
+                            log=log)
+    programme = check_limits(result.programme())
+    if args.plot:
+        from labwave.plots import plot_optimisation, save_figure
+
+        save_figure(plot_optimisation(result), args.plot, force=args.force)
+    if args.table:
+        from labwave._io import atomic_write_text
+
+        atomic_write_text(args.table, result.table().to_csv(index=False), force=args.force)
+    write_drive_file(programme, args.output, force=args.force, notes=result.header_notes())
+    if args.json:
+        _print_json({"message": result.message, "beat_theories": result.beat, "drive": result.best.label,
+                     "wall_s": result.wall_s, "stages": result.stages, "output": str(args.output),
+                     "table": result.table().to_dict(orient="records")})
+    else:
+        print(result.table()[["drive", "amplitude_error_10d", "tail_ratio_80d", "trailing_ratio_80d"]]
+              .to_string(index=False, float_format=lambda v: f"{v:.3g}"))
+        print(result.message)
+        print(f"wrote {args.output} in {result.wall_s:.0f} s")
+    return 0
+
+
 def _add_theory(sub) -> None:
     p = sub.add_parser("theory", help="celerity, Froude number, decay, volume and energy of the solitary "
                                       "wave of every registered theory (or one) at a depth and ε")
@@ -617,7 +672,7 @@ def _run_report(args) -> int:
 
 # ---- the command ----------------------------------------------------------
 VERBS = (_add_drive, _add_envelope, _add_theory, _add_figures, _add_ingest, _add_analyse, _add_twin,
-         _add_compare, _add_correct, _add_sweep, _add_report)
+         _add_compare, _add_correct, _add_optimise, _add_sweep, _add_report)
 """Each verb's parser builder, in the order of ``labwave --help``."""
 
 def build_parser() -> argparse.ArgumentParser:

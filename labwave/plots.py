@@ -251,3 +251,60 @@ def plot_profiles(ds, *, theory=None, run=0, result=None) -> Figure:
     fig.suptitle(f"{src} run {run_name}: profiles at the gauges, d = {depth:g} m", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+# ---- tuning ---------------------------------------------------------------
+def plot_optimisation(result) -> Figure:
+    """An optimised drive against the theory drives (:func:`labwave.tuning.optimise.optimise_drive`).
+
+    Left: the stroke phase, X/S against time, of the optimised drive and of each theory/method
+    drive at the target ε. Middle: the 80 d record of the optimised drive, the best theory
+    drive and R GM (time from the crest) against the exact solitary wave of the target
+    amplitude. Right: the same records magnified about still water (the trailing waves).
+    """
+    from labwave.theory import get_theory
+    from labwave.tuning.shape import tuned_trajectory
+
+    fig = Figure(figsize=(14, 4.2))
+    ax_tr, ax_pr, ax_tail = fig.subplots(1, 3)
+    depth, amp = result.depth, result.target_amplitude
+    opt = result.optimised
+    for c in result.theories:
+        tr = tuned_trajectory(c.theory, c.method, depth, c.epsilon_drive, c.coefficients)
+        ax_tr.plot(tr.t - tr.crest_time, (tr.x - tr.x_start) / (tr.x_end - tr.x_start), lw=0.9,
+                   ls="-" if c.method == "gm" else "--", label=c.label)
+    tr = tuned_trajectory(opt.theory, opt.method, depth, opt.epsilon_drive, opt.coefficients)
+    ax_tr.plot(tr.t - tr.crest_time, (tr.x - tr.x_start) / (tr.x_end - tr.x_start), color="k", lw=1.8,
+               label="optimised")
+    ax_tr.set_xlim(-2.5, 2.5)
+    ax_tr.set_xlabel("time from the peak paddle speed [s]")
+    ax_tr.set_ylabel("(X − X_start)/stroke")
+    ax_tr.legend(fontsize=7, ncol=2)
+    exact = get_theory("exact").from_epsilon(depth, amp / depth)
+    best = result.best_theory
+    shown = [(opt, "k", 1.6), (best, "tab:blue", 1.0)]
+    rgm = next((c for c in result.theories if c.label == "R GM"), None)
+    if rgm is not None and rgm is not best:
+        shown.append((rgm, "tab:red", 1.0))
+    for ax in (ax_pr, ax_tail):
+        for c, colour, lw in shown:
+            i = int(np.nanargmax(c.eta_80d))
+            t = c.time - c.time[i]
+            ax.plot(t, c.eta_80d / amp, color=colour, lw=lw,
+                    label=f"{c.label}: tail {c.tail_ratio:.1e}, A(10d) {c.amplitude_error:+.2%}")
+        t = np.linspace(-4, 12, 2000)
+        ax.plot(t, exact.eta(exact.celerity * t) / amp, color="0.5", ls=":", lw=1.4, label="exact wave")
+        ax.axhline(0.0, color="0.7", lw=0.6)
+        ax.set_xlabel("time from the crest at 80 d [s]")
+        ax.grid(alpha=0.3)
+    ax_pr.set_xlim(-3, 3)
+    ax_pr.set_ylabel("η/A_target")
+    ax_pr.legend(fontsize=7)
+    lim = 3.0 * max(best.tail_ratio, opt.tail_ratio, 1e-4)
+    ax_tail.set_ylim(-lim, lim)
+    ax_tail.set_xlim(0, float(np.max(opt.time - opt.time[int(np.nanargmax(opt.eta_80d))])))
+    ax_tail.set_title("behind the crest, magnified", fontsize=9)
+    fig.suptitle(f"optimised drive: {opt.theory} {opt.method.upper()} shape, d = {depth:g} m, "
+                 f"ε = {amp / depth:g}, potential twin at {opt.resolution:g} points per depth", fontsize=10)
+    fig.tight_layout()
+    return fig
