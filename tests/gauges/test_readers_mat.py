@@ -209,3 +209,13 @@ def test_corrupt_data_type_is_refused_before_scipy_parses_it(tmp_path):
     with pytest.raises(IngestError, match=rf"raw\.mat: the file is not a readable MAT v5 file: .*byte {tag}: "
                                           r"unknown data type 44816"):
         read_gauge_file(path, None)
+
+
+def test_gauge_unknown_to_file_and_profile_is_named(tmp_path):
+    _, cols = small_columns()
+    path = small_mat(tmp_path / "u.mat", drop=("positions_m",), channels=["eta1", "WG2"], eta1=cols["WG1"])
+    with pytest.raises(IngestError, match=r"u\.mat: variable 'run.eta1' has no position: give variable "
+                                          r"'run.positions_m' \[m\], or a flume profile with a gauge 'eta1'"):
+        read_gauge_file(path, FLUME)
+    with pytest.raises(IngestError, match=r"variable 'run.WG1' is in V with no calibration gain \(no profile gauge"):
+        read_gauge_file(small_mat(tmp_path / "v.mat", units="V"), None)

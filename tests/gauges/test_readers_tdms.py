@@ -311,3 +311,18 @@ def test_empty_and_wrong_files(tmp_path):
     text.write_text("not a tdms file\n")
     with pytest.raises(IngestError, match=r"t\.tdms: byte 0: a segment starts with b'not '"):
         read_gauge_file(text, FLUME, format="tdms")
+
+
+def test_gauge_unknown_to_file_and_profile_is_named(tmp_path):
+    _, cols = small_columns()
+    path = small_tdms(tmp_path / "u.tdms", channels={"Untitled": cols["WG1"], "WG2": cols["WG2"]},
+                      channel_properties={"WG1": {"position_m": None}, "WG2": {"position_m": None}})
+    with pytest.raises(IngestError, match=r"u\.tdms: group 'small', channel 'Untitled' has no position: give property "
+                                          r"'position_m' \[m\], or a flume profile with a gauge 'Untitled' \(the "
+                                          r"profile iitb_hr_wallingford has WG1, WG2, WG3, WG4; the profile's "
+                                          r"\[readers.tdms\] channels maps"):
+        read_gauge_file(path, FLUME)
+    volts = small_tdms(tmp_path / "v.tdms", units="V")
+    with pytest.raises(IngestError, match=r"channel 'WG1' is in V with no calibration gain \(the profile "
+                                          r"iitb_hr_wallingford's calibration is per mm\): give property 'gain'"):
+        read_gauge_file(volts, FLUME)

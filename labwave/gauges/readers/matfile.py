@@ -30,6 +30,7 @@ from labwave._io import atomic_write
 from labwave.flume import READER_NAMES
 from labwave.gauges.readers.metadata import (
     channel_matrix,
+    check_profile_covers,
     checked_gain,
     checked_offset,
     checked_units,
@@ -384,6 +385,8 @@ def read_mat(path, flume=None) -> RawRecording:
     if get("offset") is not None:
         header["offset"] = [checked_offset(o, path, where("offset"))
                             for o in to_text_list(get("offset"), m, path, where("offset"), "one offset per gauge")]
+    check_profile_covers(header, flume, path, lambda name: root.where(sources[names.index(name)]),
+                         where("positions_m"), where("gain"), "the profile's [readers.mat] channels")
     if get("trigger_s") is not None:
         header["trigger_s"] = to_float(get("trigger_s"), path, where("trigger_s"),
                                        "the paddle trigger on the logging clock [s]")

@@ -284,3 +284,35 @@ def channel_matrix(arrays: list, names: list, wheres: list, path, *, truncated: 
                         if cut else "what its last segment held is lost; ")
                      + f"sample {row + 1} flagged truncated")
     return values, row
+
+
+def check_profile_covers(header: dict, flume, path, where_of, position: str, gain: str, mapping: str) -> None:
+    """Refuse, naming the channel and the property or variable to give, a gauge whose position or (for
+    V values) gain is neither in the file nor in the profile: the calibration would need it.
+
+    Parameters
+    ----------
+    header : dict
+        The header being built (``channels``, ``units``, and ``positions_m`` / ``gain`` when the file
+        gives them).
+    flume : Flume or None
+    path : path
+    where_of : callable
+        Channel name -> its place in the file, for the message.
+    position, gain : str
+        The file's name of the position and gain property or variable.
+    mapping : str
+        How a channel is mapped onto a profile gauge (the profile table to use).
+    """
+    gauges = {g.name: g for g in flume.gauges} if flume is not None else {}
+    for name in header["channels"]:
+        gauge = gauges.get(name)
+        if "positions_m" not in header and gauge is None:
+            known = f"the profile {flume.name} has {', '.join(gauges)}" if flume is not None else "no flume profile"
+            raise refuse(path, where_of(name), f"has no position: give {position} [m], or a flume profile with a "
+                                               f"gauge {name!r} ({known}; {mapping} maps a channel onto one)")
+        if header["units"] == "V" and "gain" not in header and (gauge is None or flume.daq_units != "V"):
+            why = (f"the profile {flume.name}'s calibration is per {flume.daq_units}" if gauge is not None
+                   else "no profile gauge of that name")
+            raise refuse(path, where_of(name), f"is in V with no calibration gain ({why}): give {gain} "
+                                               f"('50 mm/V') on every gauge")

@@ -36,6 +36,7 @@ from labwave._io import atomic_write
 from labwave.flume import READER_NAMES
 from labwave.gauges.readers.metadata import (
     channel_matrix,
+    check_profile_covers,
     checked_gain,
     checked_offset,
     checked_units,
@@ -354,6 +355,9 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
     if offsets is not None:
         header["offset"] = [checked_offset(v, path, wh(c, "offset")) for c, v in zip(gauges, offsets)]
 
+    by_name = dict(zip(names, gauges))
+    check_profile_covers(header, flume, path, lambda name: wh(by_name[name]), f"property {prop['position_m']!r}",
+                         f"property {prop['gain']!r}", "the profile's [readers.tdms] channels")
     value, where = file_prop("trigger_s")
     if value is not None:
         if isinstance(value, np.datetime64):
