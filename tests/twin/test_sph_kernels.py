@@ -212,3 +212,114 @@ def test_wall_guard_mirrors_a_particle_that_crosses_a_fixed_face(guard):
         assert S[itg.X, right] == pytest.approx(lay.faces[1] - 0.002) and S[itg.VX, right] < 0
     else:
         assert S[itg.Y, low] == pytest.approx(-0.002) and S[itg.X, right] == pytest.approx(lay.faces[1] + 0.002)
+
+
+# ---- Verlet lists, each fluid pair once (pairs = "list") -------------------------------
+def _listed_tank(seed=0, piston=True, **options):
+    """The perturbed tank of :func:`_sorted_perturbed_tank`, sorted column-major and listed."""
+    from labwave.twin.sph import pairlist as pl
+
+    lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=10.0)
+    sim = Simulation(lay, SPHOptions(c1=1, viscosity=1e-3, pairs="list", **options), c_s=10.0)
+    rng = np.random.default_rng(seed)
+    S, kind, w, g = sim.S, sim.kind, sim.work, sim.list_grid
+    fl = kind == fo.FLUID
+    if piston:
+        kind[(kind == fo.WALL) & (S[itg.X] < 0)] = fo.PISTON
+    S[itg.X, fl] += rng.uniform(-0.2, 0.2, fl.sum()) * lay.dp
+    S[itg.Y, fl] += rng.uniform(-0.2, 0.2, fl.sum()) * lay.dp
+    assert pl.bin_columns(S[itg.X], S[itg.Y], g.x0, g.y0, g.inv_cell, g.ncx, g.ncy, w["cell"]) == -1
+    pl.sort_in_place(S, kind, w["kbuf"], w["row"], w["cell"], w["cell_start"], w["order"], g.ncx, g.ncy)
+    pl.strip_starts(w["cell_start"], g.ncx, g.ncy, g.reach, w["strips"])
+    w["nl"] = pl.build_list(S[itg.X], S[itg.Y], kind, w["cell"], w["cell_start"], g.ncx, g.ncy, g.reach,
+                            2 * sim.h + sim.skin, w["start"], w["split"], w["nl"])
+    fl = kind == fo.FLUID
+    n = S.shape[1]
+    ux = np.where(fl, rng.normal(0, 0.1, n), 0.0)
+    uy = np.where(fl, rng.normal(0, 0.1, n), 0.0)
+    rh = S[itg.RHO] * (1 + np.where(fl, rng.normal(0, 2e-3, n), 0.0))
+    return sim, ux, uy, rh, tait_pressure_np(rh, 1000.0, 10.0)
+
+
+def test_verlet_list_holds_each_pair_within_its_radius_once_and_race_free():
+    """Brute force: the list holds every pair closer than 2h + skin that has a fluid particle, once
+    (fluid–fluid on the lower index; a fluid–wall pair on both sides), no other; a fluid pair's
+    higher index lies in the same strip of columns or the next (what the two colours rely on)."""
+    from labwave.twin.sph import pairlist as pl
+
+    sim, *_ = _listed_tank()
+    S, kind, w = sim.S, sim.kind, sim.work
+    x, y = S[itg.X], S[itg.Y]
+    assert np.all(np.diff(w["cell"]) >= 0)                       # sorted column-major
+    rc = 2 * sim.h + sim.skin
+    d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+    fl = kind == fo.FLUID
+    close = (d < rc) & ~np.eye(x.size, dtype=bool) & (fl[:, None] | fl[None, :])
+    want = {(a, j) for a, j in zip(*np.nonzero(close)) if a < j}
+    pairs, ordered = pl.list_pairs_np(x, y, kind, w["start"], w["split"], w["nl"])
+    assert ordered and pairs == want
+    # fluid–wall pairs are in both lists, fluid–fluid pairs in one: entries = 2·(pairs) − fluid pairs
+    n_ff = sum(1 for a, j in want if fl[a] and fl[j])
+    assert w["start"][-1] == 2 * len(want) - n_ff
+    strip = np.searchsorted(w["strips"], np.arange(x.size), side="right") - 1
+    for a in np.flatnonzero(fl):
+        js = w["nl"][w["start"][a]:w["split"][a]]
+        assert np.all((strip[js] == strip[a]) | (strip[js] == strip[a] + 1))
+
+
+@pytest.mark.parametrize("wall_slip, own", [(False, True), (True, True), (True, False)])
+def test_list_pair_loops_match_the_numpy_reference(wall_slip, own):
+    """The Verlet-list kernels (each fluid pair once, fused multiply-adds) against the dense numpy
+    reference: walls, the density gradient, and the fluid derivatives with the next gradient."""
+    from labwave.twin.sph import pairforces as pf
+
+    sim, ux, uy, rh, p = _listed_tank(wall_slip=wall_slip, wall_own_velocity=own)
+    S, kind, ph, w = sim.S, sim.kind, sim.phys, sim.work
+    x, y, mass = S[itg.X].copy(), S[itg.Y].copy(), S[itg.MASS].copy()
+    pu, pa = 0.3, -1.2
+    ref_ux, ref_uy, ref_rh, ref_p, ref_gx, ref_gy = ref.wall_and_gradient_np(
+        x, y, ux, uy, rh, p, mass, kind, ph, pu, pa)
+    nux, nuy, nrh, np_ = ux.copy(), uy.copy(), rh.copy(), p.copy()
+    pr, vol = p / rh ** 2, mass / rh
+    pf.wall_pass_list(x, y, nux, nuy, nrh, np_, pr, vol, mass, kind, w["start"], w["nl"], ph, pu, pa)
+    gx, gy = np.zeros_like(x), np.zeros_like(x)
+    pf.gradient_pass_list(x, y, nrh, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["acc"], gx, gy)
+    for a, b in ((nux, ref_ux), (nuy, ref_uy), (nrh, ref_rh), (np_, ref_p), (gx, ref_gx), (gy, ref_gy)):
+        assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * (np.abs(b).max() + 1e-30))
+    assert np.any(gx != 0) and np.any(np_[kind == fo.PISTON] > 0)
+    ax, ay, dr, gnx, gny = (np.zeros_like(x) for _ in range(5))
+    pf.fluid_pass_list(x, y, nux, nuy, nrh, pr, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph,
+                       gx, gy, w["acc"], ax, ay, dr, gnx, gny, pu)
+    rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy, pu)
+    for a, b in ((ax, rax), (ay, ray), (dr, rdr)):
+        assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    fl = kind == fo.FLUID
+    assert np.allclose(gnx[fl], ref_gx[fl], rtol=1e-9, atol=1e-9 * np.abs(ref_gx).max())
+    assert np.allclose(gny[fl], ref_gy[fl], rtol=1e-9, atol=1e-9 * np.abs(ref_gy).max())
+
+
+def test_verlet_list_is_rebuilt_before_a_pair_can_escape_it():
+    """A tank stirred hard (speeds of 1 m/s, λ = 12.5 mm): over 60 steps the list is rebuilt
+    (more than twice); after the last step a particle is at most a little more than half the skin
+    from where the list was built (the check runs before each step's pair loops), and every pair
+    closer than 2h + skin − 2·(largest displacement), which is ≥ 2h at every check, is in the list."""
+    from labwave.twin.sph import pairlist as pl
+
+    lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=20.0)
+    sim = Simulation(lay, SPHOptions(pairs="list", skin=0.3, dt=2e-4), c_s=20.0)
+    rng = np.random.default_rng(3)
+    fl = sim.kind == fo.FLUID
+    sim.S[itg.VX, fl] = rng.normal(0, 1.0, fl.sum())
+    sim.S[itg.VY, fl] = rng.normal(0, 1.0, fl.sum())
+    sim.advance_to(60 * 2e-4)
+    assert sim.list_builds >= 3
+    S, kind, w = sim.S, sim.kind, sim.work
+    x, y = S[itg.X], S[itg.Y]
+    d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+    fl = kind == fo.FLUID
+    moved = np.max(np.hypot(x - w["ref"][0], y - w["ref"][1])[fl | (kind == fo.PISTON)])
+    assert moved < 0.5 * sim.skin + 2.5 * 2e-4 * 4.0        # one step's drift past the check, at most
+    cover = 2 * sim.h + sim.skin - 2 * moved
+    close = (d < cover) & ~np.eye(x.size, dtype=bool) & (fl[:, None] | fl[None, :])
+    pairs, _ = pl.list_pairs_np(x, y, kind, w["start"], w["split"], w["nl"])
+    assert {(a, j) for a, j in zip(*np.nonzero(close)) if a < j} <= pairs

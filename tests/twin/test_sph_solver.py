@@ -154,3 +154,30 @@ def test_pressure_probe_reads_a_linear_field_where_the_surface_cuts_its_support(
     w = w_value_np(np.hypot(f["x"] - px[0], f["y"] - py[0]), sim.h)
     shepard = np.sum(w * f["p"]) / np.sum(w)
     assert shepard > 1.1 * p_hydro[0]
+
+
+#: the pair loops that the default run does not use (both must give the same answers)
+OTHER_PAIRS = "cells" if SPHOptions.pairs == "list" else "list"
+
+
+def test_both_pair_loops_give_the_same_gauges(tiny_scene, tiny_run):
+    """Verlet lists (each pair once) and the cell-list gather sum in another order: over the first
+    1.7 s (the crest passes 5d at 1.56 s) the gauges, stored as float32, agree to 1e-6 of A (a few
+    float32 steps of 1.9e-9 m; the particle states differ by round-off only)."""
+    ds, _ = tiny_run
+    other = run_sph(tiny_scene, progress=False, ny=8, until=1.7, pairs=OTHER_PAIRS)
+    n = other.sizes["time"]
+    diff = np.abs(other["eta"].values.astype(float) - ds["eta"].values[:, :n])
+    assert np.nanmax(diff) < 1e-6 * tiny_scene.wave.amplitude
+    assert np.nanmax(np.abs(ds["eta"].values[:, :n])) > 0.5 * tiny_scene.wave.amplitude   # the crest is in it
+
+
+def test_resume_is_exact_with_the_other_pair_loops(tiny_scene, tmp_path):
+    """Resume on the path the default run does not take (the Verlet list is rebuilt from the
+    checkpoint's positions at its last build, so the resumed run keeps the same list)."""
+    ck = tmp_path / "other.npz"
+    full = run_sph(tiny_scene, progress=False, ny=8, until=0.8, pairs=OTHER_PAIRS)
+    run_sph(tiny_scene, progress=False, ny=8, until=0.4, checkpoint_path=ck, pairs=OTHER_PAIRS)
+    resumed = run_sph(tiny_scene, progress=False, ny=8, until=0.8, checkpoint_path=ck, resume=True,
+                      pairs=OTHER_PAIRS)
+    assert np.array_equal(resumed["eta"].values, full["eta"].values)

@@ -4,7 +4,11 @@ Every kernel module imports :data:`njit` (serial) or :data:`pjit`
 (``parallel=True``, for the pair loops under ``prange``) from here, so the
 compilation options (``cache=True``: compiled once, reused by later processes;
 no ``fastmath``: float64 results are reproducible and match the numpy
-reference path) are set once.
+reference path) are set once. The one exception is :data:`pjit_fma`, for the
+Verlet-list pair loops (:mod:`~labwave.twin.sph.pairforces`): it allows fused
+multiply–adds (LLVM's ``contract`` flag, nothing else of ``fastmath``), which makes
+them about 15 % faster; each result is still the same on every run of one
+machine, and within about 1e-14 (relative) of the unfused one.
 
 Importing it only defines things. What the kernels need of the process is done
 by :func:`prepare_runtime`, once, when the SPH model first runs (the solver's
@@ -97,6 +101,9 @@ njit = numba.njit(**OPTIONS)
 
 #: parallel kernel (pair loops under ``numba.prange``)
 pjit = numba.njit(parallel=True, **OPTIONS)
+
+#: parallel kernel that may fuse multiply-adds (the Verlet-list pair loops; see the module docstring)
+pjit_fma = numba.njit(parallel=True, fastmath={"contract"}, **OPTIONS)
 
 #: inlined scalar helper (kernel values, equation of state)
 ijit = numba.njit(inline="always", **OPTIONS)

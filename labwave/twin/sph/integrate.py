@@ -42,6 +42,8 @@ from labwave.twin.sph._jit import njit, pjit, prange
 from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
+from labwave.twin.sph.pairforces import fluid_pass_list, gradient_pass_list, wall_pass_list
+from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
 NVAR = 12
@@ -266,6 +268,150 @@ def advance(S, kind, Wk, buf, kbuf, cell, cell_start, order, grid, phys, dt,
         buf[:, :] = S  # local buf is the caller's S
 
     return status, done, bad, vmax, amax
+
+
+@njit
+def _drift(S, kind, half, xp, ref):
+    """Step 1 (drift of the fluid, piston placed at ``xp``); returns the largest squared
+    displacement of a moving particle from ``ref`` (its position when the list was built) [m²]."""
+    dmax2 = 0.0
+    for i in range(S.shape[1]):
+        if kind[i] == FLUID:
+            S[X, i] += half * S[VX, i]
+            S[Y, i] += half * S[VY, i]
+        elif kind[i] == PISTON:
+            S[X, i] = S[XREF, i] + xp
+        else:
+            continue
+        ddx = S[X, i] - ref[0, i]
+        ddy = S[Y, i] - ref[1, i]
+        d2 = ddx * ddx + ddy * ddy
+        if d2 > dmax2:
+            dmax2 = d2
+    return dmax2
+
+
+@njit
+def advance_list(S, kind, Wk, acc, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
+                 grid, phys, skin, dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh,
+                 rebuild):
+    """Run ``xp_half.size`` steps of Δt = ``dt`` over Verlet lists (same scheme as :func:`advance`).
+
+    The particles are sorted and the list (:mod:`~labwave.twin.sph.pairlist`, radius
+    2h + ``skin``) built whenever a particle has moved more than ``skin``/2 since the last
+    build (and at the first step when ``rebuild`` asks); the pair loops
+    (:mod:`~labwave.twin.sph.pairforces`) evaluate each fluid pair once. A particle
+    outside the grid is found when the list is rebuilt.
+
+    Parameters
+    ----------
+    S, kind, Wk :
+        As :func:`advance`.
+    acc : float64[8, N]
+        Accumulators of the pair loops.
+    row, kbuf, cell, cell_start, order :
+        Work space of the in-place sort (float64[N], int8[N], int64[N], int64[ncell+1], int64[N]).
+    strips : int64[ns + 1]
+        Output: first particle of each strip of two columns.
+    start, split, nl :
+        The list (int64[N + 1], int64[N], int32[M]; a larger ``nl`` is returned when needed).
+    ref : float64[2, N]
+        Positions at the last build [m].
+    grid : Grid
+        Cells of side (2h + skin)/reach.
+    phys : Physics
+    skin : float
+        List radius less the kernel radius 2h [m].
+    dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh :
+        As :func:`advance`.
+    rebuild : int
+        0: the list passed in is valid for ``ref``; 1: build it at the first step from the
+        positions; 2: rebuild the list of the last build at the first step from ``ref``
+        (a resumed checkpoint: the particles are still in that build's order, so the list
+        is the one the uninterrupted run had).
+
+    Returns
+    -------
+    status, steps, bad, vmax, amax :
+        As :func:`advance`.
+    nl : int32[M]
+        The list entries (the array passed in, or a larger one).
+    builds : int
+        Lists built during the call.
+    """
+    n_steps = xp_half.size
+    half = 0.5 * dt
+    vmax = 0.0
+    amax = 0.0
+    status = OK
+    done = n_steps
+    bad = -1
+    builds = 0
+    lim2 = (0.5 * skin) ** 2
+    rc = 2.0 * phys.h + skin
+    for k in range(n_steps):
+        # 1. drift
+        if k == 0 and rebuild == 2:
+            # the last build's list again, from its positions (no particle is reordered)
+            bin_columns(ref[0], ref[1], grid.x0, grid.y0, grid.inv_cell, grid.ncx, grid.ncy, cell)
+            sort_in_place(S, kind, kbuf, row, cell, cell_start, order, grid.ncx, grid.ncy)
+            strip_starts(cell_start, grid.ncx, grid.ncy, grid.reach, strips)
+            nl = build_list(ref[0], ref[1], kind, cell, cell_start, grid.ncx, grid.ncy, grid.reach, rc,
+                            start, split, nl)
+        dmax2 = _drift(S, kind, half, xp_half[k], ref)
+        # 2. sort and list, when due
+        if (k == 0 and rebuild == 1) or dmax2 > lim2:
+            bad = bin_columns(S[X], S[Y], grid.x0, grid.y0, grid.inv_cell, grid.ncx, grid.ncy, cell)
+            if bad >= 0:
+                status = LEFT
+                done = k
+                break
+            sort_in_place(S, kind, kbuf, row, cell, cell_start, order, grid.ncx, grid.ncy)
+            strip_starts(cell_start, grid.ncx, grid.ncy, grid.reach, strips)
+            nl = build_list(S[X], S[Y], kind, cell, cell_start, grid.ncx, grid.ncy, grid.reach, rc,
+                            start, split, nl)
+            ref[0, :] = S[X]
+            ref[1, :] = S[Y]
+            builds += 1
+        # 3.-5.
+        _predict(S, kind, Wk, dt, phys.rho0, phys.b_coef, phys.p_floor)
+        use_lag = lagged and not (fresh and k == 0)
+        wall_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_P], Wk[W_PR], Wk[W_V], S[MASS], kind,
+                       start, nl, phys, up_half[k], ap_half[k])
+        if use_lag:
+            gxs = S[GX]
+            gys = S[GY]
+        else:
+            if phys.c1 != 0.0:
+                gradient_pass_list(S[X], S[Y], Wk[W_RH], Wk[W_V], kind, start, split, nl, strips, phys, acc,
+                                   Wk[W_GX], Wk[W_GY])
+            gxs = Wk[W_GX]
+            gys = Wk[W_GY]
+        fluid_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split, nl,
+                        strips, phys, gxs, gys, acc, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY],
+                        up_half[k])
+        # 6.
+        _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
+                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
+        # 7.
+        status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
+        if status != OK:
+            done = k
+            break
+        if v > vmax:
+            vmax = v
+        if a > amax:
+            amax = a
+    return status, done, bad, vmax, amax, nl, builds
+
+
+def empty_list_work(n, ncell, nstrip):
+    """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips."""
+    return dict(Wk=np.zeros((NWORK, n)), acc=np.zeros((8, n)), row=np.empty(n), kbuf=np.empty(n, dtype=np.int8),
+                cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
+                order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),
+                start=np.zeros(n + 1, dtype=np.int64), split=np.zeros(n, dtype=np.int64),
+                nl=np.zeros(0, dtype=np.int32), ref=np.zeros((2, n)))
 
 
 def time_step_limit(h, c_s, vmax, amax, nu, cfl=0.25, force=0.25, viscous=0.125):

@@ -82,7 +82,18 @@ class SPHOptions:
         Use the previous step's density gradient in eq. 24 (computed in the same pair
         loop as the forces: no extra pass); False computes it in a pass of its own.
     cells_per_support : int
-        Cells per kernel radius 2h of the neighbour grid (1 or 2).
+        Cells per kernel radius 2h of the neighbour grid (1 or 2) of ``pairs = "cells"``.
+    pairs : str
+        The pair loops: ``"list"`` — Verlet lists with a skin, each fluid pair evaluated
+        once and applied to both particles (:mod:`~labwave.twin.sph.pairlist`,
+        :mod:`~labwave.twin.sph.pairforces`); ``"cells"`` — every fluid particle gathers
+        its neighbours from the cell grid, sorted every step (:mod:`~labwave.twin.sph.forces`).
+        The two give the same answers to round-off; ``python -m benchmarks.sph_throughput``
+        times both.
+    skin : float
+        Skin of the Verlet lists in particle spacings λ [-]: the list holds the pairs
+        closer than 2h + skin·λ and is rebuilt when a particle has moved skin·λ/2 since
+        it was built (and at every gauge sample).
     wall_hydrostatic : bool
         Add Adami's hydrostatic term to the wall pressure (eq. 29).
     wall_slip : bool
@@ -134,6 +145,8 @@ class SPHOptions:
     dt: float | None = None
     lagged_gradient: bool = True
     cells_per_support: int = 2
+    pairs: str = "cells"
+    skin: float = 0.5
     wall_hydrostatic: bool = True
     wall_slip: bool = True
     wall_own_velocity: bool = True
@@ -148,6 +161,10 @@ class SPHOptions:
     def __post_init__(self):
         if self.c1 not in (0, 1):
             raise ConfigError(f"SPH option c1 = {self.c1!r}: must be 0 or 1")
+        if self.pairs not in ("list", "cells"):
+            raise ConfigError(f"SPH option pairs = {self.pairs!r}: must be 'list' or 'cells'")
+        if not self.skin > 0:
+            raise ConfigError(f"SPH option skin = {self.skin!r}: must be positive")
         if self.cells_per_support not in (1, 2):
             raise ConfigError(f"SPH option cells_per_support = {self.cells_per_support!r}: must be 1 or 2")
         for key in ("h_factor", "cs_factor", "cs_floor", "cfl", "force_cfl", "density_limit"):
@@ -207,7 +224,18 @@ class Simulation:
                          reach=int(options.cells_per_support))
         self.S = layout.S.copy()
         self.kind = layout.kind.copy()
-        self.work = itg.empty_work(self.S.shape[1], ncx * ncy)
+        self.skin = float(options.skin) * layout.dp
+        if options.pairs == "list":
+            lcell = (2.0 * self.h + self.skin) / 2.0           # cells of r_c/2, strips of two columns
+            lx = int(math.ceil((x1 - x0) / lcell))
+            ly = int(math.ceil((y1 - y0) / lcell))
+            self.list_grid = Grid(x0=float(x0), y0=float(y0), inv_cell=1.0 / lcell, ncx=lx, ncy=ly, reach=2)
+            self.work = itg.empty_list_work(self.S.shape[1], lx * ly, (lx + 1) // 2)
+        else:
+            self.list_grid = None
+            self.work = itg.empty_work(self.S.shape[1], ncx * ncy)
+        self.list_builds = 0
+        self._rebuild = 1       # advance_list's ``rebuild``: no list yet
         self.t = 0.0
         self.steps = 0
         self.vmax = 0.0
@@ -279,10 +307,19 @@ class Simulation:
         xe, ue, _ = self._piston(self.t + (k + 1.0) * dt)
         w = self.work
         t0 = _time.perf_counter()
-        status, done, bad, vmax, amax = itg.advance(
-            self.S, self.kind, w["Wk"], w["buf"], w["kbuf"], w["cell"], w["cell_start"], w["order"],
-            self.grid, self.phys, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
-            bool(self.options.lagged_gradient), self.steps == 0)
+        if self.list_grid is not None:
+            status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
+                self.S, self.kind, w["Wk"], w["acc"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
+                w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
+                self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
+                bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
+            self.list_builds += builds
+            self._rebuild = 0
+        else:
+            status, done, bad, vmax, amax = itg.advance(
+                self.S, self.kind, w["Wk"], w["buf"], w["kbuf"], w["cell"], w["cell_start"], w["order"],
+                self.grid, self.phys, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
+                bool(self.options.lagged_gradient), self.steps == 0)
         self.wall_s += _time.perf_counter() - t0
         t_fail = self.t + (done + 1) * dt
         self.steps += done
@@ -365,9 +402,17 @@ class Simulation:
 
     # ---- checkpoints --------------------------------------------------------------
     def state(self) -> dict:
-        """Everything needed to continue the run exactly."""
-        return dict(S=self.S.copy(), kind=self.kind.copy(), t=self.t, steps=self.steps,
-                    vmax=self.vmax, amax=self.amax, wall_s=self.wall_s)
+        """Everything needed to continue the run exactly (with Verlet lists: ``ref``, the
+        positions at the list's last build, from which a resumed run rebuilds the same list)."""
+        st = dict(S=self.S.copy(), kind=self.kind.copy(), t=self.t, steps=self.steps,
+                  vmax=self.vmax, amax=self.amax, wall_s=self.wall_s)
+        if self.list_grid is not None and self._rebuild == 0:
+            st["ref"] = self.work["ref"].copy()
+        return st
+
+    def positions_changed(self) -> None:
+        """Say that particle positions were set from outside (the Verlet list is rebuilt at the next step)."""
+        self._rebuild = 1
 
     def load_state(self, st) -> None:
         """Restore :meth:`state` output (the layout and options must be those of the saved run)."""
@@ -380,6 +425,12 @@ class Simulation:
         self.vmax = float(st["vmax"])
         self.amax = float(st["amax"])
         self.wall_s = float(st["wall_s"])
+        if self.list_grid is not None:
+            if "ref" in st and np.shape(st["ref"]) == self.work["ref"].shape:
+                self.work["ref"][:] = st["ref"]
+                self._rebuild = 2
+            else:
+                self._rebuild = 1
 
 
 # ---- the flume run ----------------------------------------------------------------------
@@ -418,6 +469,9 @@ def build_flume(scene, options: SPHOptions):
 def _fingerprint(scene, options: SPHOptions, n_particles: int) -> str:
     opts = dataclasses.asdict(options)
     opts.pop("until"), opts.pop("checkpoint_every")
+    for key in ("pairs", "skin"):       # kept out of the key at their defaults (older checkpoints match)
+        if opts[key] == SPHOptions.__dataclass_fields__[key].default:
+            opts.pop(key)
     key = dict(opts=opts, depth=scene.depth, eps=scene.wave.epsilon, theory=scene.wave.name,
                method=scene.method, gauge_x=[float(v) for v in scene.gauge_x], gap=scene.gap,
                n=n_particles)
@@ -431,7 +485,7 @@ def _write_checkpoint(path: Path, sim: Simulation, k: int, eta, paddle, fingerpr
     st = sim.state()
     np.savez(tmp, S=st["S"], kind=st["kind"], t=st["t"], steps=st["steps"], vmax=st["vmax"],
              amax=st["amax"], wall_s=st["wall_s"], k=k, eta=eta[:, :k + 1], paddle=paddle[:k + 1],
-             fingerprint=fingerprint)
+             fingerprint=fingerprint, **({"ref": st["ref"]} if "ref" in st else {}))
     os.replace(tmp, path)
 
 
@@ -482,7 +536,8 @@ def run_sph(scene, *, progress=True, checkpoint_path=None, resume=False, **optio
         with np.load(checkpoint_path) as ck:
             if str(ck["fingerprint"]) != fp:
                 raise ConfigError(f"{checkpoint_path}: checkpoint is of another scene or other options")
-            sim.load_state({key: ck[key] for key in ("S", "kind", "t", "steps", "vmax", "amax", "wall_s")})
+            sim.load_state({key: ck[key] for key in ("S", "kind", "t", "steps", "vmax", "amax", "wall_s", "ref")
+                            if key in ck.files})
             k0 = int(ck["k"])
             eta[:, :k0 + 1] = ck["eta"]
     else:

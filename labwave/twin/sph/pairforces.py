@@ -1,0 +1,333 @@
+"""The pair loops of :mod:`labwave.twin.sph.forces` over Verlet lists, each fluid pair once.
+
+Same equations as :mod:`~labwave.twin.sph.forces` (its docstring has them), over the
+lists of :mod:`labwave.twin.sph.pairlist`:
+
+* :func:`wall_pass_list`: every wall particle gathers its fluid neighbours (eqs. 29–30),
+  in parallel over the walls;
+* :func:`fluid_pass_list`: every fluid–fluid pair (a, j), j > a, is evaluated once and
+  applied to both particles — the kernel gradient is antisymmetric, ∇_j W_ja = −∇_a W_aj,
+  and v_aj·r_aj, Π_aj, ψ_ja = −ψ_aj are symmetric or antisymmetric — while a fluid
+  particle's wall neighbours act on it alone. The strips of the list are run in two
+  colours (even, then odd), in parallel within a colour: a pair reaches at most the next
+  strip, so no two threads write the same particle;
+* :func:`gradient_pass_list`: the renormalised density gradient alone (the first step of
+  a run, or ``lagged_gradient=False``), the same way.
+
+The sums come out in another order than the gather loops': results agree with them to
+round-off (tests/twin/test_sph_kernels.py compares both with the numpy reference).
+
+Accumulators (float64[N] each): ``ax, ay, dr`` (the outputs), ``bx, by`` (the raw
+gradient Σ (ρ_j − ρ_a) ∇_a W V_j) and ``mxx, mxy, myy`` (the renormalisation matrix);
+:func:`finish_fluid` turns them into the accelerations with gravity and the next
+step's gradient.
+"""
+
+from __future__ import annotations
+
+import math
+
+from labwave.twin.sph._jit import njit, pjit, pjit_fma, prange
+from labwave.twin.sph.forces import FLUID, PISTON
+from labwave.twin.sph.kernels import tait_density, w_grad_factor, w_value
+
+
+@pjit
+def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, piston_u, piston_a):
+    """Wall pressure, density and velocity (eqs. 29–30), each wall particle from its fluid neighbours.
+
+    Arguments as :func:`labwave.twin.sph.forces.wall_and_gradient_pass` (without the
+    gradient), with the list ``start``, ``nl`` of :func:`~labwave.twin.sph.pairlist.build_list`.
+    """
+    h = phys.h
+    ad = phys.alpha_d
+    r2max = 4.0 * h * h
+    for a in prange(x.size):
+        ka = kind[a]
+        if ka == FLUID:
+            continue
+        xa = x[a]
+        ya = y[a]
+        vbx = piston_u if ka == PISTON else 0.0
+        abx = piston_a if ka == PISTON else 0.0
+        sw = 0.0
+        sp = 0.0
+        shyd = 0.0
+        svx = 0.0
+        svy = 0.0
+        for q in range(start[a], start[a + 1]):
+            j = nl[q]
+            dx = xa - x[j]
+            dy = ya - y[j]
+            r2 = dx * dx + dy * dy
+            if r2 >= r2max:
+                continue
+            w = w_value(math.sqrt(r2), h, ad)
+            sw += w
+            sp += p[j] * w
+            shyd += rh[j] * ((phys.gx - abx) * dx + phys.gy * dy) * w
+            svx += ux[j] * w
+            svy += uy[j] * w
+        if sw > 0.0:
+            pb = (sp + phys.wall_hydrostatic * shyd) / sw
+            if pb < 0.0:
+                pb = 0.0
+            p[a] = pb
+            rb = tait_density(pb, phys.rho0, phys.b_coef)
+            if phys.wall_slip != 0.0:
+                if ya < 0.0:
+                    ux[a] = svx / sw
+                    uy[a] = -svy / sw
+                else:
+                    ux[a] = 2.0 * vbx - svx / sw
+                    uy[a] = svy / sw
+            else:
+                ux[a] = 2.0 * vbx - svx / sw
+                uy[a] = -svy / sw
+        else:
+            pb = 0.0
+            p[a] = 0.0
+            rb = phys.rho0
+            ux[a] = vbx
+            uy[a] = 0.0
+        rh[a] = rb
+        pr[a] = pb / (rb * rb)
+        vol[a] = mass[a] / rb
+
+
+@pjit
+def _zero(arrs, n):
+    for i in prange(n):
+        for r in range(arrs.shape[0]):
+            arrs[r, i] = 0.0
+
+
+@pjit_fma
+def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                  gradx, grady, acc, piston_u):
+    h = phys.h
+    r2max = 4.0 * h * h
+    half_inv_h = 0.5 / h
+    fc = -5.0 * phys.alpha_d / (h * h)     # F(r) = fc (1 − r/2h)³ (kernels.w_grad_factor, no division)
+    zeta = phys.zeta
+    c1h = 0.5 * phys.c1
+    visc = phys.alpha * phys.c_s
+    eta2 = phys.eta2
+    own = phys.wall_own_velocity != 0.0
+    n_strips = strips.size - 1
+    for si in prange((n_strips - colour + 1) // 2):
+        s = colour + 2 * si
+        for a in range(strips[s], strips[s + 1]):
+            if kind[a] != FLUID:
+                continue
+            xa = x[a]
+            ya = y[a]
+            uxa = ux[a]
+            uya = uy[a]
+            rha = rh[a]
+            pra = pr[a]
+            va = vol[a]
+            ma = va * rha
+            gxa = gradx[a]
+            gya = grady[a]
+            dr = 0.0
+            fx = 0.0
+            fy = 0.0
+            mxx = 0.0
+            mxy = 0.0
+            myy = 0.0
+            bx = 0.0
+            by = 0.0
+            # fluid neighbours j > a: each pair once, applied to both
+            for q in range(start[a], split[a]):
+                j = nl[q]
+                dx = xa - x[j]
+                dy = ya - y[j]
+                r2 = dx * dx + dy * dy
+                if r2 >= r2max:
+                    continue
+                t = 1.0 - math.sqrt(r2) * half_inv_h
+                f = fc * t * t * t
+                rhj = rh[j]
+                vj = vol[j]
+                mj = vj * rhj
+                vr = (uxa - ux[j]) * dx + (uya - uy[j]) * dy
+                drj = rhj - rha
+                psi = drj + c1h * ((gradx[j] + gxa) * dx + (grady[j] + gya) * dy)
+                # continuity with diffusion (eqs. 23-24); ψ_aj = −ψ_ja
+                dr += vj * f * (rha * vr - zeta * psi)
+                acc[2, j] += va * f * (rhj * vr + zeta * psi)
+                # renormalisation matrix and raw gradient
+                fvj = f * vj
+                fva = f * va
+                dxx = dx * dx
+                dxy = dx * dy
+                dyy = dy * dy
+                mxx -= fvj * dxx
+                mxy -= fvj * dxy
+                myy -= fvj * dyy
+                bx += drj * fvj * dx
+                by += drj * fvj * dy
+                acc[3, j] -= fva * dxx
+                acc[4, j] -= fva * dxy
+                acc[5, j] -= fva * dyy
+                acc[6, j] += drj * fva * dx
+                acc[7, j] += drj * fva * dy
+                # momentum (eqs. 25-26)
+                pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
+                coef = (pra + pr[j] + pi_aj) * f
+                fx -= mj * coef * dx
+                fy -= mj * coef * dy
+                acc[0, j] += ma * coef * dx
+                acc[1, j] += ma * coef * dy
+            # wall neighbours: they act on a only
+            for q in range(split[a], start[a + 1]):
+                j = nl[q]
+                dx = xa - x[j]
+                dy = ya - y[j]
+                r2 = dx * dx + dy * dy
+                if r2 >= r2max:
+                    continue
+                t = 1.0 - math.sqrt(r2) * half_inv_h
+                f = fc * t * t * t
+                rhj = rh[j]
+                vj = vol[j]
+                mj = vj * rhj
+                dvx = uxa - ux[j]
+                dvy = uya - uy[j]
+                vr = dvx * dx + dvy * dy
+                if own:
+                    ubx = piston_u if kind[j] == PISTON else 0.0
+                    dr += rha * vj * ((uxa - ubx) * dx + uya * dy) * f
+                else:
+                    dr += rha * vj * vr * f
+                pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
+                pa_term = pra if pra > 0.0 else 0.0
+                coef = mj * (pa_term + pr[j] + pi_aj) * f
+                fx -= coef * dx
+                fy -= coef * dy
+            acc[0, a] += fx
+            acc[1, a] += fy
+            acc[2, a] += dr
+            acc[3, a] += mxx
+            acc[4, a] += mxy
+            acc[5, a] += myy
+            acc[6, a] += bx
+            acc[7, a] += by
+
+
+@pjit
+def finish_fluid(kind, acc, gx, gy, ax, ay, drho, gnx, gny):
+    """Accelerations with gravity, dρ/dt and the renormalised gradient from the accumulators."""
+    for a in prange(kind.size):
+        if kind[a] != FLUID:
+            continue
+        ax[a] = acc[0, a] + gx
+        ay[a] = acc[1, a] + gy
+        drho[a] = acc[2, a]
+        mxx = acc[3, a]
+        mxy = acc[4, a]
+        myy = acc[5, a]
+        bx = acc[6, a]
+        by = acc[7, a]
+        det = mxx * myy - mxy * mxy
+        if det > 0.25:
+            gnx[a] = (myy * bx - mxy * by) / det
+            gny[a] = (mxx * by - mxy * bx) / det
+        else:
+            gnx[a] = 0.0
+            gny[a] = 0.0
+
+
+@njit
+def fluid_pass_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                    gradx, grady, acc, ax, ay, drho, gnx, gny, piston_u):
+    """Continuity with diffusion (eqs. 23–24) and momentum (eqs. 25–27), each fluid pair once.
+
+    Arguments as :func:`labwave.twin.sph.forces.fluid_pass`, with the list (``start``,
+    ``split``, ``nl``, ``strips``: :mod:`~labwave.twin.sph.pairlist`) in place of the
+    cells, and ``acc`` float64[8, N] of scratch.
+    """
+    _zero(acc, kind.size)
+    _fluid_strips(0, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                  gradx, grady, acc, piston_u)
+    _fluid_strips(1, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                  gradx, grady, acc, piston_u)
+    finish_fluid(kind, acc, phys.gx, phys.gy, ax, ay, drho, gnx, gny)
+
+
+@pjit_fma
+def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys, acc):
+    h = phys.h
+    ad = phys.alpha_d
+    r2max = 4.0 * h * h
+    n_strips = strips.size - 1
+    for si in prange((n_strips - colour + 1) // 2):
+        s = colour + 2 * si
+        for a in range(strips[s], strips[s + 1]):
+            if kind[a] != FLUID:
+                continue
+            xa = x[a]
+            ya = y[a]
+            rha = rh[a]
+            va = vol[a]
+            mxx = 0.0
+            mxy = 0.0
+            myy = 0.0
+            bx = 0.0
+            by = 0.0
+            for q in range(start[a], split[a]):
+                j = nl[q]
+                dx = xa - x[j]
+                dy = ya - y[j]
+                r2 = dx * dx + dy * dy
+                if r2 >= r2max:
+                    continue
+                f = w_grad_factor(math.sqrt(r2), h, ad)
+                vj = vol[j]
+                drj = rh[j] - rha
+                fvj = f * vj
+                fva = f * va
+                mxx -= fvj * dx * dx
+                mxy -= fvj * dx * dy
+                myy -= fvj * dy * dy
+                bx += drj * fvj * dx
+                by += drj * fvj * dy
+                acc[3, j] -= fva * dx * dx
+                acc[4, j] -= fva * dx * dy
+                acc[5, j] -= fva * dy * dy
+                acc[6, j] += drj * fva * dx
+                acc[7, j] += drj * fva * dy
+            acc[3, a] += mxx
+            acc[4, a] += mxy
+            acc[5, a] += myy
+            acc[6, a] += bx
+            acc[7, a] += by
+
+
+@pjit
+def _finish_gradient(kind, acc, gradx, grady):
+    for a in prange(kind.size):
+        if kind[a] != FLUID:
+            gradx[a] = 0.0
+            grady[a] = 0.0
+            continue
+        mxx = acc[3, a]
+        mxy = acc[4, a]
+        myy = acc[5, a]
+        det = mxx * myy - mxy * mxy
+        if det > 0.25:
+            gradx[a] = (myy * acc[6, a] - mxy * acc[7, a]) / det
+            grady[a] = (mxx * acc[7, a] - mxy * acc[6, a]) / det
+        else:
+            gradx[a] = 0.0
+            grady[a] = 0.0
+
+
+@njit
+def gradient_pass_list(x, y, rh, vol, kind, start, split, nl, strips, phys, acc, gradx, grady):
+    """The renormalised density gradient of eq. 24 (Randles & Libersky 1996) alone, each fluid pair once."""
+    _zero(acc, kind.size)
+    _gradient_strips(0, x, y, rh, vol, kind, start, split, nl, strips, phys, acc)
+    _gradient_strips(1, x, y, rh, vol, kind, start, split, nl, strips, phys, acc)
+    _finish_gradient(kind, acc, gradx, grady)
