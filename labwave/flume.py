@@ -35,8 +35,11 @@ _UNITS = {
     "m/s": (1.0, "velocity"), "cm/s": (1e-2, "velocity"), "mm/s": (1e-3, "velocity"),
     "m/s2": (1.0, "acceleration"), "m/s^2": (1.0, "acceleration"), "m/s²": (1.0, "acceleration"),
     "mm/s2": (1e-3, "acceleration"), "mm/s²": (1e-3, "acceleration"),
-    "m2/s": (1.0, "diffusivity"), "V": (1.0, "voltage"), "mV": (1e-3, "voltage"),
+    "m2/s": (1.0, "diffusivity"), "mm2/s": (1e-6, "diffusivity"), "V": (1.0, "voltage"),
+    "mV": (1e-3, "voltage"),
 }
+#: temperature units (an offset, not a factor: handled by :func:`parse_temperature`) -> offset to degrees Celsius
+_TEMPERATURE_UNITS = {"degC": 0.0, "C": 0.0, "K": -273.15}
 #: units a DAQ may log in, and their SI factor (the gauge readers use this table too)
 DAQ_UNITS = {"mm": 1e-3, "V": 1.0}
 _LENGTH_GAIN_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
@@ -161,6 +164,15 @@ class Flume:
     daq_units : str
         Unit of the logged channel values (``mm`` or ``V``).
     gauges : tuple of Gauge
+    water_temperature : float or None
+        Water temperature [°C] (optional ``tank.water_temperature``).
+    kinematic_viscosity : float or None
+        Water's kinematic viscosity [m²/s] (optional ``tank.kinematic_viscosity``); see :attr:`viscosity`.
+    side_gap : float
+        Gap between each side of the piston and the side wall [m] (optional ``wavemaker.side_gap``; 0: none).
+    back_length : float or None
+        Length of the water behind the piston at the stroke's start [m] (optional
+        ``wavemaker.back_length``; None: the twin's default reservoir, :mod:`labwave.twin.losses`).
     readers : tuple
         The profile's optional ``[readers.tdms]`` / ``[readers.mat]`` tables (:data:`READER_MAP_KEYS`),
         frozen as ``((reader, ((key, value), ...)), ...)`` with a table value as its own tuple of
@@ -188,6 +200,22 @@ class Flume:
     daq_units: str
     gauges: tuple[Gauge, ...]
     readers: tuple = ()
+    water_temperature: float | None = None
+    kinematic_viscosity: float | None = None
+    side_gap: float = 0.0
+    back_length: float | None = None
+
+    @property
+    def viscosity(self) -> float:
+        """The water's kinematic viscosity ν [m²/s]: ``tank.kinematic_viscosity``, else from
+        ``tank.water_temperature`` (:func:`water_kinematic_viscosity`), else 1.0e-6 m²/s (20 °C)."""
+        if self.kinematic_viscosity is not None:
+            return self.kinematic_viscosity
+        if self.water_temperature is not None:
+            return water_kinematic_viscosity(self.water_temperature)
+        from labwave.constants import WATER_KINEMATIC_VISCOSITY
+
+        return WATER_KINEMATIC_VISCOSITY
 
     def reader_map(self, reader: str) -> dict:
         """The profile's ``[readers.<reader>]`` table (see :data:`READER_MAP_KEYS`) as a dict (a table
@@ -231,8 +259,13 @@ _SCHEMA = {
                   "retract": "time", "ramp_blend": "time"},
     "daq": {"sample_rate": "frequency", "units": None},
 }
+# optional keys: section -> key -> dimension ("temperature": degC or K)
+_OPTIONAL = {
+    "tank": {"water_temperature": "temperature", "kinematic_viscosity": "diffusivity"},
+    "wavemaker": {"side_gap": "length", "back_length": "length"},
+}
 # keys that may be zero (a programme with no hold, a linear move with sharp corners)
-_MAY_BE_ZERO = {"programme.hold_before", "programme.hold_after", "programme.ramp_blend"}
+_MAY_BE_ZERO = {"programme.hold_before", "programme.hold_after", "programme.ramp_blend", "wavemaker.side_gap"}
 _GAUGE_KEYS = {"name": None, "position": "length", "range": "length", "resolution": "length",
                "gain": "gain", "offset": "offset"}
 
@@ -302,6 +335,38 @@ def _reader_maps(data, where: str) -> tuple:
     return tuple(out)
 
 
+def parse_temperature(text, *, where: str, key: str) -> float:
+    """``"20 degC"`` or ``"293.15 K"`` -> 20.0 [°C], liquid water only (0-100 °C).
+
+    Parameters
+    ----------
+    text : str
+        Number and unit (``degC``, ``C`` or ``K``) separated by a space.
+    where, key : str
+        File and key, for the error message.
+    """
+    m = _QUANTITY.match(text) if isinstance(text, str) else None
+    if not m or m.group(2) not in _TEMPERATURE_UNITS:
+        raise ConfigError(f"{where}: key {key!r} = {text!r} is not \"<number> <unit>\" with a temperature unit "
+                          f"({', '.join(_TEMPERATURE_UNITS)})")
+    celsius = float(m.group(1)) + _TEMPERATURE_UNITS[m.group(2)]
+    if not 0.0 <= celsius <= 100.0:
+        raise ConfigError(f"{where}: key {key!r} = {text!r} is {celsius:g} degC, outside liquid water's 0-100 degC")
+    return celsius
+
+
+def water_kinematic_viscosity(temperature: float) -> float:
+    """Kinematic viscosity of pure water at ``temperature`` [°C] and 1 atm, ν = μ/ρ [m²/s].
+
+    μ from Vogel's equation μ = 2.414e-5 · 10^(247.8 / (T − 140)) Pa s (T in K; within 0.5 % of
+    IAPWS at 10-40 °C), ρ from Tanaka et al. (2001, Metrologia 38, 301). 20 °C gives 1.004e-6 m²/s.
+    """
+    t = float(temperature)
+    mu = 2.414e-5 * 10.0 ** (247.8 / (t + 273.15 - 140.0))
+    rho = 999.974950 * (1.0 - (t - 3.983035) ** 2 * (t + 301.797) / (522528.9 * (t + 69.34881)))
+    return mu / rho
+
+
 def profiles_dir() -> Path:
     """The folder of bundled profiles (inside the wheel, or the source tree's top level)."""
     inside = Path(__file__).resolve().parent / "hardware_profiles"
@@ -315,11 +380,11 @@ def available_flumes() -> list[str]:
     return sorted(p.stem for p in profiles_dir().glob("*.toml"))
 
 
-def _check_keys(table: dict, expected: dict, where: str, section: str) -> None:
+def _check_keys(table: dict, expected: dict, where: str, section: str, optional=()) -> None:
     prefix = f"{section}." if section else ""
     for key in table:
-        if key not in expected and not isinstance(table[key], (dict, list)):
-            close = difflib.get_close_matches(key, list(expected), n=1)
+        if key not in expected and key not in optional and not isinstance(table[key], (dict, list)):
+            close = difflib.get_close_matches(key, list(expected) + list(optional), n=1)
             hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
             raise ConfigError(f"{where}: unknown key '{prefix}{key}'{hint}")
     for key in expected:
@@ -365,7 +430,13 @@ def load_flume(name_or_path) -> Flume:
         table = data if section == "" else data.get(section)
         if not isinstance(table, dict):
             raise ConfigError(f"{where}: missing section [{section}]")
-        _check_keys(table, keys, where, section)
+        _check_keys(table, keys, where, section, _OPTIONAL.get(section, {}))
+        for key, dim in _OPTIONAL.get(section, {}).items():
+            if key in table:
+                full = f"{section}.{key}"
+                values[full] = (parse_temperature(table[key], where=where, key=full) if dim == "temperature"
+                                else parse_quantity(table[key], dim, where=where, key=full,
+                                                    allow_zero=full in _MAY_BE_ZERO))
         for key, dim in keys.items():
             full = f"{section}.{key}" if section else key
             raw = table[key]
@@ -417,6 +488,8 @@ def load_flume(name_or_path) -> Flume:
                           f"tank.height = {values['tank.height']:g} m")
     if values["programme.ramp_blend"] * 2 > min(values["programme.ramp"], values["programme.retract"]):
         raise ConfigError(f"{where}: key 'programme.ramp_blend' is longer than half the ramp or retract")
+    if "tank.water_temperature" in values and "tank.kinematic_viscosity" in values:
+        raise ConfigError(f"{where}: give tank.water_temperature or tank.kinematic_viscosity, not both")
 
     return Flume(
         name=values["name"], description=values["description"], source=where,
@@ -429,4 +502,7 @@ def load_flume(name_or_path) -> Flume:
         hold_after=values["programme.hold_after"], retract=values["programme.retract"],
         ramp_blend=values["programme.ramp_blend"],
         sample_rate=values["daq.sample_rate"], daq_units=daq_units, gauges=tuple(gauges),
-        readers=_reader_maps(data.get("readers"), where))
+        readers=_reader_maps(data.get("readers"), where),
+        water_temperature=values.get("tank.water_temperature"),
+        kinematic_viscosity=values.get("tank.kinematic_viscosity"),
+        side_gap=values.get("wavemaker.side_gap", 0.0), back_length=values.get("wavemaker.back_length"))

@@ -6,11 +6,17 @@ choices, the sweep's validation and the chooser (:func:`labwave.twin.run.choose_
 all read it, and a new model is one module and one entry here.
 
 * ``sgn`` (:mod:`labwave.twin.sgn`) — a 1-D Serre–Green–Naghdi flume: seconds
-  per scene, exact for Rayleigh's solitary wave, but one dimension: no gap
-  under the paddle, no overturning crest, no flow field under the surface;
+  per scene, exact for Rayleigh's solitary wave, but one dimension: a gap under
+  the paddle only through the leak model, no overturning crest, no flow field
+  under the surface;
 * ``potential`` (:mod:`labwave.twin.potential`) — a 2-D fully nonlinear
   potential-flow flume: tens of seconds, exact for inviscid irrotational water
-  up to its discretisation (the inviscid truth), but no gap, no breaking;
+  up to its discretisation (the inviscid truth), a gap only through the leak
+  model, no breaking;
+
+Both fast models hold the bed's and walls' boundary layers (``losses``) and the
+leak model (``leak``) of :mod:`labwave.twin.losses`; SPH resolves the gap's flow
+but has free-slip walls (no boundary-layer losses);
 * ``sph`` (:mod:`labwave.twin.sph`) — the 2-D weakly compressible SPH flume of
   the seed paper: minutes to hours, but it holds all three.
 
@@ -35,6 +41,7 @@ CAPABILITIES = {
     "flow_field": "the velocity and pressure field under the surface",
     "breaking": "an overturning or breaking crest",
     "losses": "viscous boundary-layer losses on the bed and walls",
+    "leak": "a gap at the paddle through the leak model (an orifice law calibrated against SPH), not its flow field",
 }
 """What a scene may need of a model, and what each need means."""
 
@@ -159,13 +166,15 @@ def _sph_run(scene, resolution, *, progress, checkpoint_path=None, resume=False,
 
 MODELS: dict[str, TwinModel] = {m.name: m for m in (
     TwinModel(name="sgn", description="1-D Serre–Green–Naghdi flume (4th-order finite differences, RK4)",
-              scope="one dimension", holds=frozenset(), cost="seconds",
-              resolution_unit="cells per depth", integer_resolution=False, options=("cfl",),
+              scope="one dimension", holds=frozenset({"losses", "leak"}), cost="seconds",
+              resolution_unit="cells per depth", integer_resolution=False,
+              options=("cfl", "losses", "leak", "discharge_coefficient", "wall_width"),
               size=_sgn_size, runner=_sgn_run),
     TwinModel(name="potential", description="2-D fully nonlinear potential flow (σ-transform, Chebyshev "
                                             "over the depth)",
-              scope="a 2-D inviscid, irrotational flow", holds=frozenset(), cost="tens of seconds",
-              resolution_unit="points per depth", integer_resolution=False, options=("levels", "cfl"),
+              scope="a 2-D inviscid, irrotational flow", holds=frozenset({"losses", "leak"}),
+              cost="tens of seconds", resolution_unit="points per depth", integer_resolution=False,
+              options=("levels", "cfl", "losses", "leak", "discharge_coefficient", "wall_width"),
               size=_potential_size, runner=_potential_run),
     TwinModel(name="sph", description="2-D weakly compressible SPH flume (seed §5)",
               scope="two dimensions", holds=frozenset({"gap", "flow_field", "breaking"}),

@@ -80,6 +80,7 @@ from scipy.linalg import lapack
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
+from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
 
 DEFAULT_LEVELS = 8
@@ -195,6 +196,30 @@ class PotentialFlume:
         self.phis = np.zeros(self.nodes)
         self.work = 0.0
         self._rates = None
+        self.boundary_layer = None
+        self.leak = None
+        self.aux = None
+        self.dissipated = 0.0
+        self.leaked = 0.0
+
+    def set_losses(self, boundary_layer=None, leak=None) -> None:
+        """Add the walls' boundary layers and/or a leak past the paddle (:mod:`labwave.twin.losses`).
+
+        The layers' stress acts on the depth-integrated momentum as a depth-uniform body force
+        F = (τ[u_bed] + (2h/B) τ[ū]) / (ρ h) (bed layer from the velocity at the bed, side walls' from
+        the depth-mean velocity), which is irrotational in 2-D: F = −∂ₓΨ, and the surface condition
+        gains −Ψ (Ψ = 0 at the piston's face). The leak q sets the face's condition
+        φ_x = Ẋ_p + q/h. Memory fields and the back reservoir's level start at 0 (water at rest);
+        their state is :attr:`aux` = (z_bed, z_mean, η_back), advanced in the same RK4 steps.
+        """
+        self.boundary_layer = boundary_layer
+        self.leak = leak
+        if boundary_layer is None and leak is None:
+            self.aux = None
+            return
+        k = boundary_layer.modes if boundary_layer is not None else 0
+        self.aux = (np.zeros((self.nodes, k)), np.zeros((self.nodes, k)), 0.0)
+        self._rates = None
 
     # ---- the Laplace problem ------------------------------------------------------
     def _pattern(self) -> None:
@@ -281,26 +306,33 @@ class PotentialFlume:
         return phi.reshape(self.nodes, nz)
 
     # ---- the evolution ------------------------------------------------------------
-    def rates(self, t: float, eta: np.ndarray, phis: np.ndarray):
+    def rates(self, t: float, eta: np.ndarray, phis: np.ndarray, aux=None):
         """Time derivatives at fixed ξ of η and φ̃, the piston's power [W/m], and the surface fields.
+
+        ``aux`` is the losses' state (:meth:`set_losses`), None without losses.
 
         Returns
         -------
         (numpy.ndarray, numpy.ndarray, float, dict)
             dη/dt, dφ̃/dt [m/s, m²/s²], power [W/m], and ``w``, ``eta_x``, ``phis_x``,
-            ``eta_t_x`` (η_t at fixed x), ``phi_paddle`` (Φ on the piston face) for the diagnostics.
+            ``eta_t_x`` (η_t at fixed x), ``phi_paddle`` (Φ on the piston face) for the diagnostics;
+            with losses also ``aux_rates`` (d/dt of ``aux``), ``dissipation`` [W/m] and ``leak`` q [m²/s].
         """
         xp = float(self.paddle.position(t))
         u_p = float(self.paddle.velocity(t))
         a_p = float(self.paddle.acceleration(t))
         ell = self.length - xp
         lu, piv, (depth, eta_x, s_x) = self._factorise(eta, ell)
-        phi = self._solve(lu, piv, phis, u_p)
+        face_u, q = u_p, 0.0
+        if self.leak is not None:
+            q = self.leak.discharge(float(eta[0]), aux[2])
+            face_u = u_p + q / depth[0]
+        phi = self._solve(lu, piv, phis, face_u)
         phi_s = phi @ self.dsig.T                                     # Φ_σ on every node
         w = phi_s[:, -1] / depth
         phis_x = self.d1 @ phis / ell
         # at the contact points the wall's condition holds on the surface too: φ_x = Ẋ_p, 0
-        phis_x[0] = u_p + w[0] * eta_x[0]
+        phis_x[0] = face_u + w[0] * eta_x[0]
         phis_x[-1] = w[-1] * eta_x[-1]
         slope2 = 1.0 + eta_x ** 2
         eta_t = -eta_x * phis_x + w * slope2                          # at fixed x
@@ -309,6 +341,28 @@ class PotentialFlume:
         # the piston's power: φ_t from the same matrix, then Bernoulli on the face
         u_s = phis_x - w * eta_x                                      # φ_x on the surface
         phi_t_surface = -self.g * eta - 0.5 * (u_s ** 2 + w ** 2)
+        extra = {}
+        if aux is not None:
+            bl = self.boundary_layer
+            dz = dzm = aux[0]
+            dissipation = 0.0
+            if bl is not None:
+                u_field = (self.d1 @ phi) / ell + s_x * phi_s         # φ_x on every node and level
+                u_bed, u_mean = u_field[:, 0], u_field @ self.quad_z
+                force = (bl.stress(u_bed, aux[0]) + 2.0 * depth / bl.width * bl.stress(u_mean, aux[1])) / depth
+                psi = np.concatenate(([0.0], np.cumsum(0.5 * (force[1:] + force[:-1])))) * (ell * self.dxi)
+                phis_t = phis_t - psi
+                phi_t_surface = phi_t_surface - psi
+                dz = bl.memory_rate(u_bed, aux[0])
+                dzm = bl.memory_rate(u_mean, aux[1])
+                if u_p != 0.0:
+                    dz += grid_speed[:, None] * (self.d1 @ aux[0]) / ell
+                    dzm += grid_speed[:, None] * (self.d1 @ aux[1]) / ell
+                dissipation = self.rho * ell * float(self.quad_x @ (force * depth * u_mean))
+            deb = self.leak.back_rate(q, aux[2], xp, u_p) if self.leak is not None else 0.0
+            extra = dict(aux_rates=(dz, dzm, deb), dissipation=dissipation, leak=q)
+            if bl is not None:
+                extra.update(u_bed=u_bed, u_mean=u_mean)
         w_p = phi_s[0] / depth[0]                                     # φ_z on the face
         phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
         phi_t = self._solve(lu, piv, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])
@@ -316,7 +370,7 @@ class PotentialFlume:
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = u_p * depth[0] * float(self.quad_z @ pressure)
         fields = dict(w=w, eta_x=eta_x, eta_t_x=eta_t, phi_paddle=phi[0], depth=depth,
-                      u_p=u_p, ell=ell)
+                      u_p=u_p, ell=ell, **extra)
         return eta_t + grid_speed * eta_x, phis_t + grid_speed * phis_x, power, fields
 
     def _check(self, fields, eta) -> None:
@@ -354,12 +408,44 @@ class PotentialFlume:
     def current_rates(self):
         """The rates of the present state (cached between a step's end and the next step's start)."""
         if self._rates is None:
-            self._rates = self.rates(self.t, self.eta, self.phis)
+            self._rates = self.rates(self.t, self.eta, self.phis, self.aux)
             self._check(self._rates[3], self.eta)
         return self._rates
 
+    def _step_losses(self, dt: float) -> None:
+        """:meth:`step` with the losses' state (memory fields, back level), the dissipated and the leaked."""
+        t, eta, phis, aux = self.t, self.eta, self.phis, self.aux
+
+        def stage(k, f):
+            r = k[3]["aux_rates"]
+            return (eta + f * k[0], phis + f * k[1], (aux[0] + f * r[0], aux[1] + f * r[1], aux[2] + f * r[2]))
+
+        def rk(values):
+            return dt / 6.0 * (values[0] + 2.0 * values[1] + 2.0 * values[2] + values[3])
+
+        try:
+            k1 = self.current_rates()
+            k2 = self.rates(t + 0.5 * dt, *stage(k1, 0.5 * dt))
+            k3 = self.rates(t + 0.5 * dt, *stage(k2, 0.5 * dt))
+            k4 = self.rates(t + dt, *stage(k3, dt))
+            ks = (k1, k2, k3, k4)
+            self.eta = eta + rk([k[0] for k in ks])
+            self.phis = phis + rk([k[1] for k in ks])
+            self.aux = tuple(aux[j] + rk([k[3]["aux_rates"][j] for k in ks]) for j in range(3))
+            self.work += rk([k[2] for k in ks])
+            self.dissipated += rk([k[3]["dissipation"] for k in ks])
+            self.leaked += rk([k[3]["leak"] for k in ks])
+            self.t = t + dt
+            self.steps += 1
+            self._rates = None
+            self.current_rates()
+        except np.linalg.LinAlgError:
+            self._fail("the Laplace matrix became singular (diverged)")
+
     def step(self, dt: float) -> None:
         """Advance by ``dt`` [s] with classical RK4 (state, and the piston's work)."""
+        if self.aux is not None:
+            return self._step_losses(dt)
         t, eta, phis = self.t, self.eta, self.phis
         try:
             k1 = self.current_rates()
@@ -496,7 +582,9 @@ def _interpolate(t_known, values, t):
 
 
 def run_potential(scene, *, points_per_depth: float | None = None, levels: int = DEFAULT_LEVELS,
-                  cfl: float = DEFAULT_CFL, progress: bool = True):
+                  cfl: float = DEFAULT_CFL, progress: bool = True, losses: str = "none",
+                  leak: bool = False, discharge_coefficient: float | None = None,
+                  wall_width: float | None = None):
     """Run the potential-flow twin on ``scene``; gauges at the flume's DAQ rate.
 
     Parameters
@@ -511,6 +599,17 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         Courant number against √(g(d + A)) [-].
     progress : bool
         Show a tqdm bar.
+    losses : {'none', 'walls'}
+        ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
+        the flume's width and viscosity. ``none`` (the default here; the twin's
+        :func:`~labwave.twin.run.run_twin` defaults to ``walls``) runs the inviscid model unchanged.
+    leak : bool
+        Carry a gap (``scene.gap``, the profile's ``side_gap``) by the leak model of
+        :mod:`labwave.twin.losses`; a scene with a gap is refused without it.
+    discharge_coefficient : float, optional
+        C_d of the leak [-]; default :data:`labwave.twin.losses.DISCHARGE_COEFFICIENT`.
+    wall_width : float, optional
+        Width B [m] the boundary layers see instead of the flume's (``math.inf``: the bed alone).
 
     Returns
     -------
@@ -518,8 +617,12 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         A GaugeDataset with ``source = "potential"``, ``paddle_x``, the diagnostics
         ``volume`` [m²], ``energy`` and ``piston_work`` [J/m] over time, and attributes
         ``nodes``, ``levels``, ``points_per_depth``, ``steps``, ``dt``, ``wall_s``,
-        ``domain_length``, ``displaced_volume_error`` (∫η dx against d ΔX_p at the end, relative
-        to d S), ``energy_error`` (energy against work, relative to the work).
+        ``domain_length``, ``displaced_volume_error`` (∫η dx against d ΔX_p plus the leaked volume
+        at the end, relative to d S), ``energy_error`` (energy plus the boundary layers' dissipation
+        against work, relative to the work; with a leak the energy carried to the back water is
+        not counted), and the losses' attributes as :func:`labwave.twin.sgn.run_sgn` has them
+        (``losses``, ``kinematic_viscosity``, ``wall_width``; ``gap``, ``discharge_coefficient``,
+        ``back_length``, ``leaked_volume``; ``dissipated`` [J/m]).
 
     Raises
     ------
@@ -529,9 +632,6 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     """
     from labwave.gauges.schema import make_gauge_dataset
 
-    if scene.gap > 0:
-        raise ConfigError(f"the potential model has no gap under the paddle (gap = {scene.gap} m): "
-                          f"use the SPH model")
     if points_per_depth is None:
         points_per_depth = scene.resolution
     if points_per_depth is None:
@@ -539,6 +639,8 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     size = size_potential(scene, points_per_depth, levels=levels, cfl=cfl)
     flume = PotentialFlume(size.length, scene.depth, size.nodes, size.levels, scene.trajectory,
                            g=scene.wave.g)
+    loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
+                               model="potential")
     gx = np.asarray(scene.gauge_x, dtype=float)
     fs = float(scene.sample_rate)
     n_samples = int(math.floor(size.run_time * fs + 1e-9)) + 1
@@ -564,7 +666,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
                    "depth, banded LU, RK4",
             nodes=size.nodes, levels=size.levels, points_per_depth=float(size.points_per_depth),
             steps=flume.steps, dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
-            domain_length=size.length, **extra)
+            domain_length=size.length, **loss_attrs, **extra)
         for j, (name, units, long_name) in enumerate((
                 ("volume", "m2", "water volume above still water per unit width, ∫η dx"),
                 ("energy", "J m-1", "kinetic + potential energy relative to the still tank"),
@@ -604,6 +706,11 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
             bar.close()
     t_end, volume, energy, work = history[-1]
     moved = float(scene.trajectory.position(t_end)) - float(scene.trajectory.position(0.0))
+    if flume.aux is not None:
+        volume_error = (volume - scene.depth * moved - flume.leaked) / (scene.depth * stroke) if stroke else 0.0
+        energy_error = (energy + flume.dissipated - work) / work if work else 0.0
+        return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error),
+                       dissipated=float(flume.dissipated), leaked_volume=float(flume.leaked))
     volume_error = (volume - scene.depth * moved) / (scene.depth * stroke) if stroke else 0.0
     energy_error = (energy - work) / work if work else 0.0
     return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error))

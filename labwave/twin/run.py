@@ -19,7 +19,16 @@ and the chooser takes the cheapest registered model that holds every need and
 whose measured model error (:func:`labwave.twin.sizing.model_error`, against the
 converged potential-flow model) at the scene's ε is within ``scene.tolerance``: SGN
 for a long, low wave at a loose tolerance, the potential model for the seed's scene
-at 1 %, SPH where there is a gap, breaking or a flow field to hold.
+at 1 %, SPH where there is breaking or a flow field to hold.
+
+A gap is held by SPH (its flow resolved) and by the fast models through the leak
+model of :mod:`labwave.twin.losses` (``leak``): the chooser takes a fast model for a
+gap scene when the leak model's measured error
+(:data:`labwave.twin.losses.LEAK_AMPLITUDE_ERROR`, against SPH's gap runs) added to
+the model's own error is within the tolerance, or always with ``leak=True``
+(``leak=False``: never). The fast models also hold the bed's and side walls'
+boundary layers (``losses="walls"``, the default where the flume has a width);
+SPH's walls are free-slip, so an SPH run has none.
 """
 
 from __future__ import annotations
@@ -70,6 +79,13 @@ class Plan:
         When asked for (``plan_twin(..., alternatives=True)``): what each other model that
         can hold the scene would be — ``model``, ``resolution``, ``resolution_unit``,
         ``cells``, ``particles``, ``steps``, ``cost``, ``model_error`` (None: unmeasured).
+    losses : str
+        The boundary layers the run will have (``walls`` or ``none``; SPH: always ``none``).
+    leak : bool
+        The scene's gap is carried by the leak model (a fast model on a gap scene).
+    sph_cost : dict or None
+        With ``leak`` and ``alternatives``: what SPH would be on the scene (``resolution``,
+        ``particles``, ``steps``, ``cost``).
     """
 
     model: str
@@ -83,6 +99,9 @@ class Plan:
     run_time: float
     domain_length: float
     alternatives: tuple = ()
+    losses: str = "none"
+    leak: bool = False
+    sph_cost: dict | None = None
 
     def as_dict(self) -> dict:
         """The plan as a plain dict (for --json)."""
@@ -117,12 +136,32 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
     return needs
 
 
-def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
+def _leak_allowed(model, needs, scene, leak, error) -> bool:
+    """Whether ``model`` takes the scene's gap through the leak model (it holds ``leak``; ``leak`` True,
+    or None and the leak's error plus the model's ``error`` within the tolerance)."""
+    from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
+
+    if "gap" not in needs or "leak" not in model.holds or "gap" in model.holds or leak is False:
+        return False
+    return leak is True or (error or 0.0) + LEAK_AMPLITUDE_ERROR <= scene.tolerance
+
+
+def _holds(model, needs, scene, leak, error=None) -> tuple[bool, bool]:
+    """(holds every need, through the leak model) for ``model`` on ``scene``."""
+    if model.can_hold(needs):
+        return True, False
+    via_leak = _leak_allowed(model, needs, scene, leak, error)
+    return (via_leak and model.can_hold(set(needs) - {"gap"})), via_leak
+
+
+def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -> tuple[str, str]:
     """The cheapest registered model that can describe ``scene`` within its tolerance, and why.
 
     A model must hold every need of :func:`scene_needs` (whose parameters these are), and its
     measured model error (:func:`~labwave.twin.sizing.model_error`) at the scene's ε, where
-    one is stored, must be within ``scene.tolerance``.
+    one is stored, must be within ``scene.tolerance``. A gap is held by a fast model through
+    the leak model where its measured error, added, stays within the tolerance (``leak=None``),
+    always (``leak=True``) or never (``leak=False``).
 
     Returns
     -------
@@ -137,15 +176,34 @@ def choose_model(scene, *, flow_field: bool = False) -> tuple[str, str]:
     needs = scene_needs(scene, flow_field=flow_field)
     eps = scene.wave.epsilon
     too_far = []
+    from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
+
     for model in MODELS.values():  # cheapest first
-        if not model.can_hold(needs):
-            continue
         error = model_error(model.name, scene)
+        if "leak" in model.holds and "gap" in needs and leak is None and model.can_hold(set(needs) - {"gap"}) \
+                and (error or 0.0) + LEAK_AMPLITUDE_ERROR > scene.tolerance and \
+                (error is None or error <= scene.tolerance):
+            too_far.append(f"{model.name} with the leak model: its measured error against SPH's gap runs "
+                           f"({LEAK_AMPLITUDE_ERROR:.1%}) and the model's ({(error or 0.0):.1%}) exceed the "
+                           f"tolerance {scene.tolerance:g}")
+            continue
+        held, via_leak = _holds(model, needs, scene, leak, error)
+        if not held:
+            continue
         if error is not None and error > scene.tolerance:
             reference = convergence_laws()[model.name]["model_error"]["reference"]
             too_far.append(f"{model.name}'s measured model error at ε = {eps:g} is {error:.1%} of the amplitude "
                            f"at the last gauge against {reference} flow, more than the tolerance {scene.tolerance:g}")
             continue
+        if via_leak:
+            from labwave.twin.losses import DISCHARGE_COEFFICIENT
+
+            rest = [why for need, why in needs.items() if need != "gap"]
+            return model.name, "; ".join(too_far + [
+                f"a gap of {scene.gap * 1e3:g} mm at the paddle is carried by the leak model (orifice law, "
+                f"C_d = {DISCHARGE_COEFFICIENT:g}, measured error {LEAK_AMPLITUDE_ERROR:.1%} of the amplitude "
+                f"against SPH) in {model.scope}: no flow field asked for, no breaking expected "
+                f"(ε = {eps:g} < {BREAKING_EPSILON:.3f})"] + rest)
         why = "; ".join(needs.values()) if needs else (
             f"{model.scope} describes this scene: no gap under the paddle, no breaking expected "
             f"(ε = {eps:g} < {BREAKING_EPSILON:.3f}), no flow field asked for")
@@ -165,7 +223,7 @@ def _sized(spec, scene, resolution):
 
 
 def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, resolution=None,
-              alternatives: bool = False) -> Plan:
+              alternatives: bool = False, losses: str | None = None, leak: bool | None = None) -> Plan:
     """Choose (unless ``model`` is given) and size a twin run without running it.
 
     Parameters
@@ -178,27 +236,47 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
     resolution : float, optional
         Force a resolution (default ``scene.resolution``, else sized from ``scene.tolerance``).
     alternatives : bool
-        Also size every other model that can hold the scene (``Plan.alternatives``).
+        Also size every other model that can hold the scene (``Plan.alternatives``) and, when a
+        fast model carries a gap through the leak model, what SPH would cost (``Plan.sph_cost``).
+    losses : {'walls', 'none'}, optional
+        The boundary layers (default ``walls`` where the flume has a width, for the models that
+        hold them; an SPH run has none, and ``walls`` asked of SPH is refused).
+    leak : bool, optional
+        Carry a gap by the leak model in a fast model: None by the measured error and the tolerance,
+        True always, False never (see :func:`choose_model`).
 
     Returns
     -------
     Plan
     """
-    auto, why = choose_model(scene, flow_field=flow_field)
+    from labwave.twin.losses import resolve_losses
+
+    auto, why = choose_model(scene, flow_field=flow_field, leak=leak)
     needs = scene_needs(scene, flow_field=flow_field)
     if model is None:
         spec, reason = get_model(auto), why
     else:
         spec = get_model(model)
-        missing = [need for need in needs if not spec.can_hold({need})]
+        via = _leak_allowed(spec, needs, scene, True if leak else leak, model_error(spec.name, scene))
+        missing = [need for need in needs if not spec.can_hold({need}) and not (need == "gap" and via)]
         if missing:
             raise ConfigError(f"the {spec.name} model cannot hold this scene: "
                               + "; ".join(needs[need] for need in missing) + f" (the chooser takes {auto})")
         reason = f"forced by --model {spec.name}" + ("" if auto == spec.name else
                                                       f" (the chooser would take {auto}: {why})")
+    uses_leak = "gap" in needs and "gap" not in spec.holds
+    if losses is not None and resolve_losses(losses, scene.flume) == "walls" and "losses" not in spec.holds:
+        raise ConfigError(f"the {spec.name} model has no boundary-layer losses (its walls are free-slip): "
+                          f"run it with losses='none'")
+    kind = resolve_losses(losses, scene.flume) if "losses" in spec.holds else "none"
     if resolution is None:
         resolution = scene.resolution
     res, sizing, predicted, size = _sized(spec, scene, resolution)
+    sph_cost = None
+    if uses_leak and alternatives:
+        sph = get_model("sph")
+        s_res, _, _, s_size = _sized(sph, scene, None)
+        sph_cost = {"resolution": s_res, "particles": s_size.particles, "steps": s_size.steps, "cost": sph.cost}
     others = []
     if alternatives:
         for other in MODELS.values():
@@ -209,11 +287,12 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
                            "cells": o_size.cells, "particles": o_size.particles, "steps": o_size.steps,
                            "cost": other.cost, "model_error": model_error(other.name, scene)})
     return Plan(spec.name, reason, res, sizing, predicted, size.cells, size.particles, size.steps,
-                size.run_time, size.domain_length, tuple(others))
+                size.run_time, size.domain_length, tuple(others), losses=kind, leak=uses_leak, sph_cost=sph_cost)
 
 
 def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_field: bool = False,
-             checkpoint_path=None, resume: bool = False, **options):
+             checkpoint_path=None, resume: bool = False, losses: str | None = None, leak: bool | None = None,
+             **options):
     """Run the twin on ``scene`` with the chosen (or given) model.
 
     Parameters
@@ -228,6 +307,11 @@ def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_fie
         The flow field is wanted.
     checkpoint_path, resume
         Passed to models that checkpoint (SPH; an SGN run takes seconds and is not checkpointed).
+    losses : {'walls', 'none'}, optional
+        The bed's and side walls' boundary layers (default ``walls`` where the flume has a width,
+        in the models that hold them; see :func:`plan_twin`).
+    leak : bool, optional
+        Carry a gap by the leak model (see :func:`choose_model`).
     **options
         Passed to the model (``cfl`` for SGN; SPH's own options); ``resolution``
         forces the resolution.
@@ -236,11 +320,18 @@ def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_fie
     -------
     xarray.Dataset
         A GaugeDataset with attributes ``model``, ``reason``, ``resolution``,
-        ``sizing`` added.
+        ``sizing``, ``losses`` (``walls`` or ``none``) and ``leak_model`` (1 where a gap went
+        through the leak model) added.
     """
-    plan = plan_twin(scene, model, flow_field=flow_field, resolution=options.pop("resolution", None))
-    ds = get_model(plan.model).run(scene, plan.resolution, progress=progress, checkpoint_path=checkpoint_path,
-                                   resume=resume, **options)
+    plan = plan_twin(scene, model, flow_field=flow_field, resolution=options.pop("resolution", None),
+                     losses=losses, leak=leak)
+    spec = get_model(plan.model)
+    if "losses" in spec.holds:
+        options["losses"] = plan.losses
+    if plan.leak:
+        options["leak"] = True
+    ds = spec.run(scene, plan.resolution, progress=progress, checkpoint_path=checkpoint_path,
+                  resume=resume, **options)
     ds.attrs.update(model=plan.model, reason=plan.reason, resolution=float(plan.resolution),
-                    sizing=plan.sizing)
+                    sizing=plan.sizing, losses=plan.losses, leak_model=int(plan.leak))
     return ds

@@ -53,6 +53,7 @@ from scipy.linalg import solve_banded
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.fd import FixedWall, crest, derivative_matrix, lagrange_sample
+from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
 
 ORDER = 4
@@ -123,6 +124,28 @@ class SGNFlume:
         self.h = np.full(n, self.depth)
         self.Q = np.zeros(n)
         self.steps = 0
+        self.boundary_layer = None
+        self.leak = None
+        self.z = None
+        self.eta_back = 0.0
+        self.leaked = 0.0
+
+    def set_losses(self, boundary_layer=None, leak=None) -> None:
+        """Add the walls' boundary layers and/or a leak past the paddle (:mod:`labwave.twin.losses`).
+
+        Parameters
+        ----------
+        boundary_layer : labwave.twin.losses.BoundaryLayer, optional
+            The bed's and side walls' laminar layers: a stress −(1 + 2h/B) τ/ρ on the momentum,
+            their memory fields z (nodes × K) start at 0 (the water at rest).
+        leak : labwave.twin.losses.Leak, optional
+            Flow q through the gaps: the paddle's face condition becomes h (u − Ẋ_p) = q.
+        """
+        self.boundary_layer = boundary_layer
+        self.leak = leak
+        self.z = None if boundary_layer is None else np.zeros((self.xi.size, boundary_layer.modes))
+        self.eta_back = 0.0
+        self.leaked = 0.0
 
     # ---- geometry ----------------------------------------------------------
     def nodes(self, t=None) -> np.ndarray:
@@ -174,6 +197,8 @@ class SGNFlume:
     def velocity(self) -> np.ndarray:
         """Depth-averaged velocity at the nodes [m/s]."""
         xp, vp = float(self.paddle.position(self.t)), float(self.paddle.velocity(self.t))
+        if self.leak is not None:
+            vp = vp + self.leak.discharge(self.h[0] - self.depth, self.eta_back) / self.h[0]
         return self.solve_velocity(self.h, self.Q, self.length - xp, vp)
 
     def volume(self) -> float:
@@ -196,12 +221,74 @@ class SGNFlume:
         dq[0] = dq[-1] = 0.0  # Q at the walls is not a state: u is given there
         return dh, dq
 
+    def rhs_losses(self, h, Q, z, eta_back: float, xp: float, vp: float):
+        """Time derivatives (dh/dt, dQ/dt, dz/dt, dη_back/dt, q) at fixed ξ with the losses of :meth:`set_losses`.
+
+        The inviscid :meth:`rhs` plus the walls' stress −(1 + 2h/B) τ/ρ on the momentum (τ from the
+        depth-mean velocity's history z), and the leak q [m²/s] through the paddle's face.
+        """
+        ell = self.length - xp
+        q = 0.0
+        if self.leak is not None:
+            q = self.leak.discharge(h[0] - self.depth, eta_back)
+        u = self.solve_velocity(h, Q, ell, vp + q / h[0])
+        ux = (self._d1 @ u) / ell
+        grid_speed = vp * (1.0 - self.xi)
+        rel = u - grid_speed
+        flux_h = h * rel
+        flux_q = Q * rel + 0.5 * self.g * h * h - (2.0 / 3.0) * h**3 * ux * ux
+        dh = (vp * h - self._d1 @ flux_h) / ell
+        dq = (vp * Q - self._d1 @ flux_q) / ell
+        dz = None
+        bl = self.boundary_layer
+        if bl is not None:
+            dq -= bl.wall_factor(h) * bl.stress(u, z)
+            # z_k lives at fixed x; the node moves with the grid speed
+            dz = bl.memory_rate(u, z)
+            if vp != 0.0:
+                dz += grid_speed[:, None] * (self._d1 @ z) / ell
+        dq[0] = dq[-1] = 0.0  # Q at the walls is not a state: u is given there
+        deb = self.leak.back_rate(q, eta_back, xp, vp) if self.leak is not None else 0.0
+        return dh, dq, dz, deb, q
+
+    def _advance_losses(self, dt: float, steps: int, paddle_x: np.ndarray, paddle_u: np.ndarray) -> None:
+        """:meth:`advance` with the losses: the memory fields, the back level and the leaked volume in the RK4 too."""
+        h, Q, z, eb = self.h, self.Q, self.z, self.eta_back
+        has_z = z is not None
+
+        def comb(a, b, f):
+            return a + f * b if has_z else None
+
+        for s in range(steps):
+            x0, xm, x1 = paddle_x[2 * s], paddle_x[2 * s + 1], paddle_x[2 * s + 2]
+            v0, vm, v1 = paddle_u[2 * s], paddle_u[2 * s + 1], paddle_u[2 * s + 2]
+            k1 = self.rhs_losses(h, Q, z, eb, x0, v0)
+            k2 = self.rhs_losses(h + 0.5 * dt * k1[0], Q + 0.5 * dt * k1[1], comb(z, k1[2], 0.5 * dt),
+                                 eb + 0.5 * dt * k1[3], xm, vm)
+            k3 = self.rhs_losses(h + 0.5 * dt * k2[0], Q + 0.5 * dt * k2[1], comb(z, k2[2], 0.5 * dt),
+                                 eb + 0.5 * dt * k2[3], xm, vm)
+            k4 = self.rhs_losses(h + dt * k3[0], Q + dt * k3[1], comb(z, k3[2], dt), eb + dt * k3[3], x1, v1)
+            h = h + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            Q = Q + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            if has_z:
+                z = z + dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            eb = eb + dt / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+            self.leaked += dt / 6.0 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4])
+            self.steps += 1
+        self.t += steps * dt
+        self.h, self.Q, self.z, self.eta_back = h, Q, z, eb
+        if not (np.all(np.isfinite(h)) and np.min(h) > 0.0):
+            raise SimulationError("SGN state diverged (non-finite or dry depth); reduce cfl or "
+                                  "refine the grid", step=self.steps, time=self.t)
+
     def advance(self, dt: float, steps: int, paddle_x: np.ndarray, paddle_u: np.ndarray) -> None:
         """Take ``steps`` RK4 steps of ``dt`` [s].
 
         ``paddle_x``, ``paddle_u`` hold the paddle position [m] and speed [m/s] at
         the half-steps t + k dt/2, k = 0..2·steps (precomputed by the caller).
         """
+        if self.boundary_layer is not None or self.leak is not None:
+            return self._advance_losses(dt, steps, paddle_x, paddle_u)
         h, Q = self.h, self.Q
         for s in range(steps):
             x0, xm, x1 = paddle_x[2 * s], paddle_x[2 * s + 1], paddle_x[2 * s + 2]
@@ -323,7 +410,8 @@ def size_sgn(scene, cells_per_depth: float, *, cfl: float = DEFAULT_CFL) -> SGNS
 
 
 def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT_CFL,
-            progress: bool = True):
+            progress: bool = True, losses: str = "none", leak: bool = False,
+            discharge_coefficient: float | None = None, wall_width: float | None = None):
     """Run the SGN twin on ``scene``; gauges at the flume's DAQ rate.
 
     Parameters
@@ -337,13 +425,27 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
         Courant number [-].
     progress : bool
         Show a tqdm bar.
+    losses : {'none', 'walls'}
+        ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
+        the flume's width and viscosity. ``none`` (the default here; the twin's
+        :func:`~labwave.twin.run.run_twin` defaults to ``walls``) runs the inviscid model unchanged.
+    leak : bool
+        Carry a gap (``scene.gap``, the profile's ``side_gap``) by the leak model of
+        :mod:`labwave.twin.losses`; a scene with a gap is refused without it.
+    discharge_coefficient : float, optional
+        C_d of the leak [-]; default :data:`labwave.twin.losses.DISCHARGE_COEFFICIENT`.
+    wall_width : float, optional
+        Width B [m] the boundary layers see instead of the flume's (``math.inf``: the bed alone).
 
     Returns
     -------
     xarray.Dataset
         A GaugeDataset with ``source = "sgn"``, ``paddle_x`` and the solver's
         settings as attributes (``cells``, ``cells_per_depth``, ``steps``, ``dt``,
-        ``wall_s``, ``domain_length``, ``volume_error``, ``scheme``).
+        ``wall_s``, ``domain_length``, ``volume_error``, ``scheme``), and what losses it had:
+        ``losses``, ``kinematic_viscosity`` [m²/s] and ``wall_width`` [m] (with walls),
+        ``gap``, ``side_gap``, ``discharge_coefficient``, ``back_length`` [m] and ``leaked_volume``
+        [m²] (with a leak; ``volume_error`` counts the leaked volume).
 
     Raises
     ------
@@ -358,6 +460,8 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
         cells_per_depth = size_for_tolerance("sgn", scene.tolerance, scene)
     size = size_sgn(scene, cells_per_depth, cfl=cfl)
     flume = SGNFlume(size.length, scene.depth, size.cells, scene.trajectory, g=scene.wave.g)
+    loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
+                               model="SGN")
     gx = np.asarray(scene.gauge_x, dtype=float)
     per_sample = int(round(1.0 / (scene.sample_rate * size.dt)))
 
@@ -379,13 +483,16 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
             model="sgn", scheme="SGN, 4th-order finite differences + banded elliptic solve, RK4",
             order=ORDER, cells=size.cells, cells_per_depth=float(cells_per_depth), steps=flume.steps,
             dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
-            domain_length=size.length, **extra)
+            domain_length=size.length, **loss_attrs, **extra)
 
     try:
         flume.run(size.run_time, size.dt, every=per_sample, sample=sample, progress=progress, records=records)
     except SimulationError as exc:
         exc.partial = dataset(complete=0)
         raise
+    if flume.leak is not None:
+        return dataset(volume_error=float((flume.volume() - flume.leaked) / volume0 - 1.0),
+                       leaked_volume=float(flume.leaked))
     return dataset(volume_error=float(flume.volume() / volume0 - 1.0))
 
 
