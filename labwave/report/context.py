@@ -388,7 +388,7 @@ def quality_table(name: str, ds: xr.Dataset) -> Table | None:
                        else math.nan)
             rows.append(row)
     return _table(f"{name}: quality flags (samples carrying each flag), still water and calibration", rows,
-                  ["run", "gauge", "samples"] + flags
+                  ["run", "gauge", "samples"] + [f.replace("_", " ") for f in flags]
                   + ["still-water level [mm]", "calibration gain", "calibration offset [mm]"])
 
 

@@ -26,9 +26,8 @@ def _environment() -> Environment:
 
 def render_report(context) -> str:
     """The HTML text of a :class:`~labwave.report.context.ReportContext`."""
-    env = _environment()
-    css = env.loader.get_source(env, "report.css")[0]
-    return env.get_template("report.html.j2").render(ctx=context, css=css)
+    # the style sheet is included as template text (not a value), so autoescape leaves its quotes alone
+    return _environment().get_template("report.html.j2").render(ctx=context)
 
 
 @dataclass(frozen=True)

@@ -152,6 +152,7 @@ def test_quality_and_provenance(page, report_case, tools):
 
     ds = open_gauge_dataset(report_case.lab)
     caption, header, rows = find_table(page.tables, "lab.nc: quality flags")
+    assert header[3:9] == ["missing", "clipped", "dead channel", "time gap", "truncated", "not recorded"]
     missing = [numbers(r)[header.index("missing")] for r in rows]
     assert missing == ds["quality_count"].sel(flag="missing").values.ravel().tolist()
     assert sum(missing) > 0            # the 0.5 % dropouts
@@ -202,6 +203,12 @@ def test_page_is_self_contained_and_escaped(page, report_case, tools):
     for pattern in ("http://", "https://", "<script", "<link", "@import", "url("):
         assert pattern not in html
     assert "@page" in html and "size: A4" in html
+    # the inline style sheet is the package's, byte for byte (not entity-escaped by autoescape)
+    from importlib.resources import files
+
+    css = (files("labwave.report") / "templates" / "report.css").read_text(encoding="utf-8")
+    style = html[html.index("<style>") + len("<style>"):html.index("</style>")]
+    assert style.strip() == css.strip() and '"DejaVu Sans"' in style
     # every text is escaped: a hostile title and warning come out as text, not markup
     ctx = report_context(report_case.lab, theory=None)
     ctx = dataclasses.replace(ctx, title="<script>alert(1)</script>", warnings=["a < b & <b>c</b>"])
