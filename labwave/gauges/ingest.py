@@ -59,13 +59,21 @@ def _as_flume(flume) -> Flume | None:
     return load_flume(flume)
 
 
-def _read_recording(path: Path, flume: Flume | None, format: str | None, strict: bool) -> RawRecording:
-    """The file parsed by its reader (sniffed when ``format`` is None); with ``strict``, refused at its
-    first unreadable cell."""
+def _reader(path: Path, format: str | None):
     name = format or sniff_format(path)
     if name not in READERS:
         raise ConfigError(f"unknown gauge file format {name!r}; readers: {', '.join(READERS)}")
-    rec = READERS[name].read(path, flume)
+    return READERS[name]
+
+
+def _read_recording(path: Path, flume: Flume | None, format: str | None, strict: bool,
+                    run: str | None = None) -> RawRecording:
+    """The file (its run ``run``, for a file of several) parsed by its reader (sniffed when ``format``
+    is None); with ``strict``, refused at its first unreadable cell."""
+    reader = _reader(path, format)
+    if run is not None and reader.runs is None:
+        raise ConfigError(f"{path}: run={run!r}, but a {reader.name} file holds one run")
+    rec = reader.read(path, flume) if run is None else reader.read(path, flume, run=run)
     if strict and rec.unreadable is not None and rec.unreadable.any():
         i = int(np.flatnonzero(rec.unreadable.any(axis=0))[0])
         j = int(np.flatnonzero(rec.unreadable[:, i])[0])
@@ -147,7 +155,7 @@ def _gauge_dataset(rec: RawRecording, flume: Flume | None, path: Path, cal: Cali
         raise IngestError(f"the recording does not make a valid GaugeDataset: {exc}", path=path) from None
 
 
-def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, depth=None,
+def read_gauge_file(path, flume=None, *, format=None, run=None, quiet=None, strict=False, depth=None,
                     theory=None, method=None, epsilon=None, threads=None) -> xr.Dataset:
     """Read one gauge file into a GaugeDataset.
 
@@ -160,6 +168,8 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
         and for a plain CSV the channel map, sample rate and units.
     format : str, optional
         A reader of :data:`~labwave.gauges.readers.READERS`; sniffed when omitted.
+    run : str, optional
+        For a file that holds several runs (a TDMS file's groups), the one to read.
     quiet : (float, float), optional
         Still-water window [s] from the trigger (overrides the header's
         ``quiet_window_s`` and the automatic window).
@@ -191,7 +201,7 @@ def read_gauge_file(path, flume=None, *, format=None, quiet=None, strict=False, 
     """
     path = Path(path)
     flume = _as_flume(flume)
-    rec = _read_recording(path, flume, format, strict)
+    rec = _read_recording(path, flume, format, strict, run)
     notes = list(rec.notes)
     cal = calibrate(rec, flume, path)
     axis = time_axis(rec, path, notes)
@@ -228,7 +238,8 @@ def ingest_files(paths, flume=None, **kwargs) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        One run's GaugeDataset, or the runs stacked by :func:`~labwave.gauges.stacking.stack_runs`.
+        One run's GaugeDataset, or the runs stacked by :func:`~labwave.gauges.stacking.stack_runs`;
+        a file that holds several runs (a TDMS file of several groups) gives each of them.
         Figures over the runs are the analysis': the repeatability is added by
         :func:`labwave.analysis.repeatability.with_repeatability`.
     """
@@ -236,5 +247,12 @@ def ingest_files(paths, flume=None, **kwargs) -> xr.Dataset:
     if not paths:
         raise ConfigError("no gauge files given")
     flume = _as_flume(flume)
-    datasets = [read_gauge_file(p, flume, **kwargs) for p in paths]
+    datasets = []
+    for p in paths:
+        reader = _reader(Path(p), kwargs.get("format"))
+        runs = reader.runs(Path(p), flume) if reader.runs is not None and "run" not in kwargs else None
+        if runs is None:
+            datasets.append(read_gauge_file(p, flume, **kwargs))
+        else:
+            datasets.extend(read_gauge_file(p, flume, run=r, **kwargs) for r in runs)
     return datasets[0] if len(datasets) == 1 else stack_runs(datasets)

@@ -12,7 +12,7 @@ import pytest
 from labwave.analysis import analyse
 from labwave.errors import ConfigError, IngestError, LabwaveWarning
 from labwave.flume import load_flume
-from labwave.gauges.ingest import read_gauge_file
+from labwave.gauges.ingest import ingest_files, read_gauge_file
 from labwave.gauges.readers import read_tdms, sniff_format
 from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
 
@@ -201,9 +201,32 @@ def test_several_groups_need_a_choice(tmp_path):
         w.write_segment([ChannelObject("run2", "WG1", np.ones(60), {"wf_increment": 0.1})])
     with pytest.raises(IngestError, match=r"holds 2 groups with channels \('run1', 'run2'\).*\[readers.tdms\] group"):
         read_gauge_file(path, FLUME)
-    assert read_tdms(path, None, group="run1").header["run"] == "run1"
+    assert read_tdms(path, None, run="run1").header["run"] == "run1"
     with pytest.raises(IngestError, match=r"group 'run9' is not in the file"):
-        read_tdms(path, None, group="run9")
+        read_gauge_file(path, FLUME, run="run9")
+
+
+def test_groups_are_runs_stacked_by_ingest(tmp_path):
+    """One group per run: ingest_files reads every group and stacks them along ``run``."""
+    from nptdms import ChannelObject, GroupObject, TdmsWriter
+
+    _, cols = small_columns()
+    path = small_tdms(tmp_path / "runs.tdms", group="run1")
+    with TdmsWriter(str(path), mode="a") as w:  # a second run: the same wave 2 mm higher, trigger 0.6 s
+        w.write_segment([GroupObject("run2", {"trigger_s": 0.6, "depth_m": 0.3})]
+                        + [ChannelObject("run2", name, v + 2.0, {"wf_increment": 0.1, "unit_string": "mm",
+                                                                   "position_m": x})
+                           for (name, v), x in zip(cols.items(), (3.0, 9.0))])
+    ds = ingest_files([path], FLUME)
+    assert list(ds.run.values) == ["run1", "run2"]
+    # each run's own still water (5 and 7 mm) is taken off: the same η on each run's own clock
+    np.testing.assert_allclose(ds["still_water_level"].values[:, 0], [0.005, 0.007], atol=2e-4)
+    one = read_gauge_file(path, FLUME, run="run2")
+    assert one.attrs["trigger_s"] == 0.6 and one.attrs["run"] == "run2"
+    chosen = profile_with(tmp_path, '[readers.tdms]\ngroup = "run2"\n')
+    assert "run" not in ingest_files([path], chosen).dims
+    with pytest.raises(ConfigError, match=r"run='a', but a mat file holds one run"):
+        read_gauge_file(MAT_SAMPLE, FLUME, run="a")
 
 
 # ---- bad input: a clear error naming file and channel/property, or flagged data -------------------------

@@ -47,12 +47,13 @@ from labwave.gauges.readers.recording import (
     sniff_format,
 )
 from labwave.gauges.readers.table import MAX_LISTED_CELLS
-from labwave.gauges.readers.tdms import read_tdms, sniff_tdms, write_tdms
+from labwave.gauges.readers.tdms import read_tdms, sniff_tdms, tdms_runs, write_tdms
 
 register_reader("labtext", sniff_lab_text, read_lab_text,
                 "lab text format: '# key: value' header block, column names, numeric rows")
 register_reader("tdms", sniff_tdms, read_tdms,
-                "LabVIEW TDMS: one group per run, one channel per gauge, properties for rate, units, calibration")
+                "LabVIEW TDMS: one group per run, one channel per gauge, properties for rate, units, calibration",
+                runs=tdms_runs)
 register_reader("mat", sniff_mat, read_mat,
                 "MATLAB v5/v7 .mat: a struct or variables with time, one vector per gauge, and metadata")
 register_reader("csv", sniff_plain_csv, read_plain_csv,
@@ -77,6 +78,7 @@ __all__ = [
     "sniff_mat",
     "sniff_plain_csv",
     "sniff_tdms",
+    "tdms_runs",
     "write_mat",
     "write_tdms",
 ]

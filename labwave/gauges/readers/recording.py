@@ -85,10 +85,13 @@ class Reader:
     sniff : callable
         ``sniff(head: bytes) -> bool``: does this reader recognise a file that starts so?
     read : callable
-        ``read(path, flume) -> RawRecording``.
+        ``read(path, flume) -> RawRecording``; a reader with ``runs`` also takes ``run=`` (one of them).
     description : str
     fallback : bool
         Tried only after every other reader (the plain CSV reader, which accepts any text).
+    runs : callable or None
+        ``runs(path, flume) -> list of str or None``: the runs of a file that holds several (a TDMS
+        file's groups), None for a file of one run; None for a format of one run per file.
     """
 
     name: str
@@ -96,6 +99,7 @@ class Reader:
     read: Callable
     description: str = ""
     fallback: bool = False
+    runs: Callable | None = None
 
 
 #: the registry of readers, tried in insertion order by :func:`sniff_format` (fallbacks last)
@@ -103,7 +107,7 @@ READERS: dict[str, Reader] = {}
 
 
 def register_reader(name: str, sniff: Callable[[bytes], bool], read: Callable, description: str = "",
-                    *, fallback: bool = False) -> Reader:
+                    *, fallback: bool = False, runs: Callable | None = None) -> Reader:
     """Add (or replace) a reader in :data:`READERS`; return it.
 
     Parameters
@@ -117,8 +121,10 @@ def register_reader(name: str, sniff: Callable[[bytes], bool], read: Callable, d
     description : str
     fallback : bool
         Try this reader only after all others.
+    runs : callable, optional
+        ``runs(path, flume)``: the runs of a file of several (see :class:`Reader`).
     """
-    reader = Reader(name=name, sniff=sniff, read=read, description=description, fallback=fallback)
+    reader = Reader(name=name, sniff=sniff, read=read, description=description, fallback=fallback, runs=runs)
     READERS[name] = reader
     return reader
 

@@ -136,8 +136,8 @@ def _choose_group(tdms, wanted, path, cut):
     if len(groups) > 1:
         raise refuse(path, "the file", f"holds {len(groups)} groups with channels "
                                        f"({', '.join(repr(g.name) for g in groups)}): one run is read at a time; "
-                                       f"name it with the profile's [readers.tdms] group, or "
-                                       f"read_tdms(path, flume, group=...)")
+                                       f"name it with the profile's [readers.tdms] group or run=..., or "
+                                       f"ingest_files / labwave ingest, which stack them as runs")
     return groups[0]
 
 
@@ -166,7 +166,25 @@ def _seconds(values, path, where):
     return t
 
 
-def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
+def tdms_runs(path, flume=None) -> list[str] | None:
+    """The groups (runs) of a TDMS file that holds several with channels, from its metadata alone;
+    None for a file of one run, one the profile's ``[readers.tdms] group`` chooses, or one that cannot
+    be read (:func:`read_tdms` then says why)."""
+    from nptdms import TdmsFile
+
+    if flume is not None and flume.reader_map("tdms").get("group"):
+        return None
+    messages: list = []
+    try:
+        with _nptdms_log(messages):
+            meta = TdmsFile.read_metadata(Path(path))
+        names = [g.name for g in meta.groups() if g.channels()]
+    except Exception:  # a damaged file: read_tdms refuses it with the reason
+        return None
+    return names if len(names) > 1 else None
+
+
+def read_tdms(path, flume=None, *, run: str | None = None) -> RawRecording:
     """Read one run (group) of a LabVIEW TDMS file.
 
     Parameters
@@ -176,8 +194,8 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
         Supplies the units (``daq.units``) where the channels have no ``unit_string``, the
         calibration and positions where they have no ``gain`` / ``offset`` / ``position_m``, and
         its ``[readers.tdms]`` table maps other names (group, channels, properties).
-    group : str, optional
-        The group to read (default: the profile's ``group``, else the file's only group).
+    run : str, optional
+        The group (run) to read (default: the profile's ``group``, else the file's only group).
 
     Returns
     -------
@@ -197,7 +215,7 @@ def read_tdms(path, flume=None, *, group: str | None = None) -> RawRecording:
     cut = truncation(path)
     messages: list = []
     tdms = _open(path, messages)
-    grp = _choose_group(tdms, group or mapping.get("group"), path, cut)
+    grp = _choose_group(tdms, run or mapping.get("group"), path, cut)
     gname = grp.name
     notes: list = []
     chans = grp.channels()
