@@ -349,3 +349,13 @@ def test_gauge_unknown_to_file_and_profile_is_named(tmp_path):
     with pytest.raises(IngestError, match=r"channel 'WG1' is in V with no calibration gain \(the profile "
                                           r"iitb_hr_wallingford's calibration is per mm\): give property 'gain'"):
         read_gauge_file(volts, FLUME)
+
+
+def test_an_unknown_binary_file_is_not_read_as_csv(tmp_path):
+    """A binary format no reader knows (a MATLAB v4 file, a damaged TDMS lead-in) is named as such."""
+    whole = TDMS_SAMPLE.read_bytes()
+    path = tmp_path / "x.tdms"
+    path.write_bytes(b"TDSM" + whole[4:])
+    with pytest.raises(IngestError, match=r"x\.tdms, line 1: no reader recognises this file \(readers: labtext, tdms, "
+                                          r"mat, csv\)"):
+        read_gauge_file(path, FLUME)

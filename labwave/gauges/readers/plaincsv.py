@@ -16,9 +16,10 @@ from labwave.gauges.readers.table import read_table, recording_from_frame, sep_o
 
 
 def sniff_plain_csv(head: bytes) -> bool:
-    """Does a file that starts with ``head`` (its first bytes) open with a row that is not a comment?"""
+    """Does a file that starts with ``head`` (its first bytes) open with a row that is not a comment,
+    and is it text (no NUL byte: a binary file no other reader knows is not read as CSV)?"""
     first = head.lstrip().split(b"\n", 1)[0]
-    return bool(first) and not first.startswith(b"#")
+    return bool(first) and not first.startswith(b"#") and b"\x00" not in head
 
 
 def _is_number(text: str) -> bool:
