@@ -359,3 +359,16 @@ def test_an_unknown_binary_file_is_not_read_as_csv(tmp_path):
     with pytest.raises(IngestError, match=r"x\.tdms, line 1: no reader recognises this file \(readers: labtext, tdms, "
                                           r"mat, csv\)"):
         read_gauge_file(path, FLUME)
+
+
+def test_ni_linear_scale_of_raw_counts_is_applied(tmp_path):
+    """A DAQ that logs int16 counts with NI's linear scale (0.01 mm per count): npTDMS scales them."""
+    _, cols = small_columns()
+    counts = {k: np.round(v * 100).astype(np.int16) for k, v in cols.items()}
+    scale = {"NI_Scaling_Status": "unscaled", "NI_Number_Of_Scales": 1, "NI_Scale[0]_Scale_Type": "Linear",
+             "NI_Scale[0]_Linear_Slope": 0.01, "NI_Scale[0]_Linear_Y_Intercept": 0.0,
+             "NI_Scale[0]_Linear_Input_Source": 0xFFFFFFFF}
+    path = small_tdms(tmp_path / "c.tdms", channels=counts, channel_properties={"WG1": dict(scale), "WG2": dict(scale)})
+    ds = read_gauge_file(path, FLUME)
+    np.testing.assert_allclose(ds["raw"].values, np.vstack([cols["WG1"], cols["WG2"]]), atol=1e-9)
+    assert "scaled by npTDMS with the channels' NI_Scale properties" in ds.attrs["notes"]
