@@ -477,15 +477,15 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
         runs = runs_of(lab)
         singles = [one_run(lab, r) for r in range(len(runs))]
         conds = [_condition(s) for s in singles]
-        distinct, members = [], []
-        for cond, name in zip(conds, runs):
+        distinct, members = [], []   # the run's conditions, and the indices of the runs of each
+        for i, cond in enumerate(conds):
             for k, c in enumerate(distinct):
                 if c == cond or (c[:4] == cond[:4] and math.isnan(c[4]) and math.isnan(cond[4])):
-                    members[k].append(name)
+                    members[k].append(i)
                     break
             else:
                 distinct.append(cond)
-                members.append([name])
+                members.append([i])
         ctx.overview = [("run file", lab_name), ("source", str(lab.attrs.get("source", ""))),
                         ("flume", str(lab.attrs.get("flume", "")) or "–"),
                         ("still-water depth d", f"{float(lab.attrs['depth']):g} m"),
@@ -498,7 +498,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                         ("theory compared", theory or "each recording's target theory (no profile RMS)")]
 
         # programme and drive
-        table, programmes = programme_table(distinct, members, notes)
+        table, programmes = programme_table(distinct, [[runs[i] for i in m] for m in members], notes)
         if table is not None:
             ctx.programme_tables.append(table)
         if drive:
@@ -517,35 +517,37 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                 f"programme, and the stroke with its velocity.",
                 "paddle programme: position against time, and the stroke's velocity"))
 
-        # gauges: each run with the twins of its condition
-        placed = {i: [] for i in range(len(singles))}
+        # gauges: the runs of each condition overlaid, with the twins of that condition
+        placed = {k: [] for k in range(len(distinct))}
         for j, (ds, name) in enumerate(others):
             cond = _condition(one_run(ds, 0))
-            hits = [i for i, c in enumerate(conds) if _same_condition(c, cond)]
+            hits = [k for k, c in enumerate(distinct) if _same_condition(c, cond)]
             if not hits:
                 hits = [0]
                 notes.append(f"{name} ({_describe(cond)}) is not the condition of any run; drawn with run "
                              f"{runs[0]} ({_describe(conds[0])})")
-            for i in hits:
-                placed[i].append(j)
-        for i, single in enumerate(singles):
-            datasets = [single] + [one_run(others[j][0], 0) for j in placed[i]]
-            names = [f"{lab_name} {runs[i]}"] + [others[j][1] for j in placed[i]]
-            curve = theory or str(single.attrs.get("theory", "")) or None
+            for k in hits:
+                placed[k].append(j)
+        for k, cond in enumerate(distinct):
+            mine = [runs[i] for i in members[k]]
+            datasets = [singles[i] for i in members[k]] + [one_run(others[j][0], 0) for j in placed[k]]
+            names = [f"{lab_name} {r}" for r in mine] + [others[j][1] for j in placed[k]]
+            curve = theory or cond[1] or None
             if curve is not None and curve not in _theory_names():
                 curve = None
+            label = f"Run{'s' if len(mine) > 1 else ''} {', '.join(mine)}"
             try:
                 fig = plot_compare(datasets, theory=curve, names=names)
             except LabwaveError as exc:
-                notes.append(f"run {runs[i]}: no gauge figure ({exc})")
+                notes.append(f"{label}: no gauge figure ({exc})")
                 continue
-            who = ", ".join(str(d.attrs.get("source", "")) for d in datasets[1:])
+            who = ", ".join(str(d.attrs.get("source", "")) for d in datasets[len(mine):])
             ctx.gauge_figures.append(Figure(
                 data_uri(fig, margins=GAUGE_MARGINS),
-                f"Run {runs[i]} ({_describe(conds[i])}): η/d at each gauge"
+                f"{label} ({_describe(cond)}): η/d at each gauge"
                 + (f", with {who}" if who else "") + (f" and {curve}'s profile (target A) dashed" if curve else "")
                 + "; below, the tails magnified.",
-                f"gauge records of run {runs[i]}"))
+                f"gauge records of {label.lower()}"))
 
         # analysis
         results = [(lab_name, analyse(lab, theory=theory))]

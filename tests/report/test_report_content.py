@@ -243,3 +243,27 @@ def test_cli_report_json_force_and_atomic(report_case, tmp_path, capsys, tools):
     assert main(["report", str(tmp_path / "missing.nc"), "--output", str(tmp_path / "x.html")]) == 2
     assert not (tmp_path / "x.html").exists()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".tmp-")]
+
+
+def test_repeats_of_one_condition_share_one_figure(tmp_path, tools):
+    """Two runs of one condition are overlaid in one gauge figure (the page grows per condition, not per run)."""
+    import warnings
+
+    from labwave.errors import LabwaveWarning
+    from labwave.gauges.ingest import ingest_files
+    from labwave.gauges.synthetic import write_synthetic_recording
+    from labwave.report import report_context
+
+    files = []
+    for k in range(2):
+        files.append(tmp_path / f"repeat{k}.txt")
+        write_synthetic_recording(files[-1], epsilon=0.3, theory="rayleigh", method="gm", seed=40 + k,
+                                  run=f"repeat{k}", record_after=6.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabwaveWarning)
+        lab = ingest_files(files, "iitb_hr_wallingford")
+    ctx = report_context(lab)
+    assert len(ctx.gauge_figures) == 1
+    assert ctx.gauge_figures[0].caption.startswith("Runs repeat0, repeat1 (R GM d = 0.3 m ε = 0.3)")
+    seed = next(t for t in ctx.analysis_tables if "seed's Tables" in t.caption)
+    assert [r[2] for r in seed.rows] == ["repeat0", "repeat1"]          # still one row per run
