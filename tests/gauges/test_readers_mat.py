@@ -219,3 +219,23 @@ def test_gauge_unknown_to_file_and_profile_is_named(tmp_path):
         read_gauge_file(path, FLUME)
     with pytest.raises(IngestError, match=r"variable 'run.WG1' is in V with no calibration gain \(no profile gauge"):
         read_gauge_file(small_mat(tmp_path / "v.mat", units="V"), None)
+
+
+@pytest.mark.parametrize("scene", [dict(epsilon=0.6, theory="fenton", method="mmtm", seed=5, trailing_ratio=0.03),
+                                   dict(epsilon=0.1, theory="rayleigh", method="gm", seed=6, depth=0.25)])
+def test_other_runs_agree_in_all_three_formats(tmp_path, scene):
+    """Other amplitudes, theories and depths: TDMS (float32 volts) and MAT give the text file's η within
+    each file's precision, the same flags, and the same amplitudes."""
+    from .binary_samples import three_formats
+
+    text, tdms, mat, truth = three_formats(tmp_path, noise=0.001, offset=0.005, dropout=0.005, **scene)
+    ref = read_gauge_file(text, FLUME)
+    biggest = float(np.nanmax(np.abs(ref["eta"].values + ref["still_water_level"].values[:, None])))
+    amp = analyse(ref).gauges["amplitude_m"].to_numpy()
+    np.testing.assert_allclose(amp, truth.amplitude, rtol=0.03)  # the run is what it says
+    for path, precision in ((tdms, 2.0 ** -24), (mat, FLOAT64_HALF_ULP)):
+        ds = read_gauge_file(path, FLUME)
+        assert ds.attrs["depth"] == ref.attrs["depth"] and np.array_equal(ds["quality"].values, ref["quality"].values)
+        tol = eta_tolerance(biggest, precision)
+        assert np.nanmax(np.abs(ds["eta"].values.astype(float) - ref["eta"].values)) <= tol
+        np.testing.assert_allclose(analyse(ds).gauges["amplitude_m"], amp, rtol=0, atol=tol)
