@@ -26,7 +26,6 @@ this module.
 
 from __future__ import annotations
 
-import logging
 from contextlib import contextmanager
 from pathlib import Path
 
