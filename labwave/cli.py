@@ -181,6 +181,12 @@ def _add_twin(sub) -> None:
                    help="resolution: SPH particles over the depth, SGN cells per depth, potential "
                         "points per depth (default: the coarsest that meets --tolerance)")
     p.add_argument("--gap", type=float, default=0.0, help="gap between paddle and bed [m] (default 0)")
+    p.add_argument("--losses", choices=("walls", "none"), default=None,
+                   help="boundary layers of the bed and side walls (default walls where the flume has a width; "
+                        "SPH has none)")
+    p.add_argument("--leak", choices=("auto", "yes", "no"), default="auto",
+                   help="carry a gap by the fast models' leak model: auto (when its measured error fits the "
+                        "tolerance), yes, no (SPH)")
     p.add_argument("--drive", help="follow this drive file instead of the computed trajectory")
     p.add_argument("--model", default=None,
                    help=f"force a model: {', '.join(MODELS)} (default: chosen from the scene)")
@@ -218,13 +224,14 @@ def _run_twin(args) -> int:
         scene.wave.check()
     for w in caught:
         print(f"labwave twin: warning: {w.message}", file=sys.stderr)
-    plan = plan_twin(scene, args.model, alternatives=bool(args.dry_run))
+    leak = {"auto": None, "yes": True, "no": False}[args.leak]
+    plan = plan_twin(scene, args.model, alternatives=bool(args.dry_run), losses=args.losses, leak=leak)
     summary = plan.as_dict()
     summary.update(dry_run=bool(args.dry_run), output=args.output, warnings=[str(w.message) for w in caught])
     if not args.dry_run:
         checkpoint = Path(str(args.output) + ".checkpoint.npz")
         ds = run_twin(scene, args.model, progress=not args.json, checkpoint_path=checkpoint,
-                      resume=args.resume)
+                      resume=args.resume, losses=args.losses, leak=leak)
         write_gauge_dataset(ds, args.output, force=args.force)
         summary.update(steps=int(ds.attrs.get("steps", -1)), wall_s=float(ds.attrs.get("wall_s", float("nan"))))
         if plan.particles is not None:
@@ -238,7 +245,11 @@ def _run_twin(args) -> int:
     print(f"resolution: {plan.resolution:g} {unit} ({plan.sizing})"
           + (f"; predicted amplitude error {plan.predicted_error:.1e}" if plan.predicted_error else ""))
     print(f"size: {size}, far wall at {plan.domain_length:.2f} m, {plan.run_time:.2f} s simulated"
-          + (f", {plan.steps} steps" if plan.steps else ""))
+          + (f", {plan.steps} steps" if plan.steps else "") + f"; losses: {plan.losses}"
+          + ("; the gap through the leak model" if plan.leak else ""))
+    if plan.sph_cost:
+        print(f"SPH would resolve the gap's flow at ny = {plan.sph_cost['resolution']:g}: "
+              f"{plan.sph_cost['particles']} particles, {plan.sph_cost['steps']} steps ({plan.sph_cost['cost']})")
     for other in plan.alternatives:
         what = f"{other['cells']} cells" if other["cells"] is not None else f"{other['particles']} particles"
         error = ("" if other["model_error"] is None else
@@ -320,6 +331,9 @@ def _add_analyse(sub) -> None:
                                                              "dataset's flume)")
     p.add_argument("--table", help="write the per-gauge table as CSV")
     p.add_argument("--plot", help="write the profiles at each gauge against the target as PNG")
+    p.add_argument("--drive", help="the drive file of the run: also estimate the gap at the paddle and its loss "
+                                   "(the pulse's volume against S·d and the first crest against the twin's)")
+    p.add_argument("--flume", default=None, help="flume profile for --drive (default: the dataset's flume)")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
     p.add_argument("--force", action="store_true", help="overwrite existing --table/--plot files")
     p.set_defaults(func=_run_analyse)
@@ -347,10 +361,25 @@ def _run_analyse(args) -> int:
         print(f"labwave analyse: warning: {w.message}", file=sys.stderr)
     if args.table:
         write_table(result, args.table, force=args.force)
+    leak = None
+    if args.drive:
+        from labwave.flume import load_flume
+        from labwave.twin.leak_estimate import estimate_leak
+
+        leak = estimate_leak(ds, args.drive, load_flume(args.flume) if args.flume else None)
     if args.json:
-        _print_json(result.to_json())
+        out = result.to_json()
+        if leak is not None:
+            out.update(leak)
+        _print_json(out)
     else:
         print(format_report(result))
+        if leak is not None:
+            print(f"leak at the paddle: effective gap {leak['leak_gap_m'] * 1e3:.2f} ± {leak['leak_gap_err_m'] * 1e3:.2f} mm "
+                  f"(volume past the gauges: {leak['leak_gap_volume_m'] * 1e3:.2f} ± "
+                  f"{leak['leak_gap_volume_err_m'] * 1e3:.2f} mm; first crest against the twin: "
+                  f"{leak['leak_gap_amplitude_m'] * 1e3:.2f} ± {leak['leak_gap_amplitude_err_m'] * 1e3:.2f} mm); "
+                  f"amplitude lost at the first gauge {100 * leak['leak_amplitude_loss']:.1f} %")
     return 0
 
 
@@ -476,8 +505,8 @@ def _add_correct(sub) -> None:
     p.add_argument("--target-amplitude", type=float, default=None,
                    help="amplitude wanted at the gauge [m] (default: the drive's target A)")
     p.add_argument("--flume", default=None, help="bundled profile name or .toml path (default: the drive file's)")
-    p.add_argument("--model", default="sgn", help=f"twin model of the sensitivity runs: {', '.join(MODELS)} "
-                                                  f"(default sgn)")
+    p.add_argument("--model", default=None, help=f"twin model of the sensitivity runs: {', '.join(MODELS)} "
+                                                 f"(default: the twin's choice for the gauge's scene at 1 %%)")
     p.add_argument("--ny", type=float, default=None, help="their resolution (default: sized by the twin)")
     p.add_argument("--newton", action="store_true",
                    help="take the twin's slope even where the drive file carries the previous run")

@@ -6,8 +6,9 @@ The "lab" is the potential-flow twin (2-D, the inviscid truth) at --lab-ppd poin
 depth, on the seed's flume cut to its first gauge (WG1, 10 d), with an effect no twin
 contains: its gauges read --response (0.93) of the surface, and (--paddle-gain) its
 piston may make less than the demanded excursion. The correction takes its slope from
-the SGN twin (labwave.tuning.correct's default: a 1-D model, so the lab differs from it
-also by the 2-D flow). For each case the loop runs drive → lab → correct three times
+--model: by default the twin's choice for the cut scene (labwave.tuning.correct's
+default: the potential model at 1 %, without the lab's effect); --model sgn takes the
+1-D SGN model's, so that the lab differs from it also by the 2-D flow. For each case the loop runs drive → lab → correct three times
 and prints the first gauge's amplitude error before correction, after one step and
 after two (targets: 1 % and 0.3 %).
 
@@ -43,6 +44,8 @@ def main(argv=None):
     ap.add_argument("--lab-model", default="potential", help="the model standing in for the lab's water")
     ap.add_argument("--lab-ppd", type=float, default=3.0, help="its resolution")
     ap.add_argument("--epsilon", type=float, nargs="+", default=None, help="only these ε")
+    ap.add_argument("--model", default=None, help="the correction's model for its slope (default: the twin's)")
+    ap.add_argument("--output", default=str(OUT), help="CSV to write")
     args = ap.parse_args(argv)
     flume = load_flume(SEED_FLUME)
     rows = []
@@ -56,7 +59,7 @@ def main(argv=None):
             for k in range(3):
                 lab = synthetic_lab(path, gauges=[("WG1", 3.0)], response=args.response,
                                     paddle_gain=args.paddle_gain, model=args.lab_model, resolution=args.lab_ppd)
-                c = correct_drive(lab, path)
+                c = correct_drive(lab, path, model=args.model)
                 errors.append(c.measured_error)
                 steps.append(c)
                 path = Path(tmp) / f"{theory}_{method}_{eps}_{k + 1}.csv"
@@ -64,6 +67,7 @@ def main(argv=None):
                 drives.append(c.epsilon_drive)
             newton = steps[0]
             row = {"epsilon": eps, "case": f"{theory[0].upper()} {method.upper()}", "lab_model": args.lab_model,
+                   "slope_model": newton.sensitivity.model, "slope_resolution": newton.sensitivity.resolution,
                    "lab_ppd": args.lab_ppd, "response": args.response, "paddle_gain": args.paddle_gain,
                    "error_before": errors[0], "error_step1": errors[1], "error_step2": errors[2],
                    "eps_drive_1": drives[1], "eps_drive_2": drives[2],
@@ -94,7 +98,7 @@ def main(argv=None):
     print(f"slowest correction step {step:.2f} s = {step / costs['potential']:.2f} potential twin runs, "
           f"{step / costs['sgn']:.2f} SGN twin runs of the seed scene (target ≤ 10)")
     print(f"{int(frame['pass'].sum())} of {len(frame)} cases within 1 % after one step and 0.3 % after two")
-    write_csv(frame, OUT)
+    write_csv(frame, Path(args.output))
 
 
 if __name__ == "__main__":

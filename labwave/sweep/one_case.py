@@ -71,7 +71,8 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
         ``drive`` stops after the programme (a feasibility sweep: stroke,
         velocities, largest feasible ε); ``twin`` runs the whole chain; ``correct``
         runs the closed loop in the twin (two corrections at the first gauge,
-        :func:`labwave.tuning.loop.twin_loop`) and returns the last run with the
+        :func:`labwave.tuning.loop.twin_loop`; the slope from SGN where the case's model is
+        SGN, else from the twin's choice) and returns the last run with the
         loop's ``correct_error_0`` … ``correct_error_2`` and ``correct_epsilon_drive``.
     tail_lengths : float, optional
         How many wave half-lengths the last gauge records after the crest [-]
@@ -124,7 +125,8 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
             ds, steps = twin_loop(fl, case.theory, case.method, case.depth, case.epsilon, gap=case.gap,
                                   resolution=case.resolution, tolerance=tolerance,
                                   model=None if case.model == AUTO_MODEL else case.model,
-                                  tail_lengths=tail_lengths, progress=progress)
+                                  tail_lengths=tail_lengths, progress=progress,
+                                  sensitivity_model="sgn" if case.model == "sgn" else None)
             ds = xr.merge([ds, case_measures(ds, case), loop_measures(ds, steps), drive], combine_attrs="override")
         else:
             from labwave.twin.run import run_twin

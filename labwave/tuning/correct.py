@@ -7,7 +7,7 @@ amplitude at one gauge (default the first) becomes the target:
 
 * **first step (Newton)** — the twin gives the sensitivity dA/dε_drive of that gauge's
   amplitude from two cheap runs about the drive, ε_drive (1 ± ``step``), on a scene
-  cut down to that one gauge; the measured deficit A_target − A_measured divided by it
+  cut down to that one gauge (the model the twin chooses for it, or ``model``); the measured deficit A_target − A_measured divided by it
   is the change of ε_drive. The twin's slope is the only thing taken from the twin:
   the deficit is the lab's own, so whatever the twin leaves out (losses, a leak, a
   gauge's gain, a servo that falls short) is corrected for as long as it acts on the
@@ -42,9 +42,11 @@ from labwave.gauges.netcdf import open_gauge_dataset
 from labwave.tuning.shape import format_coefficients, parse_coefficients, tuned_programme, tuned_trajectory
 from labwave.wavemaker import read_drive_file, violations, write_drive_file
 
-DEFAULT_MODEL = "sgn"
-"""Twin model of the sensitivity runs: the slope, not the amplitude, is taken from it, and SGN's
-slope is the potential model's to a few per cent (docs/lab_loop.md), which the secant step removes."""
+DEFAULT_MODEL = None
+"""Twin model of the sensitivity runs: None, the twin's own choice for the cut scene at its 1 %
+tolerance (the potential model on the seed's flume). Only the slope is taken from it; SGN's
+slope (``model="sgn"``, seconds) is 5 % off the lab's at ε = 0.3 but 21 % off at ε = 0.6 for
+Grimshaw by GM, too far for one step to reach 1 % (docs/lab_loop.md)."""
 
 DEFAULT_STEP = 0.03
 """Relative step of ε_drive between the two sensitivity runs, ε_drive (1 ± step) [-]."""
@@ -501,8 +503,8 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
         Amplitude wanted there [m] (default the drive's target A).
     flume : Flume or str, optional
         Default: the drive file's.
-    model : str
-        Twin model of the sensitivity runs (a Newton step).
+    model : str, optional
+        Twin model of the sensitivity runs (a Newton step); default the twin's choice.
     resolution : float, optional
         Their resolution (default: sized by the twin).
     step : float

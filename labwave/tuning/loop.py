@@ -45,8 +45,8 @@ def twin_loop(flume, theory: str, method: str, depth: float, epsilon: float, *, 
         The gauge to correct at (default the first).
     gap, resolution, tolerance, model, tail_lengths
         The twin run standing in for the lab (:func:`twin_run`).
-    sensitivity_model : str
-        The correction's model for its slope.
+    sensitivity_model : str, optional
+        The correction's model for its slope (default the twin's choice).
 
     Returns
     -------

@@ -362,23 +362,36 @@ def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float
     final_ppd = float(stages[-1][0])
     if theories is None:
         theories = evaluate_theories(flume, depth, epsilon, final_ppd)
-    best_theory = min(theories, key=lambda c: c.tail_ratio if math.isfinite(c.tail_ratio) else math.inf)
     feasible = not violations(tuned_programme(flume, theory, method, depth, optimum.epsilon_drive,
                                               optimum.coefficients))
-    beat = (feasible and optimum.tail_ratio < best_theory.tail_ratio and abs(optimum.amplitude_error) <= 0.01)
-    if beat:
-        message = (f"optimised {theory} {method.upper()}: tail ratio at 80 d {optimum.tail_ratio:.2e}, "
-                   f"{optimum.tail_ratio / best_theory.tail_ratio:.2f} of the best theory drive's "
-                   f"({best_theory.label}: {best_theory.tail_ratio:.2e}); amplitude at 10 d "
-                   f"{optimum.amplitude_error:+.2%} of the target")
-    else:
-        why = ("it breaks a limit" if not feasible else
-               f"its amplitude at 10 d is {optimum.amplitude_error:+.2%} of the target" if
-               abs(optimum.amplitude_error) > 0.01 else
-               f"its tail ratio {optimum.tail_ratio:.2e} is not below {best_theory.label}'s "
-               f"{best_theory.tail_ratio:.2e}")
-        message = (f"the optimiser could not beat the best theory drive ({why}): returning {best_theory.label}'s "
-                   f"drive")
+    beat, best, message = judge(optimum, theories, feasible=feasible)
     return Optimisation(target_amplitude=epsilon * depth, optimised=optimum, theories=list(theories), beat=beat,
-                        best=optimum if beat else best_theory, message=message, stages=done,
+                        best=best, message=message, stages=done,
                         wall_s=time.perf_counter() - t0, flume=flume, depth=depth)
+
+
+def judge(optimum: Candidate, theories, *, feasible: bool = True, amplitude_tolerance: float = 0.01):
+    """Whether ``optimum`` beats the theory drives, the drive to send, and why.
+
+    It beats them when it breaks no limit, its amplitude at 10 d is within
+    ``amplitude_tolerance`` of the target and its tail ratio is below the best theory
+    drive's; otherwise the best theory drive (smallest tail ratio) is the drive to send.
+
+    Returns
+    -------
+    (bool, Candidate, str)
+    """
+    best_theory = min(theories, key=lambda c: c.tail_ratio if math.isfinite(c.tail_ratio) else math.inf)
+    beat = (feasible and abs(optimum.amplitude_error) <= amplitude_tolerance
+            and optimum.tail_ratio < best_theory.tail_ratio)
+    if beat:
+        return True, optimum, (f"optimised {optimum.theory} {optimum.method.upper()}: tail ratio at 80 d "
+                               f"{optimum.tail_ratio:.2e}, {optimum.tail_ratio / best_theory.tail_ratio:.2f} of the "
+                               f"best theory drive's ({best_theory.label}: {best_theory.tail_ratio:.2e}); amplitude "
+                               f"at 10 d {optimum.amplitude_error:+.2%} of the target")
+    why = ("it breaks a limit" if not feasible else
+           f"its amplitude at 10 d is {optimum.amplitude_error:+.2%} of the target"
+           if abs(optimum.amplitude_error) > amplitude_tolerance else
+           f"its tail ratio {optimum.tail_ratio:.2e} is not below {best_theory.label}'s {best_theory.tail_ratio:.2e}")
+    return False, best_theory, (f"the optimiser could not beat the best theory drive ({why}): returning "
+                                f"{best_theory.label}'s drive")

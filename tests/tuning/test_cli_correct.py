@@ -28,7 +28,7 @@ def files(tmp_path, flume):
 def test_correct_writes_a_drive_for_the_target_and_says_why(files, tmp_path, capsys):
     drive, run = files
     out = tmp_path / "drive2.csv"
-    assert main(["correct", str(run), "--drive", str(drive), "--output", str(out), "--json"]) == 0
+    assert main(["correct", str(run), "--drive", str(drive), "--output", str(out), "--model", "sgn", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["measured_error"] == pytest.approx(-0.05, abs=2e-3)
     assert summary["step"] == "newton" and summary["iteration"] == 1

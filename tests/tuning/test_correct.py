@@ -3,7 +3,8 @@
 The "lab" is the SGN twin on a scene cut to the first gauge, with an effect the
 correction's model does not contain (the gauges read 0.93 of the surface; or the
 piston makes 0.95 of each demanded excursion); the correction takes its slope from
-the plain SGN twin. The full set (ε = 0.1, 0.3, 0.6, two theories, the potential
+the plain SGN twin (model="sgn": seconds, where the default, the twin's choice, is the
+potential model). The full set (ε = 0.1, 0.3, 0.6, two theories, the potential
 model as the lab) is benchmarks/studies/correction_study.py.
 """
 
@@ -30,7 +31,7 @@ def _loop(tmp_path, flume, theory, method, eps, *, response=1.0, paddle_gain=1.0
     errors, corrections = [], []
     for k in range(steps + 1):
         lab = synthetic_lab(path, gauges=FIRST, response=response, paddle_gain=paddle_gain)
-        c = correct_drive(lab, path)
+        c = correct_drive(lab, path, model="sgn")
         errors.append(c.measured_error)
         corrections.append(c)
         path = tmp_path / f"drive{k + 1}.csv"
@@ -74,14 +75,15 @@ def test_a_correction_past_a_limit_is_refused_with_the_largest_feasible_offered(
     lab = _record(0.083 / np.cosh(1.5 * (t - 8.0)) ** 2, flume, t)  # 8 % short of the drive's 90 mm
     slow = dataclasses.replace(flume, max_velocity=0.55)  # R GM at ε = 0.3 peaks at 0.48 m/s
     with pytest.raises(LimitError) as err:
-        correct_drive(lab, path, target_amplitude=0.12, flume=slow)
+        correct_drive(lab, path, target_amplitude=0.12, flume=slow, model="sgn")
     best = max_feasible_epsilon(slow, "rayleigh", "gm", 0.3)
     assert err.value.limit == "velocity" and 0.3 < best < 0.4
     assert err.value.limit in ("stroke", "velocity", "acceleration")
     assert f"breaks the {err.value.limit} limit" in str(err.value)
     assert "largest feasible correction is ε_drive" in str(err.value)
     assert err.value.max_feasible_epsilon == pytest.approx(best, abs=2e-3)
-    taken = correct_drive(lab, path, target_amplitude=0.12, flume=slow, largest_feasible=True)
+    taken = correct_drive(lab, path, target_amplitude=0.12, flume=slow, largest_feasible=True,
+                          model="sgn")
     assert taken.epsilon_drive == pytest.approx(err.value.max_feasible_epsilon, rel=1e-9)
     assert math.isfinite(taken.clipped_from) and taken.clipped_from > taken.epsilon_drive
     assert not violations(taken.programme)
