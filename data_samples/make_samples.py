@@ -40,31 +40,17 @@ TDMS_MM_PER_V = 50.0
 
 def write_binary_twins(force: bool) -> list[str]:
     """Write :data:`BINARY_RUN`'s recording as ``.tdms`` and ``.mat``; return their file names."""
-    import numpy as np
-
-    from labwave.gauges.readers import write_mat, write_tdms
-    from labwave.gauges.synthetic import synthetic_recording
+    from labwave.gauges.synthetic import write_synthetic_binary
 
     name, eps, theory, method, ratio, seed = next(s for s in SAMPLES if s[0] == BINARY_RUN)
     stem = name.removesuffix(".txt")
-    rec = synthetic_recording(epsilon=eps, theory=theory, method=method, trailing_ratio=ratio, seed=seed,
-                              run=stem, **IMPERFECTIONS)
-    h = rec.header
-    gauges = h["channels"].split(", ")
-    positions = [float(v) for v in h["positions_m"].split(",")]
-    meta = {"trigger_s": float(h["trigger_s"]), "depth_m": float(h["depth_m"]), "theory": h["theory"],
-            "method": h["method"], "epsilon": float(h["epsilon"]), "generator": h["generator"]}
-    volts = {g: rec.values[:, j] / TDMS_MM_PER_V for j, g in enumerate(gauges)}
-    write_tdms(HERE / f"{stem}.tdms", volts, group=stem, increment=1.0 / float(h["sample_rate_hz"]), units="V",
-               start=h["start"], dtype=np.float32, segments=4, group_properties=meta, force=force,
-               channel_properties={g: {"gain": f"{TDMS_MM_PER_V:g} mm/V", "offset": "0 mm", "position_m": x}
-                                   for g, x in zip(gauges, positions)})
-    write_mat(HERE / f"{stem}.mat", {"time": rec.time, **{g: rec.values[:, j] for j, g in enumerate(gauges)},
-                                     "channels": gauges, "units": rec.units,
-                                     "sample_rate_hz": float(h["sample_rate_hz"]), "start": h["start"],
-                                     "run": stem, "positions_m": np.array(positions), **meta},
-              struct="run", force=force)
-    return [f"{stem}.tdms", f"{stem}.mat"]
+    out = []
+    for suffix in (".tdms", ".mat"):
+        write_synthetic_binary(HERE / f"{stem}{suffix}", force=force, mm_per_volt=TDMS_MM_PER_V, epsilon=eps,
+                               theory=theory, method=method, trailing_ratio=ratio, seed=seed, run=stem,
+                               **IMPERFECTIONS)
+        out.append(f"{stem}{suffix}")
+    return out
 
 
 def main(argv=None):

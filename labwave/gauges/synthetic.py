@@ -19,7 +19,9 @@ builds what the flume's gauges would log:
 
 :func:`write_synthetic_recording` writes it atomically as a lab text file
 (``docs/gauge_file_format.md``) and returns the truth, which is computed from
-the noise-free signal on a fine grid, not from labwave's analysis.
+the noise-free signal on a fine grid, not from labwave's analysis;
+:func:`write_synthetic_binary` writes the same recording as a LabVIEW TDMS or a
+MATLAB ``.mat`` file.
 """
 
 from __future__ import annotations
@@ -301,4 +303,62 @@ def write_synthetic_recording(path, *, force: bool = False, **scene) -> Syntheti
     step = min(g.resolution / g.gain for g in flume.gauges) / FILE_UNITS[rec.units]
     text = recording_text(rec, resolution=step)
     atomic_write_text(path, text, force=force)
+    return rec.truth
+
+
+def write_synthetic_binary(path, *, force: bool = False, mm_per_volt: float = 50.0, **scene) -> SyntheticTruth:
+    """Write :func:`synthetic_recording` (``**scene``) as a LabVIEW TDMS or MATLAB v5 file, by suffix;
+    return its truth. The same scene and seed as :func:`write_synthetic_recording` give the same run.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.tdms``: one group named after the run, one float32 (LabVIEW SGL) channel per gauge, in
+        volts at ``mm_per_volt`` when the profile logs mm (its calibration then in the channels'
+        ``gain`` / ``offset`` properties), each with ``wf_increment``, ``wf_start_time``,
+        ``unit_string`` and ``position_m``; the header's other keys as group properties; written in
+        four segments. ``.mat``: one struct ``run`` of ``time``, one double vector per gauge in the
+        profile's units (NaN: a dropout) and the header's keys (docs/gauge_file_format.md).
+    force : bool
+        Replace an existing file.
+    mm_per_volt : float
+        The TDMS file's conditioning gain [mm/V].
+    **scene
+        Keywords of :func:`synthetic_recording`.
+
+    Raises
+    ------
+    ConfigError
+        When ``path`` exists and ``force`` is False, or its suffix is neither ``.tdms`` nor ``.mat``.
+    """
+    from labwave.gauges.readers import write_mat, write_tdms
+
+    path = check_writable(path, force=force)
+    suffix = path.suffix.lower()
+    if suffix not in (".tdms", ".mat"):
+        raise ConfigError(f"{path}: write_synthetic_binary writes .tdms or .mat files, not {suffix or 'no suffix'!r}")
+    rec = synthetic_recording(**scene)
+    h = rec.header
+    gauges = h["channels"].split(", ")
+    positions = [float(v) for v in h["positions_m"].split(",")]
+    meta = {"trigger_s": float(h["trigger_s"]), "depth_m": float(h["depth_m"]), "epsilon": float(h["epsilon"]),
+            **{k: h[k] for k in ("theory", "method", "generator") if h[k] != ""}}
+    values = {g: rec.values[:, j] for j, g in enumerate(gauges)}
+    if suffix == ".mat":
+        write_mat(path, {"time": rec.time, **values, "channels": gauges, "units": rec.units,
+                         "sample_rate_hz": float(h["sample_rate_hz"]), "start": h["start"], "run": h["run"],
+                         "positions_m": np.array(positions), **meta}, struct="run", force=force)
+        return rec.truth
+    props = {g: {"position_m": x} for g, x in zip(gauges, positions)}
+    units = rec.units
+    if units == "mm":
+        units = "V"
+        values = {g: v / mm_per_volt for g, v in values.items()}
+        flume = scene.get("flume", "iitb_hr_wallingford")
+        flume = flume if isinstance(flume, Flume) else load_flume(flume)
+        for g in flume.gauges:  # the profile's calibration, per volt of the conditioning unit
+            props[g.name].update(gain=f"{g.gain * mm_per_volt:.12g} mm/V", offset=f"{g.offset * 1e3:.12g} mm")
+    write_tdms(path, values, group=h["run"], increment=1.0 / float(h["sample_rate_hz"]), units=units,
+               start=h["start"], dtype=np.float32, segments=4, group_properties=meta, channel_properties=props,
+               force=force)
     return rec.truth

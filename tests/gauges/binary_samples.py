@@ -83,26 +83,13 @@ def eta_tolerance(calibrated_max: float, file_relative_precision: float) -> floa
     return 2.0 * file_relative_precision * calibrated_max + 2.0 * ulp32
 
 
-def three_formats(folder: Path, *, mm_per_volt=50.0, **scene):
+def three_formats(folder: Path, **scene):
     """One synthetic run (``scene``: keywords of ``synthetic_recording``) written as lab text, TDMS
-    (float32 volts at ``mm_per_volt``, calibration in the channels' properties) and MAT (double mm):
-    the three paths and the truth."""
-    from labwave.gauges.synthetic import synthetic_recording, write_synthetic_recording
+    (float32 volts, calibration in the channels' properties) and MAT (double mm): the three paths and
+    the truth."""
+    from labwave.gauges.synthetic import write_synthetic_binary, write_synthetic_recording
 
-    text = folder / "run.txt"
-    truth = write_synthetic_recording(text, force=True, **scene)
-    rec = synthetic_recording(**scene)
-    h = rec.header
-    gauges = h["channels"].split(", ")
-    positions = [float(v) for v in h["positions_m"].split(",")]
-    meta = {k: h[k] for k in ("trigger_s", "depth_m", "theory", "method", "epsilon", "generator") if h[k] != ""}
-    tdms = write_tdms(folder / "run.tdms", {g: rec.values[:, j] / mm_per_volt for j, g in enumerate(gauges)},
-                      group=h["run"], increment=1.0 / float(h["sample_rate_hz"]), units="V", start=h["start"],
-                      dtype=np.float32, segments=3, group_properties=meta, force=True,
-                      channel_properties={g: {"gain": f"{mm_per_volt:g} mm/V", "position_m": x}
-                                          for g, x in zip(gauges, positions)})
-    mat = write_mat(folder / "run.mat", {"time": rec.time, **{g: rec.values[:, j] for j, g in enumerate(gauges)},
-                                         "channels": gauges, "units": rec.units, "start": h["start"],
-                                         "run": h["run"], "positions_m": np.array(positions), **meta},
-                    struct="run", force=True)
-    return text, tdms, mat, truth
+    truth = write_synthetic_recording(folder / "run.txt", force=True, **scene)
+    for suffix in (".tdms", ".mat"):
+        write_synthetic_binary(folder / f"run{suffix}", force=True, **scene)
+    return folder / "run.txt", folder / "run.tdms", folder / "run.mat", truth
