@@ -58,8 +58,8 @@ class Table:
     caption : str
     columns : tuple of str
     rows : tuple of tuple of str
-    numeric : tuple of bool
-        Per column: numbers (right-aligned).
+    numeric : tuple of tuple of bool
+        Per row and cell: a number (right-aligned).
     note : str
         A line under the table.
     """
@@ -124,9 +124,8 @@ def _table(caption, frame_or_rows, columns=None, *, note="", digits=5) -> Table:
     else:
         rows = frame_or_rows
     rows = [tuple(r) for r in rows]
-    numeric = tuple(bool(rows) and all(isinstance(r[j], (int, float, np.integer, np.floating))
-                                       and not isinstance(r[j], (bool, np.bool_)) for r in rows)
-                    for j in range(len(columns)))
+    numeric = tuple(tuple(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+                          for v in r) for r in rows)
     return Table(caption=caption, columns=tuple(columns),
                  rows=tuple(tuple(fmt(v, digits) for v in r) for r in rows), numeric=numeric, note=note)
 
