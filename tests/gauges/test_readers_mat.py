@@ -239,3 +239,16 @@ def test_other_runs_agree_in_all_three_formats(tmp_path, scene):
         tol = eta_tolerance(biggest, precision)
         assert np.nanmax(np.abs(ds["eta"].values.astype(float) - ref["eta"].values)) <= tol
         np.testing.assert_allclose(analyse(ds).gauges["amplitude_m"], amp, rtol=0, atol=tol)
+
+
+def test_write_synthetic_binary_refuses_other_suffixes_and_overwriting(tmp_path):
+    from labwave.errors import ConfigError
+    from labwave.gauges.synthetic import write_synthetic_binary
+
+    with pytest.raises(ConfigError, match=r"writes .tdms or .mat files, not '.h5'"):
+        write_synthetic_binary(tmp_path / "run.h5", seed=1)
+    path = tmp_path / "run.mat"
+    path.write_text("keep me")
+    with pytest.raises(ConfigError, match="exists"):
+        write_synthetic_binary(path, seed=1)
+    assert path.read_text() == "keep me"
