@@ -56,7 +56,9 @@ def test_forced_model_and_resolution(capsys):
 @pytest.fixture(scope="module")
 def twin_file(tmp_path_factory):
     out = tmp_path_factory.mktemp("twin") / "twin.nc"
-    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--json", "--output", str(out)]) == 0
+    # inviscid: the exact Rayleigh wave is what the compare tests below measure against
+    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--losses", "none", "--json", "--output",
+                 str(out)]) == 0
     return out
 
 
