@@ -209,3 +209,33 @@ def test_profile_viscosity_keys(tmp_path):
 @pytest.mark.parametrize("celsius, mu, rho", [(10.0, 1305.9e-6, 999.70), (20.0, 1001.6e-6, 998.21)])
 def test_water_viscosity_against_iapws(celsius, mu, rho):
     assert water_kinematic_viscosity(celsius) == pytest.approx(mu / rho, rel=6e-3)
+
+
+def _gap_recording(flume, tmp_path, gap, model="sgn", resolution=4.0, epsilon=0.3, depth=0.3):
+    from labwave.theory import get_theory
+    from labwave.twin.run import run_twin
+    from labwave.wavemaker import build_programme, write_drive_file
+
+    programme = build_programme(flume, get_theory("rayleigh").from_epsilon(depth, epsilon), "gm")
+    drive = write_drive_file(programme, tmp_path / "drive.csv")
+    scene = make_scene(flume, "rayleigh", "gm", depth, epsilon, gap=gap, drive=drive,
+                       gauges=[("WG1", 10 * depth), ("WG2", 30 * depth)], tolerance=1.0)
+    ds = run_twin(scene, model, progress=False, resolution=resolution, leak=True)
+    return ds, drive
+
+
+def test_leak_estimate_recovers_a_known_gap(flume, tmp_path):
+    """A twin-made recording with a 5 mm gap (and 0.1 mm gauge noise): both measures find it within 20 %."""
+    from labwave.twin.leak_estimate import estimate_leak
+
+    ds, drive = _gap_recording(flume, tmp_path, 0.005)
+    rng = np.random.default_rng(7)
+    ds["eta"] = ds["eta"] + 1e-4 * rng.standard_normal(ds["eta"].shape)
+    est = estimate_leak(ds, drive, flume, gaps=(0.0, 0.004, 0.008), resolution=4.0)
+    assert est["leak_gap_m"] == pytest.approx(0.005, rel=0.2)
+    assert est["leak_gap_volume_m"] == pytest.approx(0.005, rel=0.2)
+    assert est["leak_gap_amplitude_m"] == pytest.approx(0.005, rel=0.2)
+    assert 0 < est["leak_gap_err_m"] < 0.005
+    assert 0.0 < est["leak_amplitude_loss"] < 0.1
+    # the pulse carries less than the piston displaced
+    assert all(r < t for r, t in zip(est["leak_volume_ratio"], est["leak_twin_volume_ratio"]))
