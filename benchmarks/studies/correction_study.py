@@ -67,6 +67,7 @@ def main(argv=None):
                 drives.append(c.epsilon_drive)
             newton = steps[0]
             row = {"epsilon": eps, "case": f"{theory[0].upper()} {method.upper()}", "lab_model": args.lab_model,
+                   "lab_losses": lab.attrs.get("lab_losses", ""),
                    "slope_model": newton.sensitivity.model, "slope_resolution": newton.sensitivity.resolution,
                    "lab_ppd": args.lab_ppd, "response": args.response, "paddle_gain": args.paddle_gain,
                    "error_before": errors[0], "error_step1": errors[1], "error_step2": errors[2],

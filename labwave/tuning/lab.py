@@ -9,8 +9,8 @@ the twin the correction asks for its slope. Two effects, each a plain number:
   mid-stroke (a servo that falls short: a drive-side effect) [-];
 
 and the lab may run another model than the correction's (``model``: the potential
-model's 2-D flow against SGN's slope). When the twin's losses (a leak under the
-paddle, boundary layers) are registered, a lab with them is one more such scene.
+model's 2-D flow against SGN's slope), with or without the twin's boundary layers
+(``losses``; a gap under the paddle goes through the twin's leak model or SPH).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def lab_effects(scene, *, paddle_gain: float = 1.0):
 
 
 def synthetic_lab(drive, *, gauges=None, response: float = 0.93, paddle_gain: float = 1.0, model: str = "sgn",
-                  resolution=None, flume=None):
+                  resolution=None, flume=None, losses=None):
     """The run a lab with ``response`` and ``paddle_gain`` would record of ``drive``.
 
     Parameters
@@ -48,6 +48,8 @@ def synthetic_lab(drive, *, gauges=None, response: float = 0.93, paddle_gain: fl
         The twin model standing in for the water.
     resolution : float, optional
     flume : Flume or str, optional
+    losses : {'walls', 'none'}, optional
+        The twin's boundary layers (default: the twin's, ``walls`` where the flume has a width).
 
     Returns
     -------
@@ -68,10 +70,10 @@ def synthetic_lab(drive, *, gauges=None, response: float = 0.93, paddle_gain: fl
     scene = dataclasses.replace(scene, trajectory=SampledTrajectory(t=ts - ts[0], x=sampled.x[stroke],
                                                                     tau=traj.tau, method=traj.method))
     scene = lab_effects(scene, paddle_gain=paddle_gain)
-    ds = run_twin(scene, model, progress=False)
+    ds = run_twin(scene, model, progress=False, losses=losses)
     out = ds.copy()
     out["eta"] = ds["eta"] * response
     out["eta"].attrs = ds["eta"].attrs
     out.attrs.update(source="synthetic", lab_response=float(response), lab_paddle_gain=float(paddle_gain),
-                     lab_model=str(ds.attrs.get("model", model)))
+                     lab_model=str(ds.attrs.get("model", model)), lab_losses=str(ds.attrs.get("losses", "none")))
     return out

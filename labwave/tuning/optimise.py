@@ -6,7 +6,7 @@ coefficients c_k in the stroke fraction ξ that keep the stroke's ends fixed.
 
 Forward model: the potential twin (2-D, fully nonlinear, inviscid: SGN cannot judge
 purity, Rayleigh's wave being exact in it) on the target's scene cut to two gauges, at
-10 d and 80 d. The residuals, for scipy.optimize.least_squares, are
+10 d and 80 d, without the boundary layers (``losses="none"``) unless asked for. The residuals, for scipy.optimize.least_squares, are
 
 * ``amplitude_weight`` · (A(10 d)/A_target − 1): the amplitude wanted at 10 d;
 * η(80 d, t)/A_target at every sample behind the main pulse, from one half-length of the
@@ -141,7 +141,8 @@ class _Forward:
     per step, not a run per parameter per step.
     """
 
-    def __init__(self, flume, theory, method, depth, epsilon, resolution, amplitude_weight, limit_weight):
+    def __init__(self, flume, theory, method, depth, epsilon, resolution, amplitude_weight, limit_weight,
+                 losses="none"):
         from labwave.twin import make_scene
 
         self.flume, self.theory, self.method, self.depth = flume, theory, method, depth
@@ -149,6 +150,7 @@ class _Forward:
         self.resolution = float(resolution)
         self.scene = make_scene(flume, theory, method, depth, epsilon, gauges=_stations(flume, depth))
         self.amplitude_weight, self.limit_weight = float(amplitude_weight), float(limit_weight)
+        self.losses = losses
         self.memo: dict = {}
         self.evaluations = 0
         self.wall_s = 0.0
@@ -167,7 +169,7 @@ class _Forward:
         margins = limit_margins(tuned_programme(self.flume, self.theory, self.method, self.depth, epsilon_drive,
                                                 coefficients))
         ds = run_twin(dataclasses.replace(self.scene, trajectory=traj), "potential", progress=False,
-                      resolution=self.resolution)
+                      resolution=self.resolution, losses=self.losses)
         t = ds["time"].values
         eta10, eta80 = ds["eta"].values
         p10, p80 = main_pulse(t, eta10), main_pulse(t, eta80)
@@ -288,11 +290,12 @@ class Optimisation:
         return pd.DataFrame([c.as_dict() for c in [self.optimised, *self.theories]])
 
 
-def evaluate_theories(flume, depth: float, epsilon: float, resolution: float, drives=THEORY_DRIVES) -> list:
+def evaluate_theories(flume, depth: float, epsilon: float, resolution: float, drives=THEORY_DRIVES, *,
+                      losses: str = "none") -> list:
     """The theory/method drives at ``epsilon`` in the potential twin at ``resolution`` (points per depth)."""
     out = []
     for theory, method in drives:
-        fwd = _Forward(flume, theory, method, depth, epsilon, resolution, 1.0, 1.0)
+        fwd = _Forward(flume, theory, method, depth, epsilon, resolution, 1.0, 1.0, losses)
         c = fwd.run(epsilon, (), label=f"{theory[0].upper()} {method.upper()}")
         out.append(c)
     return out
@@ -300,7 +303,7 @@ def evaluate_theories(flume, depth: float, epsilon: float, resolution: float, dr
 
 def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float, *, modes: int = 5,
                    stages=DEFAULT_STAGES, amplitude_weight: float = 30.0, limit_weight: float = 100.0,
-                   theories=None, log=None) -> Optimisation:
+                   theories=None, losses: str = "none", log=None) -> Optimisation:
     """The tuned drive of ``theory`` by ``method`` with the purest wave at 80 d and the target amplitude at 10 d.
 
     Parameters
@@ -320,6 +323,10 @@ def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float
         Weights of the amplitude and limit residuals against the tail's samples [-].
     theories : list of Candidate, optional
         The eight theory drives already run at the last stage's resolution (else they are run).
+    losses : {'none', 'walls'}
+        The twin's boundary layers. Default none: the inviscid flow, in which a pure solitary
+        wave keeps its form, so that what follows the pulse is the drive's doing; with
+        ``walls`` the damped wave sheds a shelf behind it that no paddle motion removes.
     log : callable, optional
         Called with one line of progress per stage.
 
@@ -338,7 +345,7 @@ def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float
     steps = np.concatenate([[0.01 * epsilon], np.full(modes, 0.01)])
     done, jacobian, fwd = [], None, None
     for ppd, evaluations in stages:
-        fwd = _Forward(flume, theory, method, depth, epsilon, ppd, amplitude_weight, limit_weight)
+        fwd = _Forward(flume, theory, method, depth, epsilon, ppd, amplitude_weight, limit_weight, losses)
         start = fwd.run(x[0], x[1:])
         if jacobian is None or jacobian.shape[0] != fwd._size:
             jacobian = fwd.find_jacobian(x, steps)
@@ -361,7 +368,7 @@ def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float
     optimum = fwd.run(x[0], x[1:])
     final_ppd = float(stages[-1][0])
     if theories is None:
-        theories = evaluate_theories(flume, depth, epsilon, final_ppd)
+        theories = evaluate_theories(flume, depth, epsilon, final_ppd, losses=losses)
     feasible = not violations(tuned_programme(flume, theory, method, depth, optimum.epsilon_drive,
                                               optimum.coefficients))
     beat, best, message = judge(optimum, theories, feasible=feasible)
