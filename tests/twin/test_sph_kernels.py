@@ -96,11 +96,11 @@ def test_particle_outside_the_grid_is_reported():
 
 
 def _sorted_perturbed_tank(seed=0, piston=False, wall_slip=False, wall_own_velocity=True):
-    """A few hundred particles of a small tank, jittered and sorted by cell, with random
-    velocities and densities."""
+    """A few hundred particles of a small tank, jittered and sorted by cell (the cell path's
+    row-major sort), with random velocities and densities."""
     lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=10.0)
     sim = Simulation(lay, SPHOptions(c1=1, viscosity=1e-3, wall_slip=wall_slip,
-                                     wall_own_velocity=wall_own_velocity), c_s=10.0)
+                                     wall_own_velocity=wall_own_velocity, pairs="cells"), c_s=10.0)
     rng = np.random.default_rng(seed)
     S, kind, w = sim.S, sim.kind, sim.work
     fl = kind == fo.FLUID
@@ -283,13 +283,13 @@ def test_list_pair_loops_match_the_numpy_reference(wall_slip, own):
     pr, vol = p / rh ** 2, mass / rh
     pf.wall_pass_list(x, y, nux, nuy, nrh, np_, pr, vol, mass, kind, w["start"], w["nl"], ph, pu, pa)
     gx, gy = np.zeros_like(x), np.zeros_like(x)
-    pf.gradient_pass_list(x, y, nrh, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["acc"], gx, gy)
+    pf.gradient_pass_list(x, y, nrh, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], gx, gy)
     for a, b in ((nux, ref_ux), (nuy, ref_uy), (nrh, ref_rh), (np_, ref_p), (gx, ref_gx), (gy, ref_gy)):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * (np.abs(b).max() + 1e-30))
     assert np.any(gx != 0) and np.any(np_[kind == fo.PISTON] > 0)
     ax, ay, dr, gnx, gny = (np.zeros_like(x) for _ in range(5))
     pf.fluid_pass_list(x, y, nux, nuy, nrh, pr, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph,
-                       gx, gy, w["acc"], ax, ay, dr, gnx, gny, pu)
+                       gx, gy, w["mat"], ax, ay, dr, gnx, gny, pu)
     rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy, pu)
     for a, b in ((ax, rax), (ay, ray), (dr, rdr)):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())

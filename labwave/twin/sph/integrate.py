@@ -38,11 +38,11 @@ import math
 
 import numpy as np
 
-from labwave.twin.sph._jit import njit, pjit, prange
+from labwave.twin.sph._jit import ijit, njit, pjit, prange
 from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import fluid_pass_list, gradient_pass_list, wall_pass_list
+from labwave.twin.sph.pairforces import fluid_pairs_list, fluid_pass_list, gradient_pass_list, renormalised, wall_pass_list
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
@@ -76,6 +76,44 @@ def _predict(S, kind, Wk, dt, rho0, b_coef, p_floor):
         Wk[W_GY, i] = 0.0
 
 
+@ijit
+def _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
+    """Step 6 for fluid particle i (see :func:`_kick_drift`)."""
+    half = 0.5 * dt
+    vx = S[VX, i] + dt * Wk[W_AX, i]
+    vy = S[VY, i] + dt * Wk[W_AY, i]
+    xn = S[X, i] + half * vx
+    yn = S[Y, i] + half * vy
+    if piston_thickness > 0.0 and yn > piston_y0:
+        inside = xp_end - xn
+        if inside > 0.0 and inside < piston_thickness:
+            if inside < 0.5 * piston_thickness:
+                xn = xp_end
+                vx = max(vx, up_end)
+            else:
+                xn = xp_end - piston_thickness
+                vx = min(vx, up_end)
+    if yn < faces[2]:
+        yn = 2.0 * faces[2] - yn
+        vy = abs(vy)
+    if xn > faces[1]:
+        xn = 2.0 * faces[1] - xn
+        vx = -abs(vx)
+    elif xn < faces[0]:
+        xn = 2.0 * faces[0] - xn
+        vx = abs(vx)
+    S[VX, i] = vx
+    S[VY, i] = vy
+    S[RHO, i] += dt * Wk[W_DR, i]
+    S[X, i] = xn
+    S[Y, i] = yn
+    S[AX, i] = Wk[W_AX, i]
+    S[AY, i] = Wk[W_AY, i]
+    S[DRHO, i] = Wk[W_DR, i]
+    S[GX, i] = Wk[W_GNX, i]
+    S[GY, i] = Wk[W_GNY, i]
+
+
 @pjit
 def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
     """Step 6: update fluid velocity, density, position; place the piston at the step's end.
@@ -89,42 +127,52 @@ def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, fa
     particle carried through a face is mirrored back with its normal velocity
     turned away from the wall.
     """
-    half = 0.5 * dt
     for i in prange(S.shape[1]):
         k = kind[i]
         if k == FLUID:
-            vx = S[VX, i] + dt * Wk[W_AX, i]
-            vy = S[VY, i] + dt * Wk[W_AY, i]
-            xn = S[X, i] + half * vx
-            yn = S[Y, i] + half * vy
-            if piston_thickness > 0.0 and yn > piston_y0:
-                inside = xp_end - xn
-                if inside > 0.0 and inside < piston_thickness:
-                    if inside < 0.5 * piston_thickness:
-                        xn = xp_end
-                        vx = max(vx, up_end)
-                    else:
-                        xn = xp_end - piston_thickness
-                        vx = min(vx, up_end)
-            if yn < faces[2]:
-                yn = 2.0 * faces[2] - yn
-                vy = abs(vy)
-            if xn > faces[1]:
-                xn = 2.0 * faces[1] - xn
-                vx = -abs(vx)
-            elif xn < faces[0]:
-                xn = 2.0 * faces[0] - xn
-                vx = abs(vx)
-            S[VX, i] = vx
-            S[VY, i] = vy
-            S[RHO, i] += dt * Wk[W_DR, i]
-            S[X, i] = xn
-            S[Y, i] = yn
-            S[AX, i] = Wk[W_AX, i]
-            S[AY, i] = Wk[W_AY, i]
-            S[DRHO, i] = Wk[W_DR, i]
-            S[GX, i] = Wk[W_GNX, i]
-            S[GY, i] = Wk[W_GNY, i]
+            _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
+        elif k == PISTON:
+            S[X, i] = S[XREF, i] + xp_end
+            S[VX, i] = up_end
+
+
+@pjit
+def _predict_zero(S, kind, Wk, mat, dt, rho0, b_coef, p_floor):
+    """:func:`_predict`, and the accumulators of the list pair loops zeroed (one parallel region)."""
+    half = 0.5 * dt
+    for i in prange(S.shape[1]):
+        if kind[i] == FLUID:
+            r = S[RHO, i] + half * S[DRHO, i]
+            Wk[W_RH, i] = r
+            Wk[W_UX, i] = S[VX, i] + half * S[AX, i]
+            Wk[W_UY, i] = S[VY, i] + half * S[AY, i]
+            pr = max(tait_pressure(r, rho0, b_coef), p_floor)
+            Wk[W_P, i] = pr
+            Wk[W_PR, i] = pr / (r * r)
+            Wk[W_V, i] = S[MASS, i] / r
+        Wk[W_GX, i] = 0.0
+        Wk[W_GY, i] = 0.0
+        Wk[W_AX, i] = 0.0
+        Wk[W_AY, i] = 0.0
+        Wk[W_DR, i] = 0.0
+        Wk[W_GNX, i] = 0.0
+        Wk[W_GNY, i] = 0.0
+        mat[0, i] = 0.0
+        mat[1, i] = 0.0
+        mat[2, i] = 0.0
+
+
+@pjit
+def _finish_kick_drift(S, kind, Wk, mat, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
+    """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finish_fluid`) and
+    step 6 (:func:`_kick_drift`), in one parallel region."""
+    for i in prange(S.shape[1]):
+        k = kind[i]
+        if k == FLUID:
+            Wk[W_AX, i] += gx
+            Wk[W_AY, i] += gy
+            Wk[W_GNX, i], Wk[W_GNY, i] = renormalised(mat[0, i], mat[1, i], mat[2, i], Wk[W_GNX, i], Wk[W_GNY, i])
+            _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
         elif k == PISTON:
             S[X, i] = S[XREF, i] + xp_end
             S[VX, i] = up_end
@@ -292,7 +340,7 @@ def _drift(S, kind, half, xp, ref):
 
 
 @njit
-def advance_list(S, kind, Wk, acc, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
+def advance_list(S, kind, Wk, mat, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
                  grid, phys, skin, dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh,
                  rebuild):
     """Run ``xp_half.size`` steps of Δt = ``dt`` over Verlet lists (same scheme as :func:`advance`).
@@ -307,8 +355,8 @@ def advance_list(S, kind, Wk, acc, row, kbuf, cell, cell_start, order, strips, s
     ----------
     S, kind, Wk :
         As :func:`advance`.
-    acc : float64[8, N]
-        Accumulators of the pair loops.
+    mat : float64[3, N]
+        Scratch of the pair loops (the renormalisation matrix).
     row, kbuf, cell, cell_start, order :
         Work space of the in-place sort (float64[N], int8[N], int64[N], int64[ncell+1], int64[N]).
     strips : int64[ns + 1]
@@ -374,25 +422,27 @@ def advance_list(S, kind, Wk, acc, row, kbuf, cell, cell_start, order, strips, s
             ref[1, :] = S[Y]
             builds += 1
         # 3.-5.
-        _predict(S, kind, Wk, dt, phys.rho0, phys.b_coef, phys.p_floor)
+        _predict_zero(S, kind, Wk, mat, dt, phys.rho0, phys.b_coef, phys.p_floor)
         use_lag = lagged and not (fresh and k == 0)
         wall_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_P], Wk[W_PR], Wk[W_V], S[MASS], kind,
                        start, nl, phys, up_half[k], ap_half[k])
+        faces = (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo)
         if use_lag:
-            gxs = S[GX]
-            gys = S[GY]
+            # the sums of the pair loops go to the zeroed outputs; finished with the kick
+            fluid_pairs_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split,
+                             nl, strips, phys, S[GX], S[GY], mat, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX],
+                             Wk[W_GNY], up_half[k])
+            _finish_kick_drift(S, kind, Wk, mat, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0,
+                               phys.piston_thickness, faces)
         else:
             if phys.c1 != 0.0:
-                gradient_pass_list(S[X], S[Y], Wk[W_RH], Wk[W_V], kind, start, split, nl, strips, phys, acc,
+                gradient_pass_list(S[X], S[Y], Wk[W_RH], Wk[W_V], kind, start, split, nl, strips, phys, mat,
                                    Wk[W_GX], Wk[W_GY])
-            gxs = Wk[W_GX]
-            gys = Wk[W_GY]
-        fluid_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split, nl,
-                        strips, phys, gxs, gys, acc, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY],
-                        up_half[k])
-        # 6.
-        _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
-                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
+            fluid_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split,
+                            nl, strips, phys, Wk[W_GX], Wk[W_GY], mat, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX],
+                            Wk[W_GNY], up_half[k])
+            # 6.
+            _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness, faces)
         # 7.
         status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
         if status != OK:
@@ -407,7 +457,7 @@ def advance_list(S, kind, Wk, acc, row, kbuf, cell, cell_start, order, strips, s
 
 def empty_list_work(n, ncell, nstrip):
     """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips."""
-    return dict(Wk=np.zeros((NWORK, n)), acc=np.zeros((8, n)), row=np.empty(n), kbuf=np.empty(n, dtype=np.int8),
+    return dict(Wk=np.zeros((NWORK, n)), mat=np.zeros((3, n)), row=np.empty(n), kbuf=np.empty(n, dtype=np.int8),
                 cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
                 order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),
                 start=np.zeros(n + 1, dtype=np.int64), split=np.zeros(n, dtype=np.int64),

@@ -17,17 +17,18 @@ lists of :mod:`labwave.twin.sph.pairlist`:
 The sums come out in another order than the gather loops': results agree with them to
 round-off (tests/twin/test_sph_kernels.py compares both with the numpy reference).
 
-Accumulators (float64[N] each): ``ax, ay, dr`` (the outputs), ``bx, by`` (the raw
-gradient Σ (ρ_j − ρ_a) ∇_a W V_j) and ``mxx, mxy, myy`` (the renormalisation matrix);
-:func:`finish_fluid` turns them into the accelerations with gravity and the next
-step's gradient.
+Accumulators (float64[N] each): the outputs ``ax, ay, drho`` themselves, the raw
+gradient Σ (ρ_j − ρ_a) ∇_a W V_j in the gradient outputs, and the renormalisation
+matrix (xx, xy, yy) in three rows of scratch; :func:`finish_fluid` adds gravity and
+turns the gradient sums into the next step's gradient. The strip loops may fuse
+multiply–adds (:data:`~labwave.twin.sph._jit.pjit_fma`).
 """
 
 from __future__ import annotations
 
 import math
 
-from labwave.twin.sph._jit import njit, pjit, pjit_fma, prange
+from labwave.twin.sph._jit import ijit, njit, pjit, pjit_fma, prange
 from labwave.twin.sph.forces import FLUID, PISTON
 from labwave.twin.sph.kernels import tait_density, w_grad_factor, w_value
 
@@ -96,15 +97,31 @@ def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, pi
 
 
 @pjit
-def _zero(arrs, n):
-    for i in prange(n):
-        for r in range(arrs.shape[0]):
-            arrs[r, i] = 0.0
+def _zero(a, b, c, d, e, f, g, h):
+    for i in prange(a.size):
+        a[i] = 0.0
+        b[i] = 0.0
+        c[i] = 0.0
+        d[i] = 0.0
+        e[i] = 0.0
+        f[i] = 0.0
+        g[i] = 0.0
+        h[i] = 0.0
+
+
+@pjit
+def _zero5(a, b, c, d, e):
+    for i in prange(a.size):
+        a[i] = 0.0
+        b[i] = 0.0
+        c[i] = 0.0
+        d[i] = 0.0
+        e[i] = 0.0
 
 
 @pjit_fma
 def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                  gradx, grady, acc, piston_u):
+                  gradx, grady, acc_ax, acc_ay, acc_dr, acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by, piston_u):
     h = phys.h
     r2max = 4.0 * h * h
     half_inv_h = 0.5 / h
@@ -156,7 +173,7 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 psi = drj + c1h * ((gradx[j] + gxa) * dx + (grady[j] + gya) * dy)
                 # continuity with diffusion (eqs. 23-24); ψ_aj = −ψ_ja
                 dr += vj * f * (rha * vr - zeta * psi)
-                acc[2, j] += va * f * (rhj * vr + zeta * psi)
+                acc_dr[j] += va * f * (rhj * vr + zeta * psi)
                 # renormalisation matrix and raw gradient
                 fvj = f * vj
                 fva = f * va
@@ -168,18 +185,18 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 myy -= fvj * dyy
                 bx += drj * fvj * dx
                 by += drj * fvj * dy
-                acc[3, j] -= fva * dxx
-                acc[4, j] -= fva * dxy
-                acc[5, j] -= fva * dyy
-                acc[6, j] += drj * fva * dx
-                acc[7, j] += drj * fva * dy
+                acc_mxx[j] -= fva * dxx
+                acc_mxy[j] -= fva * dxy
+                acc_myy[j] -= fva * dyy
+                acc_bx[j] += drj * fva * dx
+                acc_by[j] += drj * fva * dy
                 # momentum (eqs. 25-26)
                 pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
                 coef = (pra + pr[j] + pi_aj) * f
                 fx -= mj * coef * dx
                 fy -= mj * coef * dy
-                acc[0, j] += ma * coef * dx
-                acc[1, j] += ma * coef * dy
+                acc_ax[j] += ma * coef * dx
+                acc_ay[j] += ma * coef * dy
             # wall neighbours: they act on a only
             for q in range(split[a], start[a + 1]):
                 j = nl[q]
@@ -206,58 +223,67 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 coef = mj * (pa_term + pr[j] + pi_aj) * f
                 fx -= coef * dx
                 fy -= coef * dy
-            acc[0, a] += fx
-            acc[1, a] += fy
-            acc[2, a] += dr
-            acc[3, a] += mxx
-            acc[4, a] += mxy
-            acc[5, a] += myy
-            acc[6, a] += bx
-            acc[7, a] += by
+            acc_ax[a] += fx
+            acc_ay[a] += fy
+            acc_dr[a] += dr
+            acc_mxx[a] += mxx
+            acc_mxy[a] += mxy
+            acc_myy[a] += myy
+            acc_bx[a] += bx
+            acc_by[a] += by
+
+
+@ijit
+def renormalised(mxx, mxy, myy, bx, by):
+    """M⁻¹-corrected gradient from the matrix (xx, xy, yy) and the raw sum (bx, by); (0, 0) where
+    det M ≤ 0.25 (free surface, a lone particle: ill-conditioned, no correction)."""
+    det = mxx * myy - mxy * mxy
+    if det > 0.25:
+        return (myy * bx - mxy * by) / det, (mxx * by - mxy * bx) / det
+    return 0.0, 0.0
 
 
 @pjit
-def finish_fluid(kind, acc, gx, gy, ax, ay, drho, gnx, gny):
-    """Accelerations with gravity, dρ/dt and the renormalised gradient from the accumulators."""
+def finish_fluid(kind, gx, gy, ax, ay, m, gnx, gny):
+    """Gravity added to the accelerations ``ax``, ``ay``; the renormalised gradient from the
+    matrix ``m`` (rows xx, xy, yy) and the raw gradient held in ``gnx``, ``gny`` (in place)."""
     for a in prange(kind.size):
         if kind[a] != FLUID:
             continue
-        ax[a] = acc[0, a] + gx
-        ay[a] = acc[1, a] + gy
-        drho[a] = acc[2, a]
-        mxx = acc[3, a]
-        mxy = acc[4, a]
-        myy = acc[5, a]
-        bx = acc[6, a]
-        by = acc[7, a]
-        det = mxx * myy - mxy * mxy
-        if det > 0.25:
-            gnx[a] = (myy * bx - mxy * by) / det
-            gny[a] = (mxx * by - mxy * bx) / det
-        else:
-            gnx[a] = 0.0
-            gny[a] = 0.0
+        ax[a] += gx
+        ay[a] += gy
+        gnx[a], gny[a] = renormalised(m[0, a], m[1, a], m[2, a], gnx[a], gny[a])
 
 
 @njit
 def fluid_pass_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                    gradx, grady, acc, ax, ay, drho, gnx, gny, piston_u):
+                    gradx, grady, m, ax, ay, drho, gnx, gny, piston_u):
     """Continuity with diffusion (eqs. 23–24) and momentum (eqs. 25–27), each fluid pair once.
 
     Arguments as :func:`labwave.twin.sph.forces.fluid_pass`, with the list (``start``,
     ``split``, ``nl``, ``strips``: :mod:`~labwave.twin.sph.pairlist`) in place of the
-    cells, and ``acc`` float64[8, N] of scratch.
+    cells, and ``m`` float64[3, N] of scratch (the renormalisation matrix; the outputs
+    ``ax, ay, drho, gnx, gny`` are accumulated in place).
     """
-    _zero(acc, kind.size)
-    _fluid_strips(0, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                  gradx, grady, acc, piston_u)
-    _fluid_strips(1, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                  gradx, grady, acc, piston_u)
-    finish_fluid(kind, acc, phys.gx, phys.gy, ax, ay, drho, gnx, gny)
+    _zero(ax, ay, drho, m[0], m[1], m[2], gnx, gny)
+    fluid_pairs_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                     gradx, grady, m, ax, ay, drho, gnx, gny, piston_u)
+    finish_fluid(kind, phys.gx, phys.gy, ax, ay, m, gnx, gny)
+
+
+@njit
+def fluid_pairs_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                     gradx, grady, m, ax, ay, drho, gnx, gny, piston_u):
+    """The pair sums of :func:`fluid_pass_list` added to its (zeroed) outputs, unfinished
+    (the time loop finishes them with the kick: one parallel region fewer per step)."""
+    for colour in range(2):
+        _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
+                      gradx, grady, ax, ay, drho, m[0], m[1], m[2], gnx, gny, piston_u)
 
 
 @pjit_fma
-def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys, acc):
+def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys,
+                     acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by):
     h = phys.h
     ad = phys.alpha_d
     r2max = 4.0 * h * h
@@ -293,41 +319,36 @@ def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys
                 myy -= fvj * dy * dy
                 bx += drj * fvj * dx
                 by += drj * fvj * dy
-                acc[3, j] -= fva * dx * dx
-                acc[4, j] -= fva * dx * dy
-                acc[5, j] -= fva * dy * dy
-                acc[6, j] += drj * fva * dx
-                acc[7, j] += drj * fva * dy
-            acc[3, a] += mxx
-            acc[4, a] += mxy
-            acc[5, a] += myy
-            acc[6, a] += bx
-            acc[7, a] += by
+                acc_mxx[j] -= fva * dx * dx
+                acc_mxy[j] -= fva * dx * dy
+                acc_myy[j] -= fva * dy * dy
+                acc_bx[j] += drj * fva * dx
+                acc_by[j] += drj * fva * dy
+            acc_mxx[a] += mxx
+            acc_mxy[a] += mxy
+            acc_myy[a] += myy
+            acc_bx[a] += bx
+            acc_by[a] += by
 
 
 @pjit
-def _finish_gradient(kind, acc, gradx, grady):
+def _finish_gradient(kind, m, gradx, grady):
     for a in prange(kind.size):
         if kind[a] != FLUID:
             gradx[a] = 0.0
             grady[a] = 0.0
-            continue
-        mxx = acc[3, a]
-        mxy = acc[4, a]
-        myy = acc[5, a]
-        det = mxx * myy - mxy * mxy
-        if det > 0.25:
-            gradx[a] = (myy * acc[6, a] - mxy * acc[7, a]) / det
-            grady[a] = (mxx * acc[7, a] - mxy * acc[6, a]) / det
         else:
-            gradx[a] = 0.0
-            grady[a] = 0.0
+            gradx[a], grady[a] = renormalised(m[0, a], m[1, a], m[2, a], gradx[a], grady[a])
 
 
 @njit
-def gradient_pass_list(x, y, rh, vol, kind, start, split, nl, strips, phys, acc, gradx, grady):
-    """The renormalised density gradient of eq. 24 (Randles & Libersky 1996) alone, each fluid pair once."""
-    _zero(acc, kind.size)
-    _gradient_strips(0, x, y, rh, vol, kind, start, split, nl, strips, phys, acc)
-    _gradient_strips(1, x, y, rh, vol, kind, start, split, nl, strips, phys, acc)
-    _finish_gradient(kind, acc, gradx, grady)
+def gradient_pass_list(x, y, rh, vol, kind, start, split, nl, strips, phys, m, gradx, grady):
+    """The renormalised density gradient of eq. 24 (Randles & Libersky 1996) alone, each fluid pair once.
+
+    ``m`` float64[3, N] is scratch; ``gradx``, ``grady`` [kg/m⁴] are accumulated in place.
+    """
+    _zero5(m[0], m[1], m[2], gradx, grady)
+    for colour in range(2):
+        _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys,
+                         m[0], m[1], m[2], gradx, grady)
+    _finish_gradient(kind, m, gradx, grady)

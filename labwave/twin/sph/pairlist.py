@@ -210,7 +210,7 @@ def build_list(x, y, kind, cell, cell_start, ncx, ncy, reach, rc, start, split, 
         split[a] = start[a] + fcounts[a]
     total = start[n]
     if total > nl.size:
-        nl = np.empty(int(total * 1.15) + 16, dtype=np.int32)
+        nl = np.empty(int(total * 1.05) + 64, dtype=np.int32)
     _fill(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, start, split, nl)
     return nl
 

@@ -84,12 +84,12 @@ class SPHOptions:
     cells_per_support : int
         Cells per kernel radius 2h of the neighbour grid (1 or 2) of ``pairs = "cells"``.
     pairs : str
-        The pair loops: ``"list"`` — Verlet lists with a skin, each fluid pair evaluated
-        once and applied to both particles (:mod:`~labwave.twin.sph.pairlist`,
-        :mod:`~labwave.twin.sph.pairforces`); ``"cells"`` — every fluid particle gathers
-        its neighbours from the cell grid, sorted every step (:mod:`~labwave.twin.sph.forces`).
-        The two give the same answers to round-off; ``python -m benchmarks.sph_throughput``
-        times both.
+        The pair loops: ``"list"`` (default) — Verlet lists with a skin, each fluid pair
+        evaluated once and applied to both particles (:mod:`~labwave.twin.sph.pairlist`,
+        :mod:`~labwave.twin.sph.pairforces`), about twice as fast per step; ``"cells"`` —
+        every fluid particle gathers its neighbours from the cell grid, sorted every step
+        (:mod:`~labwave.twin.sph.forces`). The two give the same answers to round-off;
+        ``python -m benchmarks.sph_throughput`` times both side by side.
     skin : float
         Skin of the Verlet lists in particle spacings λ [-]: the list holds the pairs
         closer than 2h + skin·λ and is rebuilt when a particle has moved skin·λ/2 since
@@ -145,7 +145,7 @@ class SPHOptions:
     dt: float | None = None
     lagged_gradient: bool = True
     cells_per_support: int = 2
-    pairs: str = "cells"
+    pairs: str = "list"
     skin: float = 0.5
     wall_hydrostatic: bool = True
     wall_slip: bool = True
@@ -309,7 +309,7 @@ class Simulation:
         t0 = _time.perf_counter()
         if self.list_grid is not None:
             status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
-                self.S, self.kind, w["Wk"], w["acc"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
+                self.S, self.kind, w["Wk"], w["mat"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
                 w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
                 self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
                 bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
