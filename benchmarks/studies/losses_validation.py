@@ -11,8 +11,9 @@ Three measurements, each for SGN and the potential model (``--models``):
 * ``placed``: a solitary wave placed in a still tank (SGN: Rayleigh's, the
   potential model: the exact wave), its boundary layers holding the history of
   its steady travel, over 80 d (:func:`labwave.twin.keulegan.placed_wave_damping`);
-* ``rate``: the same over 320 d (SGN only): the slope of (A/d)^(-1/4) against x/d
-  over the last half, against Keulegan's coefficient k — the law's own form.
+* ``rate``: the same over 320 d, the bed alone (SGN only, ε = 0.05, 0.1, 0.3, 0.6):
+  the slope of (A/d)^(-1/4) against x/d over the last half, against Keulegan's
+  coefficient k — the law's own form, once the crest has settled to the loss.
 
 Writes docs/validation/losses_validation.csv (one row per measurement). Usage
 (2 shared cores: SGN ≈ 10 s a scene run, potential ≈ 1 min):
@@ -82,7 +83,7 @@ def rate_rows(eps: float, distance_depths: float = 320.0, stations: int = 9) -> 
     sc = seed_scene(epsilon=eps)
     d, nu = sc.depth, sc.flume.viscosity
     r = placed_wave_damping("sgn", eps, d, math.inf, nu=nu, resolution=4.0, distance_depths=distance_depths,
-                            stations=2 * stations)
+                            stations=2 * stations, margin_depths=30.0)
     xs = np.array([p[0] for p in r.path]) / d
     amps = np.array([p[1] for p in r.path]) / d
     last = xs >= 0.5 * xs[-1]
@@ -98,11 +99,13 @@ def main(argv=None):
     ap.add_argument("--models", nargs="+", default=["sgn", "potential"], choices=["sgn", "potential"])
     ap.add_argument("--parts", nargs="+", default=["scene", "placed", "rate"], choices=["scene", "placed", "rate"])
     ap.add_argument("--epsilons", type=float, nargs="+", default=list(EPSILONS))
+    ap.add_argument("--rate-epsilons", type=float, nargs="+", default=[0.05, 0.1, 0.3, 0.6],
+                    help="ε of the long-run rate (SGN)")
     args = ap.parse_args(argv)
     rows = []
     old = pd.read_csv(OUT) if OUT.exists() else None
     for part in args.parts:
-        for eps in args.epsilons:
+        for eps in (args.rate_epsilons if part == "rate" else args.epsilons):
             models = ["sgn"] if part == "rate" else args.models
             for model in models:
                 new = (scene_rows(model, eps) if part == "scene" else placed_rows(model, eps) if part == "placed"
