@@ -53,3 +53,11 @@ def test_a_short_search_makes_a_purer_wave_at_the_target_amplitude(flume):
     assert result.stages[0]["evaluations"] <= 6
     assert abs(result.optimised.amplitude_error) < 0.002 < abs(start.optimised.amplitude_error)  # F GM: -0.5 %
     assert result.optimised.tail_ratio < 0.8 * start.optimised.tail_ratio
+
+
+def test_the_cli_refuses_stages_it_cannot_read(tmp_path, capsys):
+    from labwave.cli import main
+
+    assert main(["optimise", "--epsilon", "0.3", "--stages", "2-14", "--output", str(tmp_path / "d.csv")]) == 2
+    assert "--stages '2-14'" in capsys.readouterr().err
+    assert not (tmp_path / "d.csv").exists()

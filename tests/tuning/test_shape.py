@@ -51,3 +51,18 @@ def test_coefficients_round_trip_through_their_text():
     assert parse_coefficients("") == ()
     with pytest.raises(ConfigError):
         parse_coefficients("0.1,abc")
+
+
+def test_a_tuned_drive_file_is_read_back_as_the_same_drive(tmp_path, flume):
+    from labwave.tuning import read_tuned_drive
+    from labwave.wavemaker import read_drive_file, write_drive_file
+
+    c = (0.02, -0.013, 0.0015)
+    p = tuned_programme(flume, "fenton", "gm", 0.3, 0.302, c)
+    path = write_drive_file(p, tmp_path / "tuned.csv", notes={"shape_coefficients": format_coefficients(c),
+                                                                "target_amplitude_m": "0.09"})
+    drive = read_tuned_drive(path)
+    assert drive.coefficients == pytest.approx(c, rel=1e-9)
+    assert drive.epsilon_drive == pytest.approx(0.302, rel=1e-6) and drive.target_amplitude == 0.09
+    again = drive.programme()
+    assert np.max(np.abs(again.x - read_drive_file(path).x)) < 1e-7  # the file's 0.1 µm rounding
