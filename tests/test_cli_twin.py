@@ -73,7 +73,8 @@ def test_twin_refuses_to_overwrite(twin_file, capsys):
     capsys.readouterr()
     assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--output", str(twin_file)]) == 2
     assert "exists" in capsys.readouterr().err
-    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--force", "--json", "--output", str(twin_file)]) == 0
+    assert main(["twin", *SEED, "--model", "sgn", "--ny", "3", "--losses", "none", "--force", "--json",
+                 "--output", str(twin_file)]) == 0
     s = _json(capsys)
     assert s["model"] == "sgn" and s["wall_s"] > 0 and s["steps"] > 0
 
