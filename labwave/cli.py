@@ -541,8 +541,8 @@ def _add_optimise(sub) -> None:
     p.add_argument("--plot", help="also write a PNG: trajectories and 80 d profiles against the exact wave")
     p.add_argument("--table", help="also write a CSV: a'/A, tail ratio and amplitude error of each drive")
     p.add_argument("--modes", type=int, default=5, help="shape coefficients searched besides ε_drive (default 5)")
-    p.add_argument("--stages", default="2:14,3:4",
-                   help="points-per-depth:runs of each stage, coarsest first (default 2:14,3:4)")
+    p.add_argument("--stages", default="3:16",
+                   help="points-per-depth:runs of each stage of the search, coarsest first (default 3:16)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
     p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.set_defaults(func=_run_optimise)

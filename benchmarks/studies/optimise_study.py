@@ -1,12 +1,14 @@
 """labwave optimise on the seed's flume: the optimised drive against the eight theory drives, and its cost.
 
-    nice python -m benchmarks.studies.optimise_study                 # ε = 0.3: ≈ 25 min on 2 busy cores
+    nice python -m benchmarks.studies.optimise_study                 # ε = 0.3: ≈ 30 min on 2 busy cores
     nice python -m benchmarks.studies.optimise_study --epsilon 0.6
 
 Runs labwave.tuning.optimise.optimise_drive for --theory/--method (default Fenton by GM,
 the purest theory drive in potential flow: docs/validation/potential_validation.md) at
-d = 0.3 m with its default stages (the potential twin at 2 points per depth, then at 3),
-then the eight theory/method drives in the same twin at the last stage's resolution.
+d = 0.3 m with its default stage (the potential twin at 3 points per depth, 16 runs), then
+the eight theory/method drives in the same twin, and (--check-ppd 4) the optimum and the
+best theory drive once more at 4 points per depth, so that an optimum that exploits the
+grid's own error shows.
 Prints the table (amplitude error at 10 d, tail ratio = max |η| behind the pulse at 80 d
 over the crest, labwave.analysis's a′/A at 80 d, NaN below its 0.2 % floor), the targets
 (tail ratio at most a third of the best theory drive's, amplitude at 10 d within 1 %) and
@@ -18,10 +20,12 @@ from __future__ import annotations
 
 import math
 
+import pandas as pd
+
 from benchmarks._common import DOCS, SEED_FLUME, VALIDATION, machine, parser, save_png, today, write_csv
 from labwave.flume import load_flume
 from labwave.plots import plot_optimisation
-from labwave.tuning.optimise import DEFAULT_STAGES, optimise_drive
+from labwave.tuning.optimise import DEFAULT_STAGES, evaluate_drive, evaluate_theories, optimise_drive
 
 
 def main(argv=None):
@@ -32,6 +36,8 @@ def main(argv=None):
     ap.add_argument("--modes", type=int, default=5)
     ap.add_argument("--stages", default=",".join(f"{p:g}:{n}" for p, n in DEFAULT_STAGES),
                     help="points-per-depth:runs of each stage")
+    ap.add_argument("--check-ppd", type=float, default=4.0,
+                    help="also run the optimum and the best theory drive at this resolution (0: no check)")
     args = ap.parse_args(argv)
     stages = [(float(a), int(b)) for a, b in (part.split(":") for part in args.stages.split(","))]
     flume = load_flume(SEED_FLUME)
@@ -51,6 +57,16 @@ def main(argv=None):
           f"{result.wall_s / 60:.1f} min (target ≤ 30 min): "
           + "; ".join(f"stage {k + 1} {s['evaluations']} runs at {s['points_per_depth']:g} ppd in {s['wall_s']:.0f} s"
                       for k, s in enumerate(result.stages)))
+    if args.check_ppd:
+        fine_opt = evaluate_drive(flume, opt.theory, opt.method, 0.3, args.epsilon, opt.epsilon_drive,
+                                  opt.coefficients, resolution=args.check_ppd)
+        fine_best = evaluate_theories(flume, 0.3, args.epsilon, args.check_ppd, drives=((best.theory, best.method),))[0]
+        print(f"check at {args.check_ppd:g} points per depth: optimised tail ratio {fine_opt.tail_ratio:.2e}, "
+              f"amplitude at 10 d {fine_opt.amplitude_error:+.3%}; {fine_best.label} {fine_best.tail_ratio:.2e}, "
+              f"{fine_best.amplitude_error:+.3%}; ratio {fine_opt.tail_ratio / fine_best.tail_ratio:.2f}")
+        checks = pd.DataFrame([{**fine_opt.as_dict(), "drive": f"optimised (check at {args.check_ppd:g})"},
+                               {**fine_best.as_dict(), "drive": f"{fine_best.label} (check at {args.check_ppd:g})"}])
+        table = pd.concat([table, checks], ignore_index=True)
     table["ratio_to_best_theory"] = table["tail_ratio_80d"] / best.tail_ratio
     table["epsilon"] = args.epsilon
     table["wall_s_total"] = result.wall_s

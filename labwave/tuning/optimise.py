@@ -14,9 +14,8 @@ purity, Rayleigh's wave being exact in it) on the target's scene cut to two gaug
   of the record: the trailing wave, whatever its form;
 * ``limit_weight`` · (use − 0.98) for a limit used past 98 %: the flume's limits.
 
-The search is staged: the coarse resolution first (``stages``: points per depth and the
-evaluations allowed at each), each stage starting from the last one's optimum, and the
-result is judged at the last stage's resolution against the eight theory/method drives
+The search may be staged (``stages``: points per depth and the runs allowed at each, each
+stage starting from the last one's optimum with its Jacobian), and the result is judged at the last stage's resolution against the eight theory/method drives
 (B, R, G, F by GM and MMTM at the target ε) in the same twin. The purity measure is
 ``tail_ratio``, the largest |η| behind the pulse at 80 d over the crest (an upper bound of
 a′/A that has no detection floor); labwave.analysis's a′/A is reported beside it (NaN
@@ -47,9 +46,11 @@ THEORY_DRIVES = tuple((theory, method) for theory in ("boussinesq", "rayleigh", 
                       for method in METHODS)
 """The eight theory/method drives of the seed's tables, the optimum's yardstick."""
 
-DEFAULT_STAGES = ((2.0, 14), (3.0, 4))
-"""(points per depth, evaluations) of each stage: a coarse search, then a short one at the
-resolution the twin takes for the seed's scene at 1 % (3 points per depth)."""
+DEFAULT_STAGES = ((3.0, 16),)
+"""(points per depth, evaluations) of each stage: one search at the resolution the twin takes
+for the seed's scene at 1 % (3 points per depth). A coarser first stage misleads: at ε = 0.3 the
+optimum of a search at 2 points per depth (tail ratio 3.1e-4 there) has 1.36e-3 at 3, its
+cancellation of the tail being partly of the coarse grid's own error."""
 
 STATIONS_D = (10.0, 80.0)
 """Where the amplitude is asked for and where the purity is judged [depths]."""
@@ -288,6 +289,14 @@ class Optimisation:
         import pandas as pd
 
         return pd.DataFrame([c.as_dict() for c in [self.optimised, *self.theories]])
+
+
+def evaluate_drive(flume, theory: str, method: str, depth: float, epsilon: float, epsilon_drive: float,
+                   coefficients=(), *, resolution: float, losses: str = "none", label: str = "optimised") -> Candidate:
+    """One tuned drive (target ``epsilon`` [-], drive ``epsilon_drive`` [-], shape ``coefficients``) in the
+    potential twin at ``resolution`` points per depth, measured as the optimiser measures it."""
+    fwd = _Forward(flume, theory, method, depth, epsilon, resolution, 1.0, 1.0, losses)
+    return fwd.run(epsilon_drive, tuple(coefficients), label=label)
 
 
 def evaluate_theories(flume, depth: float, epsilon: float, resolution: float, drives=THEORY_DRIVES, *,
