@@ -206,8 +206,29 @@ def _pick_gauge(ds: xr.Dataset, gauge, x, where: str) -> int:
     return int(np.argmin(xs))
 
 
+def _first_pulse(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y`` with everything after the first pulse masked (NaN): the incident wave, not a later reflection.
+
+    The first pulse is the first stretch of samples above half the record's highest, up to
+    where the record falls back below a quarter of it.
+    """
+    top = np.nanmax(y, initial=-np.inf)
+    if not top > 0:
+        return y
+    above = np.flatnonzero(y > 0.5 * top)
+    low = np.flatnonzero((y < 0.25 * top) & (np.arange(y.size) > above[0]))
+    if not low.size:
+        return y
+    out = y.copy()
+    out[low[0]:] = np.nan
+    return out
+
+
 def gauge_pulse(recording, *, gauge=None, x=None, target_amplitude: float, path=None) -> GaugePulse:
     """The main pulse at one gauge of ``recording``, refused where it is not a clear pulse.
+
+    The pulse is the first one to pass half the record's highest crest (so that a reflection
+    from the far wall, later in the record and perhaps as high, is never taken).
 
     Parameters
     ----------
@@ -244,7 +265,7 @@ def gauge_pulse(recording, *, gauge=None, x=None, target_amplitude: float, path=
     for r, y in enumerate(series):
         y = np.asarray(y, dtype=float)
         run = f" (run {r})" if len(series) > 1 else ""
-        pulse = main_pulse(t, y)
+        pulse = main_pulse(t, _first_pulse(t, y))
         if not (math.isfinite(pulse.amplitude) and pulse.amplitude > 0):
             raise IngestError(f"no clear pulse at gauge {name} (x = {gx:g} m){run}: no crest above still water "
                               f"in {int(np.isfinite(y).sum())} usable samples", path=where)

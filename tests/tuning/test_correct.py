@@ -125,3 +125,13 @@ def test_a_drive_file_labwave_cannot_rebuild_is_refused(tmp_path, flume):
     bad.write_text(text + "\n")
     with pytest.raises(IngestError, match="foreign.csv.*no 'theory'"):
         read_tuned_drive(bad)
+
+
+def test_the_incident_pulse_is_measured_not_a_later_reflection(tmp_path, flume):
+    from labwave.tuning import gauge_pulse
+
+    t = np.arange(0, 30, 1 / flume.sample_rate)
+    eta = 0.085 / np.cosh(1.5 * (t - 8.0)) ** 2 + 0.088 / np.cosh(1.5 * (t - 22.0)) ** 2  # a higher echo
+    pulse = gauge_pulse(_record(eta, flume, t), target_amplitude=0.09)
+    assert pulse.arrival == pytest.approx(8.0, abs=0.02)
+    assert pulse.amplitude == pytest.approx(0.085, rel=1e-3)
