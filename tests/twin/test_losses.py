@@ -239,3 +239,22 @@ def test_leak_estimate_recovers_a_known_gap(flume, tmp_path):
     assert 0.0 < est["leak_amplitude_loss"] < 0.1
     # the pulse carries less than the piston displaced
     assert all(r < t for r, t in zip(est["leak_volume_ratio"], est["leak_twin_volume_ratio"]))
+
+
+def test_potential_leak_keeps_the_volume_and_agrees_with_sgn(short_scene):
+    """The same leak in the 2-D potential model (face condition φ_x = Ẋ_p + q/h): the volume closes with the
+    leaked volume counted, and the crest lost at 10 d is SGN's within a fifth."""
+    from labwave.twin.potential import run_potential
+    from labwave.twin.sgn import run_sgn
+
+    gap = dataclasses.replace(short_scene, gap=0.005)
+    pot = run_potential(gap, points_per_depth=3.0, progress=False, leak=True)
+    pot0 = run_potential(short_scene, points_per_depth=3.0, progress=False)
+    assert pot.attrs["leaked_volume"] < 0
+    assert abs(pot.attrs["displaced_volume_error"]) < 1e-3
+    sgn = run_sgn(gap, cells_per_depth=4.0, progress=False, leak=True)
+    sgn0 = run_sgn(short_scene, cells_per_depth=4.0, progress=False)
+    loss_pot = 1.0 - float(pot["eta"][0].max()) / float(pot0["eta"][0].max())
+    loss_sgn = 1.0 - float(sgn["eta"][0].max()) / float(sgn0["eta"][0].max())
+    assert loss_pot == pytest.approx(loss_sgn, rel=0.2)
+    assert pot.attrs["leaked_volume"] == pytest.approx(sgn.attrs["leaked_volume"], rel=0.1)
