@@ -4,9 +4,10 @@ Scene: the seed's (Rayleigh by GM, d = 0.3 m, ε = 0.3, bundled flume) with a 5 
 gap, gauges at 3 d and 10 d, the short tank and record of
 ``benchmarks.studies.leak_sph_runs`` (``--scene long``: gauges to 80 d). Runs,
 one after the other in this process, through :func:`labwave.twin.run.run_twin`:
-SGN with the leak model and the boundary layers (its default resolution for a 1 %
-tolerance unless ``--sgn-resolution``), the potential model likewise, and SPH at
-``--ny`` (16). Prints each wall time and the ratios, and the crest kept at 10 d.
+SGN with the leak model and the boundary layers, the potential model likewise, each
+at the resolution the twin sizes it to for the scene's 1 % tolerance
+(:func:`labwave.twin.run.plan_twin`; ``--sgn-resolution`` / ``--potential-resolution``
+override), and SPH at ``--ny`` (16). Prints each wall time and the ratios, and the crest kept at 10 d.
 
 Usage:
   nice python -m benchmarks.leak_speed
@@ -29,10 +30,15 @@ def main(argv=None):
     ap.add_argument("--ny", type=int, default=16)
     ap.add_argument("--gap", type=float, default=0.005)
     ap.add_argument("--scene", choices=sorted(SCENES), default="short")
-    ap.add_argument("--sgn-resolution", type=float, default=6.0)
-    ap.add_argument("--potential-resolution", type=float, default=4.0)
+    ap.add_argument("--sgn-resolution", type=float, default=None)
+    ap.add_argument("--potential-resolution", type=float, default=None)
     args = ap.parse_args(argv)
     sc = short_tail_scene(args.gap, SCENES[args.scene])
+    from labwave.twin.run import plan_twin
+
+    sized = {m: plan_twin(sc, m, leak=True).resolution for m in ("sgn", "potential")}
+    args.sgn_resolution = args.sgn_resolution or sized["sgn"]
+    args.potential_resolution = args.potential_resolution or sized["potential"]
     times = {}
     for model, res, opts in (("sgn", args.sgn_resolution, dict(leak=True)),
                              ("potential", args.potential_resolution, dict(leak=True)),

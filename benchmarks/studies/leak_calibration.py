@@ -28,7 +28,8 @@ from benchmarks.studies.leak_sph_runs import OUT as SPH_RUNS, SCENES, short_tail
 from labwave.twin.run import run_twin
 
 OUT = VALIDATION / "leak_calibration.csv"
-CD_GRID = (0.1, 0.3, 0.5, 0.7, 0.9, 1.2)
+CD_GRID = (0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.2, 1.6, 2.0)
+"""C_d at which the fast model runs (0: no leak, the run without a gap; above 1 only to place the seed's figure)."""
 SEED_FIG16_LOSS = 0.14
 """The seed's SPH (ny = 64, 5 mm gap, ε = 0.3): about 14 % of the amplitude lost at 80 d (seed §6.3, Fig. 16) [-]."""
 
@@ -40,6 +41,9 @@ def fast_ratios(scene_name: str, gap: float, cds, resolution: float = 6.0) -> di
     a0 = np.asarray(base["eta"].max("time"))
     out = {}
     for cd in cds:
+        if cd == 0.0:
+            out[0.0] = np.ones_like(a0)
+            continue
         ds = run_twin(short_tail_scene(gap, SCENES[scene_name]), "sgn", progress=False, resolution=resolution,
                       losses="none", leak=True, discharge_coefficient=float(cd))
         out[float(cd)] = np.asarray(ds["eta"].max("time")) / a0
@@ -104,7 +108,7 @@ def main(argv=None):
           f"seed Fig. 16 (14 % at 80 d): beyond C_d = {CD_GRID[-1]} (largest loss {100 * lost.max():.1f} %)")
     table.attrs = {}
     summary = pd.DataFrame([dict(ny=finest, scene="calibration", gap_m=float("nan"), gauge="10d", sph_ratio=float("nan"),
-                                 cd_at_gauge=cd_mean, error=worst, fast_ratio_calibrated=cd_std)])
+                                 cd_at_gauge=cd_mean, cd_std=cd_std, error=worst)])
     seed = pd.DataFrame([dict(ny=64, scene="seed_fig16", gap_m=0.005, gauge="80d", sph_ratio=1 - SEED_FIG16_LOSS,
                               cd_at_gauge=seed_cd, **{f"fast_ratio_cd{c:g}": float(long[c][-1]) for c in CD_GRID})])
     write_csv(pd.concat([table, summary, seed], ignore_index=True), OUT)
