@@ -80,17 +80,21 @@ LOG_STEP = 1.0
 STIFF_LIMIT = 2.0
 """Fastest rate kept, s_max Δt [-] (RK4's real stability bound is 2.785)."""
 
-DISCHARGE_COEFFICIENT = 0.6
-"""C_d of the leak model when none is given [-] (see docs/validation/losses_validation.md)."""
+DISCHARGE_COEFFICIENT = 0.66
+"""C_d of the leak model, calibrated against labwave's SPH where the gap holds at least one particle
+spacing (10 mm at ny = 32: 0.675; 5 mm at ny = 64: 0.653; crest kept at 10 d, ε = 0.3;
+``python -m benchmarks.studies.leak_calibration``, docs/validation/losses_validation.md) [-]. Gaps
+thinner than the spacing leak less in SPH (C_d 0.005-0.41)."""
 
-DISCHARGE_COEFFICIENT_SPREAD = 0.2
-"""Spread (one standard deviation) of the calibrated C_d over the SPH gap runs [-]."""
+DISCHARGE_COEFFICIENT_SPREAD = 0.1
+"""Uncertainty of :data:`DISCHARGE_COEFFICIENT` [-]: the two resolved runs differ by 0.02, but SPH's
+leak has not converged with resolution (5 mm: 2.6 % of the crest at ny = 32, 4.1 % at 64), so 0.1."""
 
-LEAK_AMPLITUDE_ERROR = 0.02
-"""The leak model's measured error: the largest relative difference of the amplitude at 10 d and 80 d
-between a fast model with the calibrated C_d and SPH, over the gaps and resolutions of the
-calibration (docs/validation/losses_validation.md) [-]. The chooser adds it to the fast model's
-own error when a gap scene is to be run through the leak model."""
+LEAK_AMPLITUDE_ERROR = 0.015
+"""The leak model's measured error: the largest difference of the crest kept at 10 d (A_gap/A_0)
+between SGN with :data:`DISCHARGE_COEFFICIENT` and SPH at its finest resolution measured on all
+three gaps (ny = 32: 2, 5, 10 mm; largest at 2 and 5 mm, which SPH does not resolve) [-]. The
+chooser adds it to the fast model's own error when a gap scene is run through the leak model."""
 
 
 def resolve_losses(losses, flume) -> str:
