@@ -44,6 +44,7 @@ from labwave.twin.sph import integrate as itg
 from labwave.twin.sph import neighbours as nb
 from labwave.twin.sph import pairforces as pf
 from labwave.twin.sph import pairlist as pl
+from labwave.twin.sph._jit import prepare_runtime
 from labwave.twin.sph.solver import SPHOptions, build_flume
 
 PATHS = ("cells", "list")
@@ -120,13 +121,13 @@ def _profile(sim):
     return {f"sort + list build, per step (1 build in {every:.0f} steps)": (build + sort) / every, **parts}
 
 
-def kernels(ny, h_factor, steps, warm=0.1):
-    """Step throughput of both paths at one h, alternating in blocks of 25 steps."""
+def kernels(ny, h_factor, steps, warm=20):
+    """Step throughput of both paths at one h, alternating in blocks of 25 steps (after ``warm`` steps)."""
     scene = seed_scene()
     sims = {}
     for p in PATHS:
         sim, _ = build_flume(scene, SPHOptions(ny=ny, h_factor=h_factor, pairs=p))
-        sim.advance_to(warm)                      # compile (or load the cache); a few list builds
+        sim.advance_to(warm * sim.time_step(1.0))    # compile (or load the cache), build the list
         sims[p] = sim
     dt = sims["cells"].time_step(1.0)
     wall = dict.fromkeys(PATHS, 0.0)
@@ -233,7 +234,9 @@ def main(argv=None):
     ap.add_argument("--skip-kernels", action="store_true")
     ap.add_argument("--skip-seed", action="store_true")
     args = ap.parse_args(argv)
-    print(f"numba {numba.__version__}, threads {numba.get_num_threads()}, load average "
+    prepare_runtime()          # before numba.get_num_threads() starts the threads (passive waiting)
+    print(f"numba {numba.__version__}, threads {numba.get_num_threads()}, OMP_WAIT_POLICY "
+          f"{os.environ.get('OMP_WAIT_POLICY')}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if not args.skip_kernels:
         for hf in (1.5, 2.0):

@@ -30,6 +30,13 @@ per step) from tⁿ to tⁿ⁺¹ = tⁿ + Δt:
 
 The caller gives Δt and the piston's X_p, U_p, A_p at the half steps and X_p
 at the full steps of the chunk, so everything in between runs without Python.
+
+:func:`advance` is this loop over cell lists (sorted every step, the gather pair
+loops of :mod:`~labwave.twin.sph.forces`; ``pairs="cells"``); :func:`advance_list`
+(the default) is the same step over Verlet lists (:mod:`~labwave.twin.sph.pairlist`,
+:mod:`~labwave.twin.sph.pairforces`): step 2 happens only when a particle has moved
+half the skin since the last build, and the zeroing of the sums and their finish
+are fused into steps 3 and 6.
 """
 
 from __future__ import annotations

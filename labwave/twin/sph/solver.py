@@ -3,8 +3,8 @@
 The numba kernels live in :mod:`~labwave.twin.sph.kernels`,
 :mod:`~labwave.twin.sph.neighbours`, :mod:`~labwave.twin.sph.forces`,
 :mod:`~labwave.twin.sph.integrate` and :mod:`~labwave.twin.sph.surface`; this
-module only sizes the run, calls :func:`~labwave.twin.sph.integrate.advance`
-once per gauge sample (tens to hundreds of steps per call), samples the
+module only sizes the run, calls :func:`~labwave.twin.sph.integrate.advance_list`
+(or :func:`~labwave.twin.sph.integrate.advance` with ``pairs="cells"``) once per gauge sample (tens to hundreds of steps per call), samples the
 gauges, shows progress, writes checkpoints and builds the GaugeDataset.
 """
 
@@ -86,7 +86,7 @@ class SPHOptions:
     pairs : str
         The pair loops: ``"list"`` (default) — Verlet lists with a skin, each fluid pair
         evaluated once and applied to both particles (:mod:`~labwave.twin.sph.pairlist`,
-        :mod:`~labwave.twin.sph.pairforces`), about twice as fast per step; ``"cells"`` —
+        :mod:`~labwave.twin.sph.pairforces`), 1.7–2 times as fast per step; ``"cells"`` —
         every fluid particle gathers its neighbours from the cell grid, sorted every step
         (:mod:`~labwave.twin.sph.forces`). The two give the same answers to round-off;
         ``python -m benchmarks.sph_throughput`` times both side by side.
