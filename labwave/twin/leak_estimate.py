@@ -10,7 +10,10 @@ fast model with the bed's and walls' boundary layers and the leak model of
   displaced, S · d. Without a leak the ratio is near 1 (the boundary layers keep the
   volume, the pulse's shape sets the rest); a gap lowers it. One estimate per
   gauge; the estimate is their mean, its error their spread;
-* **amplitude**: the crest at the first gauge against the twin's at the same gauge.
+* **amplitude**: the crest at the first gauge against the twin's at the same gauge; its
+  uncertainty holds the leak model's error against SPH and the twin's own model error
+  at the run's ε (:func:`labwave.twin.sizing.model_error`: SGN's 4.6 % at ε = 0.3), which
+  is larger than a few millimetres of gap do to the crest.
 
 For each measure the twin's value is computed at the gaps of ``gaps`` and the
 recording's value is read back through that curve (linear interpolation; beyond the
@@ -138,9 +141,14 @@ def estimate_leak(ds, drive, flume=None, *, model: str = "sgn", gaps=DEFAULT_GAP
     names = [str(v) for v in np.asarray(ds["gauge"])]
     xs = np.asarray(ds["x"], dtype=float)
     twin_amp, twin_vol = [], []
+    model_err = None
     for gap in gaps:
         scene = make_scene(flume, theory, method, depth, eps, gap=float(gap), drive=drive,
                            gauges=list(zip(names, xs)), tolerance=1.0)
+        if model_err is None:
+            from labwave.twin.sizing import model_error
+
+            model_err = model_error(model, scene) or 0.0
         tw = run_twin(scene, model, progress=progress, resolution=resolution, losses=losses, leak=True)
         m = pulse_measures(tw)
         twin_amp.append(m["amplitude"])
@@ -157,12 +165,13 @@ def estimate_leak(ds, drive, flume=None, *, model: str = "sgn", gaps=DEFAULT_GAP
     vol_err = math.hypot(vol_spread, cd_rel * vol_gap)
     first = int(np.argmin(np.where(live, xs, np.inf)))
     amp_gap = _read_back(gaps, twin_amp[:, first], rec["amplitude"][first])
-    # the amplitude's own uncertainty: the twin's model error at this ε stands for it (the gap's effect per mm)
+    # the amplitude's own uncertainty: the leak model's error against SPH and the twin's model error at
+    # this ε (against potential flow), turned into gap by the twin's crest lost per metre of gap
     slope = abs((twin_amp[-1, first] - twin_amp[0, first]) / (gaps[-1] - gaps[0])) if gaps[-1] != gaps[0] else np.inf
     from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
 
-    amp_err = math.hypot(LEAK_AMPLITUDE_ERROR * rec["amplitude"][first] / slope if slope > 0 else np.inf,
-                         cd_rel * amp_gap)
+    amp_rel = math.hypot(LEAK_AMPLITUDE_ERROR, model_err)
+    amp_err = math.hypot(amp_rel * rec["amplitude"][first] / slope if slope > 0 else np.inf, cd_rel * amp_gap)
     weights = np.array([1.0 / vol_err ** 2 if vol_err > 0 else 0.0, 1.0 / amp_err ** 2 if amp_err > 0 else 0.0])
     if weights.sum() > 0:
         gap = float((weights[0] * vol_gap + weights[1] * amp_gap) / weights.sum())
