@@ -258,3 +258,21 @@ def test_potential_leak_keeps_the_volume_and_agrees_with_sgn(short_scene):
     loss_sgn = 1.0 - float(sgn["eta"][0].max()) / float(sgn0["eta"][0].max())
     assert loss_pot == pytest.approx(loss_sgn, rel=0.2)
     assert pot.attrs["leaked_volume"] == pytest.approx(sgn.attrs["leaked_volume"], rel=0.1)
+
+
+def test_cli_analyse_with_drive_reports_the_leak(flume, tmp_path, capsys):
+    """`labwave analyse RUN.nc --drive drive.csv --json` gains leak_gap_m and leak_gap_err_m."""
+    import json
+
+    from labwave.cli import main
+    from labwave.gauges.ingest import write_gauge_dataset
+
+    ds, drive = _gap_recording(flume, tmp_path, 0.008)
+    run = tmp_path / "run.nc"
+    write_gauge_dataset(ds, run)
+    capsys.readouterr()
+    assert main(["analyse", str(run), "--drive", str(drive), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["leak_gap_m"] == pytest.approx(0.008, rel=0.2)
+    assert 0 < out["leak_gap_err_m"] < 0.008
+    assert "amplitude_m" in json.dumps(out)          # the analysis itself is still there
