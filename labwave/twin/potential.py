@@ -58,6 +58,11 @@ In exact inviscid flow energy and piston work are equal; their difference,
 ``energy_error`` (relative to the work done), is the model's own error, as is
 ``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S.
 
+Losses (optional, :mod:`labwave.twin.losses`; :meth:`PotentialFlume.set_losses`): the bed's
+and side walls' laminar boundary layers as a depth-uniform body force −∂ₓΨ in the surface
+condition (φ̃_t gains −Ψ), booked as ``dissipated``, and a leak q through the piston face
+(φ_x = Ẋ_p + q/h there). Without them the inviscid path runs unchanged.
+
 Where it fails, it says so: in the open tank (farther than
 :data:`WALL_RUNUP_DEPTHS` from a wall, where run-up is no breaking) a crest
 steepening towards overturning (surface slope past :data:`MAX_SLOPE`) or a crest

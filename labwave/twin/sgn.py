@@ -37,6 +37,12 @@ The 4th order is shown by ``python -m benchmarks.studies.sgn_refinement`` (Rayle
 80 d; docs/validation/sgn_refinement.png) and tested in tests/twin/test_sgn.py.
 There is no artificial dissipation: the scheme is meant for non-breaking waves
 (the chooser of :mod:`labwave.twin.run` sends breaking scenes to SPH).
+
+Losses (optional, :mod:`labwave.twin.losses`): the bed's and side walls' laminar
+boundary layers, Q_t gains −(1 + 2h/B) τ/ρ with τ/ρ = √ν ∂ₜ^½u (memory fields in the
+RK4 state), and a leak q through the paddle's face, h (u − Ẋ_p) = q at ξ = 0
+(:meth:`SGNFlume.set_losses`, ``run_sgn(..., losses="walls", leak=True)``). Without
+them the inviscid path above runs unchanged.
 """
 
 from __future__ import annotations
