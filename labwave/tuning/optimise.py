@@ -356,15 +356,16 @@ def optimise_drive(flume, theory: str, method: str, depth: float, epsilon: float
     for ppd, evaluations in stages:
         fwd = _Forward(flume, theory, method, depth, epsilon, ppd, amplitude_weight, limit_weight, losses)
         start = fwd.run(x[0], x[1:])
-        if jacobian is None or jacobian.shape[0] != fwd._size:
-            jacobian = fwd.find_jacobian(x, steps)
-        else:  # a finer stage: the coarse stage's sensitivities, kept current by Broyden's updates
-            fwd.jacobian, fwd._last = jacobian, (x.copy(), fwd.score(start))
-        left = int(evaluations) - fwd.evaluations
-        if left > 0:
-            optimize.least_squares(fwd.residuals, x, jac=lambda _x: fwd.jacobian, bounds=(lower, upper),
-                                   method="trf", x_scale=steps, max_nfev=left)
-        jacobian = fwd.jacobian
+        if int(evaluations) > 1:  # else the stage only runs the drive it starts from
+            if jacobian is None or jacobian.shape[0] != fwd._size:
+                jacobian = fwd.find_jacobian(x, steps)
+            else:  # a finer stage: the coarse stage's sensitivities, kept current by Broyden's updates
+                fwd.jacobian, fwd._last = jacobian, (x.copy(), fwd.score(start))
+            left = int(evaluations) - fwd.evaluations
+            if left > 0:
+                optimize.least_squares(fwd.residuals, x, jac=lambda _x: fwd.jacobian, bounds=(lower, upper),
+                                       method="trf", x_scale=steps, max_nfev=left)
+            jacobian = fwd.jacobian
         best = min(fwd.memo.values(), key=lambda c: float(np.sum(fwd.score(c) ** 2)))  # the best run seen
         x = np.concatenate([[best.epsilon_drive], best.coefficients or np.zeros(modes)])
         done.append({"points_per_depth": ppd, "evaluations": fwd.evaluations, "wall_s": fwd.wall_s,

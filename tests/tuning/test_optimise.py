@@ -47,12 +47,14 @@ def test_judge_sends_the_optimum_only_when_it_beats_the_best_theory_drive():
 
 @pytest.mark.slow
 def test_a_short_search_makes_a_purer_wave_at_the_target_amplitude(flume):
-    """Two shape modes, six runs of the potential twin at 2 points per depth (minutes)."""
-    start = optimise_drive(flume, "fenton", "gm", 0.3, 0.3, modes=2, stages=((2.0, 1),), theories=THEORIES)
-    result = optimise_drive(flume, "fenton", "gm", 0.3, 0.3, modes=2, stages=((2.0, 6),), theories=THEORIES)
-    assert result.stages[0]["evaluations"] <= 6
-    assert abs(result.optimised.amplitude_error) < 0.002 < abs(start.optimised.amplitude_error)  # F GM: -0.5 %
-    assert result.optimised.tail_ratio < 0.8 * start.optimised.tail_ratio
+    """Two shape modes, seven runs of the potential twin at 2 points per depth (minutes)."""
+    result = optimise_drive(flume, "fenton", "gm", 0.3, 0.3, modes=2, stages=((2.0, 7),), theories=THEORIES)
+    start = result.stages[0]
+    assert start["evaluations"] <= 7
+    assert abs(result.optimised.amplitude_error) < 0.002 < abs(start["start_amplitude_error"])  # F GM: -0.5 %
+    assert result.optimised.tail_ratio < 0.8 * start["start_tail_ratio"]
+    # the verdict is against the theory drives given (F GM's 1.9e-3 here)
+    assert result.beat == (result.optimised.tail_ratio < 0.0019)
 
 
 def test_the_cli_refuses_stages_it_cannot_read(tmp_path, capsys):
