@@ -38,6 +38,7 @@ from labwave.errors import ConfigError
 
 CAPABILITIES = {
     "gap": "a gap under the paddle (leakage beneath the piston)",
+    "side_gap": "a gap around the paddle's sides (a 3-D leak: no model holds its flow, the leak model carries it)",
     "flow_field": "the velocity and pressure field under the surface",
     "breaking": "an overturning or breaking crest",
     "losses": "viscous boundary-layer losses on the bed and walls",

@@ -127,6 +127,10 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
     if scene.gap > 0:
         needs["gap"] = (f"a gap of {scene.gap * 1e3:g} mm under the paddle leaks water beneath the piston: "
                         f"a 2-D flow that a 1-D model cannot hold")
+    side_gap = float(getattr(scene.flume, "side_gap", 0.0) or 0.0)
+    if side_gap > 0:
+        needs["side_gap"] = (f"the profile's side gap of {side_gap * 1e3:g} mm around the paddle leaks water past "
+                             f"it: a 3-D flow that only the leak model holds (SPH is 2-D)")
     if flow_field:
         needs["flow_field"] = "the flow field under the surface was asked for: only a 2-D model has it"
     if eps >= BREAKING_EPSILON:
@@ -141,7 +145,11 @@ def _leak_allowed(model, needs, scene, leak, error) -> bool:
     or None and the leak's error plus the model's ``error`` within the tolerance)."""
     from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
 
-    if "gap" not in needs or "leak" not in model.holds or "gap" in model.holds or leak is False:
+    if not {"gap", "side_gap"} & set(needs) or "leak" not in model.holds or leak is False:
+        return False
+    if "side_gap" in needs:                       # no other model holds it
+        return True
+    if "gap" in model.holds:
         return False
     return leak is True or (error or 0.0) + LEAK_AMPLITUDE_ERROR <= scene.tolerance
 
@@ -151,7 +159,7 @@ def _holds(model, needs, scene, leak, error=None) -> tuple[bool, bool]:
     if model.can_hold(needs):
         return True, False
     via_leak = _leak_allowed(model, needs, scene, leak, error)
-    return (via_leak and model.can_hold(set(needs) - {"gap"})), via_leak
+    return (via_leak and model.can_hold(set(needs) - {"gap", "side_gap"})), via_leak
 
 
 def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -> tuple[str, str]:
@@ -198,9 +206,12 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
         if via_leak:
             from labwave.twin.losses import DISCHARGE_COEFFICIENT
 
-            rest = [why for need, why in needs.items() if need != "gap"]
+            rest = [why for need, why in needs.items() if need not in ("gap", "side_gap")]
+            leaks = [f"a gap of {scene.gap * 1e3:g} mm under the paddle"] if scene.gap > 0 else []
+            if "side_gap" in needs:
+                leaks.append(f"a side gap of {scene.flume.side_gap * 1e3:g} mm around it")
             return model.name, "; ".join(too_far + [
-                f"a gap of {scene.gap * 1e3:g} mm at the paddle is carried by the leak model (orifice law, "
+                f"{' and '.join(leaks)} {'is' if len(leaks) == 1 else 'are'} carried by the leak model (orifice law, "
                 f"C_d = {DISCHARGE_COEFFICIENT:g}, measured error {LEAK_AMPLITUDE_ERROR:.1%} of the amplitude "
                 f"against SPH) in {model.scope}: no flow field asked for, no breaking expected "
                 f"(ε = {eps:g} < {BREAKING_EPSILON:.3f})"] + rest)
@@ -258,13 +269,13 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
     else:
         spec = get_model(model)
         via = _leak_allowed(spec, needs, scene, True if leak else leak, model_error(spec.name, scene))
-        missing = [need for need in needs if not spec.can_hold({need}) and not (need == "gap" and via)]
+        missing = [need for need in needs if not spec.can_hold({need}) and not (need in ("gap", "side_gap") and via)]
         if missing:
             raise ConfigError(f"the {spec.name} model cannot hold this scene: "
                               + "; ".join(needs[need] for need in missing) + f" (the chooser takes {auto})")
         reason = f"forced by --model {spec.name}" + ("" if auto == spec.name else
                                                       f" (the chooser would take {auto}: {why})")
-    uses_leak = "gap" in needs and "gap" not in spec.holds
+    uses_leak = ("gap" in needs and "gap" not in spec.holds) or "side_gap" in needs
     if losses is not None and resolve_losses(losses, scene.flume) == "walls" and "losses" not in spec.holds:
         raise ConfigError(f"the {spec.name} model has no boundary-layer losses (its walls are free-slip): "
                           f"run it with losses='none'")

@@ -183,6 +183,21 @@ def test_chooser_runs_a_gap_in_a_fast_model_when_the_tolerance_allows(flume):
     assert plan_twin(loose, "sph", resolution=16).losses == "none"
 
 
+def test_a_profile_side_gap_runs_through_the_leak_model(flume, short_scene):
+    """A side gap (profile key) is a 3-D leak: only the leak model carries it, so the chooser takes a
+    fast model with the leak on, SPH (2-D) is refused when forced, and the run loses water past the paddle."""
+    from labwave.twin.run import plan_twin, run_twin
+
+    sided = dataclasses.replace(flume, side_gap=0.003)
+    scene = dataclasses.replace(short_scene, flume=sided)
+    plan = plan_twin(scene)
+    assert plan.model in ("sgn", "potential") and plan.leak and "side gap of 3 mm" in plan.reason
+    with pytest.raises(ConfigError, match="side gap"):
+        plan_twin(scene, "sph", resolution=16, losses="none")
+    ds = run_twin(scene, model="sgn", resolution=4.0, losses="none", progress=False)
+    assert ds.attrs["side_gap"] == pytest.approx(0.003) and ds.attrs["leaked_volume"] < 0
+
+
 def test_profile_viscosity_keys(tmp_path):
     base = load_flume("iitb_hr_wallingford")
     text = open(base.source, encoding="utf-8").read()
