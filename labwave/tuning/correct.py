@@ -318,7 +318,7 @@ class Sensitivity:
 
 
 def twin_amplitude(drive: TunedDrive, epsilon_drive: float, gauge: str, x: float, *, model=DEFAULT_MODEL,
-                   resolution=None, lab=None) -> tuple[float, object]:
+                   resolution=None, lab=None, target_amplitude=None) -> tuple[float, object]:
     """The twin's amplitude [m] at one gauge for ``drive`` at ``epsilon_drive``, on a scene cut to that gauge.
 
     The scene is the one of the drive's target wave (its size, run time and the chooser's
@@ -326,12 +326,13 @@ def twin_amplitude(drive: TunedDrive, epsilon_drive: float, gauge: str, x: float
 
     ``lab``: a callable ``lab(scene) -> scene`` that changes the scene first (the synthetic
     lab's drive-side effects, :func:`labwave.tuning.lab.synthetic_lab`). Returns the amplitude
-    and the run's dataset.
+    and the run's dataset. ``target_amplitude`` [m]: the wave wanted (default the drive's own target).
     """
     from labwave.twin import make_scene, run_twin
 
     # the scene is sized and judged (breaking expected?) for the wave wanted, which the drive aims at
-    scene = make_scene(drive.flume, drive.theory, drive.method, drive.depth, drive.target_amplitude / drive.depth,
+    target = drive.target_amplitude if target_amplitude is None else float(target_amplitude)
+    scene = make_scene(drive.flume, drive.theory, drive.method, drive.depth, target / drive.depth,
                        gauges=[(gauge, x)], resolution=resolution)
     scene = dataclasses.replace(scene, trajectory=drive.trajectory(epsilon_drive))
     if lab is not None:
@@ -341,15 +342,18 @@ def twin_amplitude(drive: TunedDrive, epsilon_drive: float, gauge: str, x: float
 
 
 def twin_sensitivity(drive: TunedDrive, gauge: str, x: float, *, model=DEFAULT_MODEL, resolution=None,
-                     step: float = DEFAULT_STEP) -> Sensitivity:
-    """dA/dε_drive of the amplitude at gauge ``gauge`` (at ``x`` [m]) from two twin runs, ε_drive (1 ± step)."""
+                     step: float = DEFAULT_STEP, target_amplitude=None) -> Sensitivity:
+    """dA/dε_drive of the amplitude at gauge ``gauge`` (at ``x`` [m]) from two twin runs, ε_drive (1 ± step),
+    on the scene of the wave wanted, ``target_amplitude`` [m] (default the drive's own target)."""
     if not 0.0 < step < 0.5:
         raise ConfigError(f"sensitivity step {step:g} must lie in (0, 0.5)")
     eps = drive.epsilon_drive
     lo, hi = eps * (1.0 - step), min(eps * (1.0 + step), HIGHEST_WAVE_EPSILON - 1e-3)
     t0 = time.perf_counter()
-    a_lo, ds = twin_amplitude(drive, lo, gauge, x, model=model, resolution=resolution)
-    a_hi, _ = twin_amplitude(drive, hi, gauge, x, model=model, resolution=resolution)
+    a_lo, ds = twin_amplitude(drive, lo, gauge, x, model=model, resolution=resolution,
+                              target_amplitude=target_amplitude)
+    a_hi, _ = twin_amplitude(drive, hi, gauge, x, model=model, resolution=resolution,
+                             target_amplitude=target_amplitude)
     slope = (a_hi - a_lo) / (hi - lo)
     if not (math.isfinite(slope) and slope > 0):
         raise ConfigError(f"the {ds.attrs.get('model', model)} twin gives no rising amplitude at {gauge} about "
@@ -565,7 +569,8 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     if have_previous and slope > 0:
         kind = "secant"
     else:
-        sens = twin_sensitivity(drive, pulse.gauge, pulse.x, model=model, resolution=resolution, step=step)
+        sens = twin_sensitivity(drive, pulse.gauge, pulse.x, model=model, resolution=resolution, step=step,
+                                target_amplitude=target)
         slope, kind = sens.slope, "newton"
     wanted = eps + (target - pulse.amplitude) / slope
     if not 0.0 < wanted < HIGHEST_WAVE_EPSILON:
