@@ -23,8 +23,9 @@ OUTSIDE = -1
 
 
 @njit
-def bin_particles(x, y, x0, y0, inv_cell, ncx, ncy, cell):
-    """Cell index of every particle (row-major); returns the first particle outside the grid or −1.
+def bin_cells(x, y, x0, y0, inv_cell, ncx, ncy, stride_x, stride_y, cell):
+    """Cell index ``stride_x·cx + stride_y·cy`` of every particle; returns the first particle outside the
+    grid or −1.
 
     Parameters
     ----------
@@ -36,8 +37,10 @@ def bin_particles(x, y, x0, y0, inv_cell, ncx, ncy, cell):
         1 / cell size [1/m].
     ncx, ncy : int
         Cells along x and y.
+    stride_x, stride_y : int
+        Index strides of a column and of a row: (1, ncx) row-major, (ncy, 1) column-major.
     cell : int64[N]
-        Output: cell index.
+        Output: cell index (0 for a particle outside the grid).
     """
     bad = -1
     for i in range(x.size):
@@ -48,8 +51,14 @@ def bin_particles(x, y, x0, y0, inv_cell, ncx, ncy, cell):
                 bad = i
             cell[i] = 0
         else:
-            cell[i] = int(fx) + ncx * int(fy)
+            cell[i] = stride_x * int(fx) + stride_y * int(fy)
     return bad
+
+
+@njit
+def bin_particles(x, y, x0, y0, inv_cell, ncx, ncy, cell):
+    """Row-major cell (``cx + ncx·cy``) of every particle: :func:`bin_cells` (same parameters)."""
+    return bin_cells(x, y, x0, y0, inv_cell, ncx, ncy, 1, ncx, cell)
 
 
 @njit

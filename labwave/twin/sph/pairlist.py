@@ -28,38 +28,16 @@ from __future__ import annotations
 import numpy as np
 
 from labwave.twin.sph._jit import njit, pjit, prange
+from labwave.twin.sph.neighbours import bin_cells
 
 FLUID = 0
 
 
 @njit
 def bin_columns(x, y, x0, y0, inv_cell, ncx, ncy, cell):
-    """Column-major cell of every particle (``cy + ncy·cx``); returns the first particle outside the grid or −1.
-
-    Parameters
-    ----------
-    x, y : float64[N]
-        Positions [m].
-    x0, y0 : float
-        Lower-left corner of the grid [m].
-    inv_cell : float
-        1 / cell size [1/m].
-    ncx, ncy : int
-        Cells along x and y.
-    cell : int64[N]
-        Output: cell index.
-    """
-    bad = -1
-    for i in range(x.size):
-        fx = (x[i] - x0) * inv_cell
-        fy = (y[i] - y0) * inv_cell
-        if not (fx >= 0.0 and fy >= 0.0 and fx < ncx and fy < ncy):  # also catches NaN
-            if bad < 0:
-                bad = i
-            cell[i] = 0
-        else:
-            cell[i] = int(fy) + ncy * int(fx)
-    return bad
+    """Column-major cell (``cy + ncy·cx``) of every particle: :func:`~labwave.twin.sph.neighbours.bin_cells`
+    (same parameters)."""
+    return bin_cells(x, y, x0, y0, inv_cell, ncx, ncy, ncy, 1, cell)
 
 
 @pjit
