@@ -29,6 +29,7 @@ from labwave import __version__
 from labwave._io import atomic_write
 from labwave.flume import READER_NAMES
 from labwave.gauges.readers.metadata import (
+    binary_recording,
     channel_matrix,
     check_profile_covers,
     checked_gain,
@@ -43,7 +44,6 @@ from labwave.gauges.readers.metadata import (
     to_text_list,
 )
 from labwave.gauges.readers.recording import RawRecording
-from labwave.gauges.readers.table import MAX_LISTED_CELLS
 from labwave.gauges.timeaxis import RATE_TOLERANCE
 
 #: the header text of a v5 MAT file (v6 and v7 too); v7.3 files are HDF5 with their own text
@@ -329,7 +329,7 @@ def read_mat(path, flume=None) -> RawRecording:
         wheres.append(where("time"))
     matrix, row = channel_matrix(arrays, names + (["time"] if t_value is not None else []), wheres, path,
                                  truncated=None, notes=notes)
-    m, n = len(names), matrix.shape[1]
+    m = len(names)
     values = matrix[:m]
     t_col = matrix[m] if t_value is not None else None
 
@@ -409,17 +409,7 @@ def read_mat(path, flume=None) -> RawRecording:
         if key not in used and (isinstance(value, str) or np.ndim(value) == 0) and not isinstance(value, dict):
             header.setdefault(key, str(value))
 
-    if any(b is not None for b in masks):
-        unreadable = np.zeros((m, n), dtype=bool)
-        for j, b in enumerate(masks):
-            if b is not None:
-                unreadable[j, :b.size] = b
-    else:
-        unreadable = np.broadcast_to(np.False_, (m, n))
-    return RawRecording(path=str(path), reader="mat", channels=names, values=values, units=units,
-                        sample_rate_hz=float(rate), time=t_col, first_line=1, header=header, header_lines={},
-                        unreadable=unreadable, unreadable_cells=cells[:MAX_LISTED_CELLS], truncated_row=row,
-                        time_unreadable=None, notes=notes)
+    return binary_recording(path, "mat", names, values, units, rate, t_col, header, masks, cells, row, notes)
 
 
 def _matlab(value):

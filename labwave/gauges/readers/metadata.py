@@ -17,7 +17,7 @@ import numpy as np
 
 from labwave.errors import ConfigError, IngestError
 from labwave.flume import _parse_gain, parse_quantity
-from labwave.gauges.readers.recording import FILE_UNITS
+from labwave.gauges.readers.recording import FILE_UNITS, RawRecording
 from labwave.gauges.readers.table import MAX_LISTED_CELLS
 
 #: other spellings of the units a DAQ writes (NI's ``unit_string`` says "Volts"), and the unit meant
@@ -316,3 +316,26 @@ def check_profile_covers(header: dict, flume, path, where_of, position: str, gai
                    else "no profile gauge of that name")
             raise refuse(path, where_of(name), f"is in V with no calibration gain ({why}): give {gain} "
                                                f"('50 mm/V') on every gauge")
+
+
+def binary_recording(path, reader: str, names, values, units, rate, time, header, masks, cells, row,
+                     notes) -> RawRecording:
+    """The :class:`RawRecording` of a binary reader (TDMS, MAT).
+
+    ``masks`` holds, per channel, its unreadable samples (bool array, possibly shorter than the record)
+    or None; ``cells`` the unreadable (sample, channel) cells, ``row`` the first truncated sample or None.
+    Other parameters are the RawRecording's fields: channel ``names``, ``values`` [file units],
+    ``units``, ``rate`` [Hz], ``time`` column [s] or None, ``header`` keys, ``notes``.
+    """
+    m, n = len(names), np.shape(values)[1]
+    if any(b is not None for b in masks):
+        unreadable = np.zeros((m, n), dtype=bool)
+        for j, b in enumerate(masks):
+            if b is not None:
+                unreadable[j, :b.size] = b
+    else:
+        unreadable = np.broadcast_to(np.False_, (m, n))
+    return RawRecording(path=str(path), reader=reader, channels=names, values=values, units=units,
+                        sample_rate_hz=float(rate), time=time, first_line=1, header=header, header_lines={},
+                        unreadable=unreadable, unreadable_cells=cells[:MAX_LISTED_CELLS], truncated_row=row,
+                        time_unreadable=None, notes=notes)

@@ -34,6 +34,7 @@ import numpy as np
 from labwave._io import atomic_write
 from labwave.flume import READER_NAMES
 from labwave.gauges.readers.metadata import (
+    binary_recording,
     channel_matrix,
     check_profile_covers,
     checked_gain,
@@ -48,7 +49,6 @@ from labwave.gauges.readers.metadata import (
     to_text,
 )
 from labwave.gauges.readers.recording import RawRecording
-from labwave.gauges.readers.table import MAX_LISTED_CELLS
 from labwave.gauges.timeaxis import RATE_TOLERANCE
 
 #: the first bytes of every TDMS segment (its lead-in's tag)
@@ -413,17 +413,7 @@ def read_tdms(path, flume=None, *, run: str | None = None) -> RawRecording:
     if any("NI_Scaling_Status" in c.properties for c in gauges):
         notes.append("values scaled by npTDMS with the channels' NI_Scale properties")
     notes.extend(f"npTDMS: {msg}" for msg in dict.fromkeys(messages))
-    if any(b is not None for b in masks):
-        unreadable = np.zeros((m, n), dtype=bool)
-        for j, b in enumerate(masks):
-            if b is not None:
-                unreadable[j, :b.size] = b
-    else:
-        unreadable = np.broadcast_to(np.False_, (m, n))
-    return RawRecording(path=str(path), reader="tdms", channels=names, values=values, units=units,
-                        sample_rate_hz=float(rate), time=t_col, first_line=1, header=header, header_lines={},
-                        unreadable=unreadable, unreadable_cells=cells[:MAX_LISTED_CELLS], truncated_row=row,
-                        time_unreadable=None, notes=notes)
+    return binary_recording(path, "tdms", names, values, units, rate, t_col, header, masks, cells, row, notes)
 
 
 def write_tdms(path, channels: dict, *, group: str, increment: float, units: str = "mm", start=None,
