@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-from labwave.twin.sph._jit import pjit, prange
+from labwave.twin.sph._jit import ijit, pjit, prange
 from labwave.twin.sph.kernels import tait_density, w_grad_factor, w_value
 
 FLUID, WALL, PISTON = 0, 1, 2
@@ -76,6 +76,97 @@ Physics = namedtuple("Physics", [
 
 #: the cell grid (see :mod:`labwave.twin.sph.neighbours`)
 Grid = namedtuple("Grid", ["x0", "y0", "inv_cell", "ncx", "ncy", "reach"])
+
+
+# ---- the pair physics, one place for both pair-loop paths ------------------------
+# Inlined scalar functions (numba inlines them into each loop, which keeps its own
+# compilation flags). The gather loops below and the Verlet-list loops of
+# :mod:`~labwave.twin.sph.pairforces` call them; what stays in each loop is only
+# which particle a term is added to, and the kernel factor F(r) (kernels.py).
+
+@ijit
+def wall_weights(dx, dy, r2, h, alpha_d, pj, rhj, uxj, uyj, gx_rel, gy):
+    """One fluid neighbour j's terms in the wall interpolation of eqs. 29–30 (Adami et al. 2012, eq. 27).
+
+    Returns W_bj, p_j W, ρ_j ((g − a_b)·r_bj) W, u_j W, v_j W; ``gx_rel`` = g_x − a_b [m/s²].
+    """
+    w = w_value(math.sqrt(r2), h, alpha_d)
+    return w, pj * w, rhj * (gx_rel * dx + gy * dy) * w, uxj * w, uyj * w
+
+
+@ijit
+def wall_state(sw, sp, shyd, svx, svy, yb, vbx, mass_b, phys):
+    """A wall particle's pressure, density, velocity (eqs. 29–30) and p/ρ², V from the sums of
+    :func:`wall_weights` over its fluid neighbours; ``yb`` its height [m], ``vbx`` its own velocity
+    [m/s], ``mass_b`` its mass [kg/m]. Returns (p, ρ, u, v, p/ρ², V)."""
+    if sw > 0.0:
+        pb = (sp + phys.wall_hydrostatic * shyd) / sw
+        if pb < 0.0:
+            pb = 0.0
+        rb = tait_density(pb, phys.rho0, phys.b_coef)
+        if phys.wall_slip != 0.0:
+            # free slip: only the normal component is mirrored (bed: y < 0, normal y;
+            # side walls and piston: normal x)
+            if yb < 0.0:
+                ub = svx / sw
+                vb = -svy / sw
+            else:
+                ub = 2.0 * vbx - svx / sw
+                vb = svy / sw
+        else:
+            ub = 2.0 * vbx - svx / sw
+            vb = -svy / sw
+    else:
+        pb = 0.0
+        rb = phys.rho0
+        ub = vbx
+        vb = 0.0
+    return pb, rb, ub, vb, pb / (rb * rb), mass_b / rb
+
+
+@ijit
+def pair_normal_velocity(uxa, uya, uxj, uyj, dx, dy):
+    """v_aj·r_aj [m²/s]."""
+    return (uxa - uxj) * dx + (uya - uyj) * dy
+
+
+@ijit
+def diffusion_psi(rha, rhj, gxa, gya, gxj, gyj, dx, dy, c1h):
+    """ρ_j − ρ_a and ψ_ja = (ρ_j − ρ_a) + ½ C1 (⟨∇ρ⟩_j + ⟨∇ρ⟩_a)·r_aj of eq. 24 (``c1h`` = ½ C1)."""
+    drj = rhj - rha
+    return drj, drj + c1h * ((gxj + gxa) * dx + (gyj + gya) * dy)
+
+
+@ijit
+def momentum_weight(pra, prj, rha, rhj, vr, r2, visc, eta2):
+    """p_a/ρ_a² + p_j/ρ_j² + Π_aj of eqs. 25–26 (``visc`` = α c̄, ``vr`` = v_aj·r_aj)."""
+    pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
+    return pra + prj + pi_aj
+
+
+@ijit
+def wall_push(pra):
+    """p_a/ρ_a² in a fluid–wall pair: max(p_a, 0)/ρ_a² (a wall pushes, never pulls)."""
+    return pra if pra > 0.0 else 0.0
+
+
+@ijit
+def wall_continuity_velocity(uxa, uya, uxj, uyj, dx, dy, own, ubx):
+    """The velocity term (·r_aj) of eq. 23 against a wall particle: v_aj·r_aj, or with
+    ``wall_own_velocity`` (``own``) the wall's own velocity (ubx, 0) instead of its v_w."""
+    if own:
+        return (uxa - ubx) * dx + uya * dy
+    return pair_normal_velocity(uxa, uya, uxj, uyj, dx, dy)
+
+
+@ijit
+def renormalised(mxx, mxy, myy, bx, by):
+    """M⁻¹-corrected gradient from the matrix (xx, xy, yy) and the raw sum (bx, by); (0, 0) where
+    det M ≤ 0.25 (free surface, a lone particle: ill-conditioned, no correction)."""
+    det = mxx * myy - mxy * mxy
+    if det > 0.25:
+        return (myy * bx - mxy * by) / det, (mxx * by - mxy * bx) / det
+    return 0.0, 0.0
 
 
 @pjit
@@ -130,7 +221,7 @@ def wall_and_gradient_pass(x, y, ux, uy, rh, p, pr, vol, mass, kind, cell, cell_
         hi_x = min(cx + reach, ncx - 1)
         if ka != FLUID:
             vbx = piston_u if ka == PISTON else 0.0
-            abx = piston_a if ka == PISTON else 0.0
+            gx_rel = phys.gx - (piston_a if ka == PISTON else 0.0)
             sw = 0.0
             sp = 0.0
             shyd = 0.0
@@ -147,39 +238,13 @@ def wall_and_gradient_pass(x, y, ux, uy, rh, p, pr, vol, mass, kind, cell, cell_
                     r2 = dx * dx + dy * dy
                     if r2 >= r2max:
                         continue
-                    w = w_value(math.sqrt(r2), h, ad)
+                    w, pw, hw, uw, vw = wall_weights(dx, dy, r2, h, ad, p[j], rh[j], ux[j], uy[j], gx_rel, phys.gy)
                     sw += w
-                    sp += p[j] * w
-                    shyd += rh[j] * ((phys.gx - abx) * dx + phys.gy * dy) * w
-                    svx += ux[j] * w
-                    svy += uy[j] * w
-            if sw > 0.0:
-                pb = (sp + phys.wall_hydrostatic * shyd) / sw
-                if pb < 0.0:
-                    pb = 0.0
-                p[a] = pb
-                rb = tait_density(pb, phys.rho0, phys.b_coef)
-                if phys.wall_slip != 0.0:
-                    # free slip: only the normal component is mirrored (bed: y < 0, normal y;
-                    # side walls and piston: normal x)
-                    if ya < 0.0:
-                        ux[a] = svx / sw
-                        uy[a] = -svy / sw
-                    else:
-                        ux[a] = 2.0 * vbx - svx / sw
-                        uy[a] = svy / sw
-                else:
-                    ux[a] = 2.0 * vbx - svx / sw
-                    uy[a] = -svy / sw
-            else:
-                pb = 0.0
-                p[a] = 0.0
-                rb = phys.rho0
-                ux[a] = vbx
-                uy[a] = 0.0
-            rh[a] = rb
-            pr[a] = pb / (rb * rb)
-            vol[a] = mass[a] / rb
+                    sp += pw
+                    shyd += hw
+                    svx += uw
+                    svy += vw
+            p[a], rh[a], ux[a], uy[a], pr[a], vol[a] = wall_state(sw, sp, shyd, svx, svy, ya, vbx, mass[a], phys)
         else:
             # renormalised gradient (Randles & Libersky 1996), fluid neighbours only
             rha = rh[a]
@@ -208,15 +273,8 @@ def wall_and_gradient_pass(x, y, ux, uy, rh, p, pr, vol, mass, kind, cell, cell_
                     drj = (rh[j] - rha) * f * vj
                     gx += drj * dx
                     gy += drj * dy
-            det = mxx * myy - mxy * mxy
-            # M ≈ identity in the bulk; where it is far from it (free surface, a
-            # lone particle) the renormalisation is ill-conditioned: no correction
-            if det > 0.25:
-                gradx[a] = (myy * gx - mxy * gy) / det
-                grady[a] = (mxx * gy - mxy * gx) / det
-            else:
-                gradx[a] = 0.0
-                grady[a] = 0.0
+            # M ≈ identity in the bulk; where it is far from it no correction
+            gradx[a], grady[a] = renormalised(mxx, mxy, myy, gx, gy)
 
 
 @pjit
@@ -258,6 +316,7 @@ def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
     c1h = 0.5 * phys.c1
     visc = phys.alpha * phys.c_s
     eta2 = phys.eta2
+    own = phys.wall_own_velocity != 0.0
     n = x.size
     for a in prange(n):
         if kind[a] != FLUID:
@@ -296,20 +355,12 @@ def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
                 rhj = rh[j]
                 vj = vol[j]
                 mj = vj * rhj
-                dvx = uxa - ux[j]
-                dvy = uya - uy[j]
-                vr = dvx * dx + dvy * dy
-                # eq. 23, first term: ρ_a V_j v_aj·∇_a W; against a wall particle, with
-                # ``wall_own_velocity``, the wall's own velocity (0, or the piston's) instead of v_w
-                if kind[j] != FLUID and phys.wall_own_velocity != 0.0:
-                    ubx = piston_u if kind[j] == PISTON else 0.0
-                    div += vj * ((uxa - ubx) * dx + uya * dy) * f
-                else:
-                    div += vj * vr * f
+                vr = pair_normal_velocity(uxa, uya, ux[j], uy[j], dx, dy)
                 if kind[j] == FLUID:
+                    # eq. 23, first term: ρ_a V_j v_aj·∇_a W
+                    div += vj * vr * f
                     # eqs. 23-24: ζ ψ_ja (r_ja·∇_aW)/|r|² V_j, with (r_ja·∇_aW)/|r|² = −f
-                    drj = rhj - rha
-                    psi = drj + c1h * ((gradx[j] + gxa) * dx + (grady[j] + gya) * dy)
+                    drj, psi = diffusion_psi(rha, rhj, gxa, gya, gradx[j], grady[j], dx, dy, c1h)
                     dif -= psi * f * vj
                     # renormalisation matrix and raw gradient (Randles & Libersky 1996)
                     fv = f * vj
@@ -318,20 +369,19 @@ def fluid_pass(x, y, ux, uy, rh, pr, vol, kind, cell, cell_start, grid, phys,
                     myy -= fv * dy * dy
                     bx += drj * fv * dx
                     by += drj * fv * dy
-                # eqs. 25-26; against a wall only its push counts (p_a⁺: no suction
-                # of free-surface particles into the wall)
-                pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
-                pa_term = pra if (kind[j] == FLUID or pra > 0.0) else 0.0
-                coef = mj * (pa_term + pr[j] + pi_aj) * f
+                    pa_term = pra
+                else:
+                    # against a wall particle, with ``wall_own_velocity``, the wall's own
+                    # velocity (0, or the piston's) instead of v_w
+                    ubx = piston_u if kind[j] == PISTON else 0.0
+                    div += vj * wall_continuity_velocity(uxa, uya, ux[j], uy[j], dx, dy, own, ubx) * f
+                    # only a wall's push counts (p_a⁺: no suction of free-surface particles into it)
+                    pa_term = wall_push(pra)
+                # eqs. 25-26
+                coef = mj * momentum_weight(pa_term, pr[j], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= coef * dx
                 fy -= coef * dy
         drho[a] = rha * div + zeta * dif
         ax[a] = fx + phys.gx
         ay[a] = fy + phys.gy
-        det = mxx * myy - mxy * mxy
-        if det > 0.25:
-            gnx[a] = (myy * bx - mxy * by) / det
-            gny[a] = (mxx * by - mxy * bx) / det
-        else:
-            gnx[a] = 0.0
-            gny[a] = 0.0
+        gnx[a], gny[a] = renormalised(mxx, mxy, myy, bx, by)

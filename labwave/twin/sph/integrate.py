@@ -46,10 +46,10 @@ import math
 import numpy as np
 
 from labwave.twin.sph._jit import ijit, njit, pjit, prange
-from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, wall_and_gradient_pass
+from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, renormalised, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import fluid_pairs_list, fluid_pass_list, gradient_pass_list, renormalised, wall_pass_list
+from labwave.twin.sph.pairforces import fluid_pairs_list, fluid_pass_list, gradient_pass_list, wall_pass_list
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)

@@ -62,6 +62,14 @@ def w_grad_factor(r, h, alpha_d):
 
 
 @ijit
+def w_grad_factor_inside(r, half_inv_h, fc):
+    """F(r) of :func:`w_grad_factor` for r < 2h, from ``half_inv_h`` = 1/(2h) and ``fc`` = −5 α_D/h²
+    computed once per loop (no division, no range test: the Verlet-list loops) [1/m⁴]."""
+    t = 1.0 - r * half_inv_h
+    return fc * t * t * t
+
+
+@ijit
 def tait_pressure(rho, rho0, b_coef):
     """Tait pressure p(ρ) [Pa] (seed eq. 22, γ = 7 by multiplications), b_coef = ρ₀ c_s²/γ [Pa]."""
     r = rho / rho0

@@ -1,7 +1,8 @@
 """The pair loops of :mod:`labwave.twin.sph.forces` over Verlet lists, each fluid pair once.
 
-Same equations as :mod:`~labwave.twin.sph.forces` (its docstring has them), over the
-lists of :mod:`labwave.twin.sph.pairlist`:
+Same equations as :mod:`~labwave.twin.sph.forces` (its docstring has them; the pair
+terms are its inlined functions, shared with its gather loops), over the lists of
+:mod:`labwave.twin.sph.pairlist`:
 
 * :func:`wall_pass_list`: every wall particle gathers its fluid neighbours (eqs. 29–30),
   in parallel over the walls;
@@ -28,9 +29,10 @@ from __future__ import annotations
 
 import math
 
-from labwave.twin.sph._jit import ijit, njit, pjit, pjit_fma, prange
-from labwave.twin.sph.forces import FLUID, PISTON
-from labwave.twin.sph.kernels import tait_density, w_grad_factor, w_value
+from labwave.twin.sph._jit import njit, pjit, pjit_fma, prange
+from labwave.twin.sph.forces import (FLUID, PISTON, diffusion_psi, momentum_weight, pair_normal_velocity,
+                                     renormalised, wall_continuity_velocity, wall_push, wall_state, wall_weights)
+from labwave.twin.sph.kernels import w_grad_factor, w_grad_factor_inside
 
 
 @pjit
@@ -50,7 +52,7 @@ def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, pi
         xa = x[a]
         ya = y[a]
         vbx = piston_u if ka == PISTON else 0.0
-        abx = piston_a if ka == PISTON else 0.0
+        gx_rel = phys.gx - (piston_a if ka == PISTON else 0.0)
         sw = 0.0
         sp = 0.0
         shyd = 0.0
@@ -63,37 +65,13 @@ def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, pi
             r2 = dx * dx + dy * dy
             if r2 >= r2max:
                 continue
-            w = w_value(math.sqrt(r2), h, ad)
+            w, pw, hw, uw, vw = wall_weights(dx, dy, r2, h, ad, p[j], rh[j], ux[j], uy[j], gx_rel, phys.gy)
             sw += w
-            sp += p[j] * w
-            shyd += rh[j] * ((phys.gx - abx) * dx + phys.gy * dy) * w
-            svx += ux[j] * w
-            svy += uy[j] * w
-        if sw > 0.0:
-            pb = (sp + phys.wall_hydrostatic * shyd) / sw
-            if pb < 0.0:
-                pb = 0.0
-            p[a] = pb
-            rb = tait_density(pb, phys.rho0, phys.b_coef)
-            if phys.wall_slip != 0.0:
-                if ya < 0.0:
-                    ux[a] = svx / sw
-                    uy[a] = -svy / sw
-                else:
-                    ux[a] = 2.0 * vbx - svx / sw
-                    uy[a] = svy / sw
-            else:
-                ux[a] = 2.0 * vbx - svx / sw
-                uy[a] = -svy / sw
-        else:
-            pb = 0.0
-            p[a] = 0.0
-            rb = phys.rho0
-            ux[a] = vbx
-            uy[a] = 0.0
-        rh[a] = rb
-        pr[a] = pb / (rb * rb)
-        vol[a] = mass[a] / rb
+            sp += pw
+            shyd += hw
+            svx += uw
+            svy += vw
+        p[a], rh[a], ux[a], uy[a], pr[a], vol[a] = wall_state(sw, sp, shyd, svx, svy, ya, vbx, mass[a], phys)
 
 
 @pjit
@@ -125,7 +103,7 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
     h = phys.h
     r2max = 4.0 * h * h
     half_inv_h = 0.5 / h
-    fc = -5.0 * phys.alpha_d / (h * h)     # F(r) = fc (1 − r/2h)³ (kernels.w_grad_factor, no division)
+    fc = -5.0 * phys.alpha_d / (h * h)     # F(r) = fc (1 − r/2h)³ (kernels.w_grad_factor_inside)
     zeta = phys.zeta
     c1h = 0.5 * phys.c1
     visc = phys.alpha * phys.c_s
@@ -163,14 +141,12 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 r2 = dx * dx + dy * dy
                 if r2 >= r2max:
                     continue
-                t = 1.0 - math.sqrt(r2) * half_inv_h
-                f = fc * t * t * t
+                f = w_grad_factor_inside(math.sqrt(r2), half_inv_h, fc)
                 rhj = rh[j]
                 vj = vol[j]
                 mj = vj * rhj
-                vr = (uxa - ux[j]) * dx + (uya - uy[j]) * dy
-                drj = rhj - rha
-                psi = drj + c1h * ((gradx[j] + gxa) * dx + (grady[j] + gya) * dy)
+                vr = pair_normal_velocity(uxa, uya, ux[j], uy[j], dx, dy)
+                drj, psi = diffusion_psi(rha, rhj, gxa, gya, gradx[j], grady[j], dx, dy, c1h)
                 # continuity with diffusion (eqs. 23-24); ψ_aj = −ψ_ja
                 dr += vj * f * (rha * vr - zeta * psi)
                 acc_dr[j] += va * f * (rhj * vr + zeta * psi)
@@ -191,8 +167,7 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 acc_bx[j] += drj * fva * dx
                 acc_by[j] += drj * fva * dy
                 # momentum (eqs. 25-26)
-                pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
-                coef = (pra + pr[j] + pi_aj) * f
+                coef = momentum_weight(pra, pr[j], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= mj * coef * dx
                 fy -= mj * coef * dy
                 acc_ax[j] += ma * coef * dx
@@ -205,22 +180,14 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 r2 = dx * dx + dy * dy
                 if r2 >= r2max:
                     continue
-                t = 1.0 - math.sqrt(r2) * half_inv_h
-                f = fc * t * t * t
+                f = w_grad_factor_inside(math.sqrt(r2), half_inv_h, fc)
                 rhj = rh[j]
                 vj = vol[j]
                 mj = vj * rhj
-                dvx = uxa - ux[j]
-                dvy = uya - uy[j]
-                vr = dvx * dx + dvy * dy
-                if own:
-                    ubx = piston_u if kind[j] == PISTON else 0.0
-                    dr += rha * vj * ((uxa - ubx) * dx + uya * dy) * f
-                else:
-                    dr += rha * vj * vr * f
-                pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
-                pa_term = pra if pra > 0.0 else 0.0
-                coef = mj * (pa_term + pr[j] + pi_aj) * f
+                vr = pair_normal_velocity(uxa, uya, ux[j], uy[j], dx, dy)
+                ubx = piston_u if kind[j] == PISTON else 0.0
+                dr += rha * vj * wall_continuity_velocity(uxa, uya, ux[j], uy[j], dx, dy, own, ubx) * f
+                coef = mj * momentum_weight(wall_push(pra), pr[j], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= coef * dx
                 fy -= coef * dy
             acc_ax[a] += fx
@@ -231,16 +198,6 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
             acc_myy[a] += myy
             acc_bx[a] += bx
             acc_by[a] += by
-
-
-@ijit
-def renormalised(mxx, mxy, myy, bx, by):
-    """M⁻¹-corrected gradient from the matrix (xx, xy, yy) and the raw sum (bx, by); (0, 0) where
-    det M ≤ 0.25 (free surface, a lone particle: ill-conditioned, no correction)."""
-    det = mxx * myy - mxy * mxy
-    if det > 0.25:
-        return (myy * bx - mxy * by) / det, (mxx * by - mxy * bx) / det
-    return 0.0, 0.0
 
 
 @pjit
