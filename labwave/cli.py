@@ -252,9 +252,11 @@ def _run_twin(args) -> int:
               f"{plan.sph_cost['particles']} particles, {plan.sph_cost['steps']} steps ({plan.sph_cost['cost']})")
     for other in plan.alternatives:
         what = f"{other['cells']} cells" if other["cells"] is not None else f"{other['particles']} particles"
-        error = ("" if other["model_error"] is None else
-                 f"; measured model error {other['model_error']:.1%} against the tolerance {scene.tolerance:g}")
-        print(f"instead: {other['model']} at {other['resolution']:g} {other['resolution_unit']}: {what}, "
+        errors = ([] if other["model_error"] is None else [f"measured model error {other['model_error']:.1%}"]) + \
+            ([] if other.get("leak_error") is None else [f"the leak model's {other['leak_error']:.1%}"])
+        error = f"; {' and '.join(errors)} against the tolerance {scene.tolerance:g}" if errors else ""
+        via = " with the leak model" if other.get("leak_error") is not None else ""
+        print(f"instead: {other['model']}{via} at {other['resolution']:g} {other['resolution_unit']}: {what}, "
               f"{other['steps']} steps ({other['cost']}{error})")
     if not args.dry_run:
         print(f"{args.output}: {summary['steps']} steps in {summary['wall_s']:.2f} s wall")

@@ -47,6 +47,30 @@ def test_dry_run_prints_choice_and_reason(capsys):
     assert text.startswith("model: sph") and "particles" in text
 
 
+@pytest.mark.parametrize("tolerance, ny", [("0.01", 16), ("0.1", 13), ("0.2", 7)])
+def test_dry_run_costs_sph_by_its_law_against_potential_flow(capsys, tolerance, ny):
+    """The seed scene's dry run says what SPH would cost, sized by and with the error of its stored law
+    against the potential model (ny between the kept runs straddling the tolerance; 16, the finest, at 1 %)."""
+    from labwave.twin.run import convergence_laws
+
+    assert main(["twin", *SEED, "--tolerance", tolerance, "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    law = convergence_laws()["sph"]
+    error = law["C"] * (law["beta_d"] / ny) ** law["p"]
+    assert f"instead: sph at {ny} particles over the depth" in text
+    assert f"measured model error {error:.1%} against the tolerance {tolerance}" in text
+
+
+def test_dry_run_gap_scene_says_why_sph_and_what_the_others_cost(capsys):
+    assert main(["twin", *SEED, "--gap", "0.005", "--dry-run"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("model: sph")
+    assert "no model that holds this scene meets the tolerance 0.01: sph" in text
+    assert "against the converged potential-flow model" in text and "tolerance 0.01 would need ny = " in text
+    assert "instead: sgn with the leak model at 2 cells per depth" in text
+    assert "instead: potential with the leak model" in text and "the leak model's 1.5%" in text
+
+
 def test_forced_model_and_resolution(capsys):
     assert main(["twin", *SEED, "--model", "sph", "--ny", "12", "--dry-run", "--json"]) == 0
     s = _json(capsys)

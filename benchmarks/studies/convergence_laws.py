@@ -19,8 +19,15 @@ target wave (labwave.twin sizes its runs with it). Both come from the seed's sce
   the chooser compares with the tolerance;
 * sph — the SPH rows of docs/validation/speed_accuracy.csv
   (benchmarks/studies/speed_accuracy.py --sph-ny 6,8,10,12,16), against the finest
-  SGN run of the same file; fitted only when at least three SPH resolutions converge
-  monotonically, otherwise the stored SPH law is kept as it is.
+  potential-flow run of the same file (the converged inviscid answer, the limit SPH
+  tends to as its particle spacing and artificial viscosity go to zero): one law that
+  both sizes SPH and is its model error, so SPH has no separate convergence against its
+  own finest run (which is 8 % off the inviscid answer at ny = 16). Fitted only when at
+  least three SPH resolutions converge monotonically against a potential-flow reference,
+  otherwise the stored SPH law is kept as it is. Its ``model_error`` lists, per SPH
+  resolution, the amplitude, celerity and a′/A against the same reference (one drive,
+  R GM, at ε = 0.3: all the file holds); the fit against the finest SGN run
+  (``amplitude_error_sgn``) is printed for reading and not stored.
 
 Without --write: prints the fitted laws beside the stored ones (relative difference
 of C, p and the points) and writes nothing. With --write: writes
@@ -137,36 +144,86 @@ def sgn_model_error(frame: pd.DataFrame) -> dict:
     }
 
 
-def sph_law(frame: pd.DataFrame, beta_d: float) -> dict | None:
+def _sph_rows(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame[frame.model == "sph"].sort_values("resolution")
+
+
+def _against_potential(frame: pd.DataFrame) -> bool:
+    """Whether the file's ``amplitude_error`` is against a potential-flow run (its ``reference`` column)."""
+    return "reference" in frame and str(frame.reference.iloc[0]).split()[0] == "potential"
+
+
+def sph_law(frame: pd.DataFrame, beta_d: float, column: str = "amplitude_error") -> dict | None:
     """The SPH law from the SPH rows of the speed-accuracy runs, or None when they do not converge.
 
     Parameters
     ----------
     frame : pandas.DataFrame
-        One row per run: ``model``, ``resolution`` (particles over the depth for SPH)
-        and ``amplitude_error_sgn`` (older files: ``amplitude_error``) against the
-        converged (finest SGN) answer.
+        One row per run: ``model``, ``resolution`` (particles over the depth for SPH),
+        ``reference`` (the run every error is against, e.g. ``potential 6``) and the error
+        ``column``.
     beta_d : float
         Decay of the target wave times the depth, β d [-].
+    column : str
+        ``amplitude_error`` (against the file's reference: the stored law, which needs a
+        potential-flow reference) or ``amplitude_error_sgn`` (against the finest SGN run:
+        for reading).
 
     Returns
     -------
     dict or None
-        None unless at least three SPH runs have errors falling with resolution.
+        None unless at least three SPH runs have errors falling with resolution (and, for
+        ``amplitude_error``, the reference is a potential-flow run).
     """
-    sph = frame[frame.model == "sph"].sort_values("resolution")
-    column = "amplitude_error_sgn" if "amplitude_error_sgn" in sph else "amplitude_error"
+    sph = _sph_rows(frame)
+    if column not in sph or (column == "amplitude_error" and not _against_potential(frame)):
+        return None
     err = sph[column].to_numpy(float)
     if len(sph) < 3 or not np.all(np.diff(err) < 0):
         return None
     bdx = beta_d / sph.resolution.to_numpy(float)
     c, p = fit_law(bdx, err)
+    against = ("the converged potential-flow model" if column == "amplitude_error"
+               else "the converged SGN answer")
     return {
-        "metric": "relative error of the amplitude at the last gauge against the converged SGN answer",
+        "metric": f"relative error of the amplitude at the last gauge against {against}",
         "variable": "beta_dx (decay β of the target wave times the particle spacing d/ny)",
         "C": round(c, 6), "p": round(p, 4), "beta_d": beta_d,
         "beta_dx_max": float(bdx.max()), "beta_dx_min_fitted": float(bdx.min()),
         "points": [[float(b), float(e)] for b, e in zip(bdx, err)],
+    }
+
+
+def sph_model_error(frame: pd.DataFrame, epsilon: float) -> dict:
+    """SPH's error against the file's potential-flow reference, per SPH resolution.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The speed-accuracy runs (``model``, ``resolution``, ``A_80d``, ``celerity``,
+        ``trailing_ratio``, ``reference``); the reference is the finest potential run.
+    epsilon : float
+        The scene's target ε [-].
+    """
+    pot = frame[frame.model == "potential"].sort_values("resolution").iloc[-1]
+    sph = _sph_rows(frame)
+    return {
+        "reference": "potential",
+        "metric": "per SPH resolution, against the finest potential-flow run of the same file: relative error "
+                  "of the amplitude at the last gauge (the law's points), relative difference of the celerity "
+                  "10 d -> 80 d (signed), difference of a'/A at 80 d (signed; NaN where none was found)",
+        "epsilon": [float(epsilon)], "drives": [1], "drive": "Rayleigh GM",
+        "resolution": [float(r) for r in sph.resolution],
+        "amplitude": [round(float(a), 6) for a in (sph.A_80d / pot.A_80d - 1.0).abs()],
+        "celerity": [round(float(c), 6) for c in sph.celerity / pot.celerity - 1.0],
+        "trailing_ratio": [round(float(t), 6) for t in sph.trailing_ratio - pot.trailing_ratio],
+        "law": "the model's own C, p: SPH is sized by its error against the potential model, so its model "
+               "error at a resolution is the law's prediction there",
+        "not_measured": "SPH against the potential model at eps = 0.1 and 0.6 and for the other seven "
+                        "theory/method drives (no such SPH runs are kept: the law is carried to them in beta_dx "
+                        "as every convergence law is); no law in ny for the celerity (+0.20 ... +0.31 %, not "
+                        "falling with ny) or for a'/A (not monotone in ny)",
+        "measured_by": "benchmarks/studies/speed_accuracy.py",
     }
 
 
@@ -195,11 +252,19 @@ def fitted_laws(stored: dict) -> dict:
     law = sph_law(sph_runs, beta_d)
     if law is None:
         n = int((sph_runs.model == "sph").sum())
-        print(f"sph: {n} SPH runs in {shown(SPH_RUNS)}, not ≥ 3 converging monotonically: "
-              + ("the stored SPH law is kept" if "sph" in stored else "no SPH law"))
+        print(f"sph: {n} SPH runs in {shown(SPH_RUNS)}, not ≥ 3 converging monotonically against a "
+              f"potential-flow reference: " + ("the stored SPH law is kept" if "sph" in stored else "no SPH law"))
     else:
-        laws["sph"] = {**law, "scene": scene_label(scene), "measured_by": "benchmarks/studies/speed_accuracy.py",
-                       **_provenance(sph_runs[sph_runs.model == "sph"], stored.get("sph"))}
+        rows = sph_runs[sph_runs.model == "sph"]
+        laws["sph"] = {**law, "scene": scene_label(scene),
+                       "reference": f"finest potential-flow run, {sph_runs.reference.iloc[0].split()[-1]} points "
+                                    f"per depth",
+                       "measured_by": "benchmarks/studies/speed_accuracy.py", **_provenance(rows, stored.get("sph")),
+                       "model_error": {**sph_model_error(sph_runs, scene.wave.epsilon), **_provenance(rows, None)}}
+    against_sgn = sph_law(sph_runs, beta_d, "amplitude_error_sgn")
+    if against_sgn is not None:
+        print(f"sph against the finest SGN run (for reading, not stored): error ≈ {against_sgn['C']:.3g} "
+              f"(βΔx)^{against_sgn['p']:.2f}")
     return laws
 
 

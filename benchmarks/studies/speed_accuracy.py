@@ -13,16 +13,16 @@ For each run (metrics by :mod:`labwave.analysis.pulse`, as for lab data):
 
 * amplitude error: |A(80 d)/A_ref − 1|, A_ref the finest potential-flow run's
   amplitude at 80 d (the converged inviscid truth, for every model: for SGN and
-  SPH this includes their model error; ``amplitude_error_sgn`` is the same against
-  the finest SGN run, from which the SPH law is fitted);
+  SPH this includes their model error, and SPH's law is fitted from it;
+  ``amplitude_error_sgn`` is the same against the finest SGN run, for reading);
 * celerity deviation: |δ| = |c(10 d → 80 d)/c_exact − 1| (seed Table 2; c_exact
   of the exact solitary wave at the target ε);
 * trailing ratio a′/A at 80 d (seed Table 1); where labwave.analysis detects
   none (below 0.2 % of A) the chart shows max|η| behind the pulse / A, hollow.
 
 Writes docs/validation/speed_accuracy.csv and docs/validation/speed_accuracy.png.
-When at least three SPH runs converge monotonically it prints their error law
-(in β Δx, as the SGN one); ``python -m benchmarks.studies.convergence_laws --write``
+When at least three SPH runs converge monotonically against the potential-flow
+reference it prints their error law (in β Δx, as the SGN one); ``python -m benchmarks.studies.convergence_laws --write``
 stores it from the CSV in labwave/twin/data/convergence.json (this study does
 not write it).
 """
@@ -139,7 +139,8 @@ def finish(rows, scene, sph_note):
     plot(df, scene, sph_note)
     law = sph_law(df, scene.wave.decay * scene.depth)
     if law is None:
-        print(f"SPH: {int((df.model == 'sph').sum())} runs, not ≥ 3 converging monotonically: no SPH law")
+        print(f"SPH: {int((df.model == 'sph').sum())} runs, not ≥ 3 converging monotonically against a "
+              f"potential-flow reference: no SPH law")
     else:
         print(f"SPH law: error ≈ {law['C']:.3g} (βΔx)^{law['p']:.2f} "
               f"(stored by python -m benchmarks.studies.convergence_laws --write)")

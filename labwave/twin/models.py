@@ -100,6 +100,17 @@ class TwinModel:
     size: Callable = dataclasses.field(repr=False)
     runner: Callable = dataclasses.field(repr=False)
 
+    def error_laws(self) -> dict:
+        """The model's measured error laws: its entry of ``labwave/twin/data/convergence.json``
+        (written by ``python -m benchmarks.studies.convergence_laws --write``; empty where none
+        is stored). ``C``, ``p`` and ``points`` are the law that sizes it — against its own finest
+        run for SGN and potential, against the converged potential-flow model for SPH — and
+        ``model_error`` its error against the potential model (SGN: per ε; SPH: per ny, the
+        same law), read by :func:`labwave.twin.sizing.model_error`."""
+        from labwave.twin.sizing import convergence_laws
+
+        return convergence_laws().get(self.name, {})
+
     def can_hold(self, needs) -> bool:
         """Whether the model has every capability in ``needs`` (names of :data:`CAPABILITIES`)."""
         return set(needs) <= self.holds

@@ -17,9 +17,11 @@ The choice (:func:`choose_model`): the scene's needs (:func:`scene_needs`) are
 
 and the chooser takes the cheapest registered model that holds every need and
 whose measured model error (:func:`labwave.twin.sizing.model_error`, against the
-converged potential-flow model) at the scene's ε is within ``scene.tolerance``: SGN
-for a long, low wave at a loose tolerance, the potential model for the seed's scene
-at 1 %, SPH where there is breaking or a flow field to hold.
+converged potential-flow model: SGN's at the scene's ε, SPH's by its law at the ny it
+would run) is within ``scene.tolerance``: SGN for a long, low wave at a loose
+tolerance, the potential model for the seed's scene at 1 %, SPH where there is
+breaking or a flow field to hold (where its error is past the tolerance too, it is
+still taken, as the most accurate model that holds the scene, and the reason says so).
 
 A gap is held by SPH (its flow resolved) and by the fast models through the leak
 model of :mod:`labwave.twin.losses` (``leak``): the chooser takes a fast model for a
@@ -44,6 +46,7 @@ from labwave.twin.sizing import (  # noqa: F401  (public names of the sizing, al
     MAX_SPH_NY,
     convergence_laws,
     model_error,
+    model_error_resolution,
     predicted_error,
     size_for_tolerance,
     sized_resolution,
@@ -78,7 +81,9 @@ class Plan:
     alternatives : tuple of dict
         When asked for (``plan_twin(..., alternatives=True)``): what each other model that
         can hold the scene would be — ``model``, ``resolution``, ``resolution_unit``,
-        ``cells``, ``particles``, ``steps``, ``cost``, ``model_error`` (None: unmeasured).
+        ``cells``, ``particles``, ``steps``, ``cost``, ``model_error`` (against the potential model at
+        that resolution; None: unmeasured) and ``leak_error`` (the leak model's measured error where
+        the model would carry the scene's gap through it, else None).
     losses : str
         The boundary layers the run will have (``walls`` or ``none``; SPH: always ``none``).
     leak : bool
@@ -166,10 +171,14 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
     """The cheapest registered model that can describe ``scene`` within its tolerance, and why.
 
     A model must hold every need of :func:`scene_needs` (whose parameters these are), and its
-    measured model error (:func:`~labwave.twin.sizing.model_error`) at the scene's ε, where
-    one is stored, must be within ``scene.tolerance``. A gap is held by a fast model through
-    the leak model where its measured error, added, stays within the tolerance (``leak=None``),
-    always (``leak=True``) or never (``leak=False``).
+    measured model error against the potential-flow model (:func:`~labwave.twin.sizing.model_error`:
+    SGN's at the scene's ε; SPH's at the resolution it would run, from its sizing law), where
+    one is stored, must be within ``scene.tolerance``. Where no model that holds the scene
+    meets the tolerance (a gap, breaking or the flow field at a tolerance tighter than SPH's
+    error at the finest run its law measured), the most accurate that holds it is taken and
+    the reason says so. A gap is held by a fast model through the leak model where its
+    measured error, added, stays within the tolerance (``leak=None``), always (``leak=True``)
+    or never (``leak=False``).
 
     Returns
     -------
@@ -179,11 +188,12 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
     Raises
     ------
     ConfigError
-        No registered model holds what the scene needs within the tolerance.
+        No registered model holds what the scene needs.
     """
     needs = scene_needs(scene, flow_field=flow_field)
     eps = scene.wave.epsilon
     too_far = []
+    fallback = None  # (model, error): the most accurate model that holds the scene, past the tolerance
     from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
 
     for model in MODELS.values():  # cheapest first
@@ -200,8 +210,13 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
             continue
         if error is not None and error > scene.tolerance:
             reference = convergence_laws()[model.name]["model_error"]["reference"]
-            too_far.append(f"{model.name}'s measured model error at ε = {eps:g} is {error:.1%} of the amplitude "
-                           f"at the last gauge against {reference} flow, more than the tolerance {scene.tolerance:g}")
+            res = model_error_resolution(model.name, scene)
+            what = (f"measured model error at ε = {eps:g}" if res is None else
+                    f"model error at ε = {eps:g} and {res:g} {model.resolution_unit}, by its measured law,")
+            too_far.append(f"{model.name}'s {what} is {error:.1%} of the amplitude at the last gauge against "
+                           f"{reference} flow, more than the tolerance {scene.tolerance:g}")
+            if not via_leak and (fallback is None or error < fallback[1]):
+                fallback = (model, error)
             continue
         if via_leak:
             from labwave.twin.losses import DISCHARGE_COEFFICIENT
@@ -219,6 +234,11 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
             f"{model.scope} describes this scene: no gap under the paddle, no breaking expected "
             f"(ε = {eps:g} < {BREAKING_EPSILON:.3f}), no flow field asked for")
         return model.name, "; ".join(too_far + [why])
+    if fallback is not None:
+        model, error = fallback
+        return model.name, "; ".join(too_far + [
+            f"no model that holds this scene meets the tolerance {scene.tolerance:g}: {model.name}, the most "
+            f"accurate that does ({error:.1%}), is taken"] + list(needs.values()))
     raise ConfigError("no twin model holds what this scene needs within its tolerance: "
                       + "; ".join(too_far + list(needs.values())))
 
@@ -290,13 +310,17 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         sph_cost = {"resolution": s_res, "particles": s_size.particles, "steps": s_size.steps, "cost": sph.cost}
     others = []
     if alternatives:
+        from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
+
         for other in MODELS.values():
-            if other is spec or not other.can_hold(needs):
+            held, via_leak = _holds(other, needs, scene, True)   # a fast model with the leak model counts too
+            if other is spec or not held:
                 continue
             o_res, _, _, o_size = _sized(other, scene, None)
             others.append({"model": other.name, "resolution": o_res, "resolution_unit": other.resolution_unit,
                            "cells": o_size.cells, "particles": o_size.particles, "steps": o_size.steps,
-                           "cost": other.cost, "model_error": model_error(other.name, scene)})
+                           "cost": other.cost, "model_error": model_error(other.name, scene, resolution=o_res),
+                           "leak_error": LEAK_AMPLITUDE_ERROR if via_leak else None})
     return Plan(spec.name, reason, res, sizing, predicted, size.cells, size.particles, size.steps,
                 size.run_time, size.domain_length, tuple(others), losses=kind, leak=uses_leak, sph_cost=sph_cost)
 

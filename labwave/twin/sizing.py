@@ -1,10 +1,12 @@
 """The twin's sizing laws: the coarsest resolution whose *measured* error meets a tolerance.
 
 Each model's measured convergence — the relative error of the amplitude at the
-last gauge against the model's own finest run, as a power law
-ε_A = C (β Δx)^p in the grid spacing Δx made dimensionless with the wave's
-decay β — is stored as data in ``labwave/twin/data/convergence.json`` with the
-study that measured it (see ``benchmarks/README.md``). A model is sized at the
+last gauge against the model's own finest run (SGN, potential) or, for SPH, against
+the converged potential-flow model (the inviscid answer SPH tends to; its own
+finest run, ny = 16, is 8 % from it), as a power law ε_A = C (β Δx)^p in the
+grid spacing Δx made dimensionless with the wave's decay β — is stored as data in
+``labwave/twin/data/convergence.json`` with the study that measured it (see
+``benchmarks/README.md``). A model is sized at the
 coarsest resolution whose predicted error is within the tolerance, but never
 coarser than the coarsest resolution the study measured (the law is not known
 beyond it), and an SPH run never finer than the finest one measured (nor than
@@ -89,30 +91,57 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
 
 
-def model_error(model: str, scene, *, laws=None) -> float | None:
-    """The model's measured error against the reference model at the scene's ε [-], or None unmeasured.
+def model_error(model: str, scene, *, resolution=None, laws=None) -> float | None:
+    """The model's measured error against the reference model on ``scene`` [-], or None unmeasured.
 
-    The law (``model_error`` in the model's entry of the convergence file) gives the largest
-    relative error of the amplitude at the last gauge over the drives measured at each ε,
-    against the converged reference model (the potential-flow model for SGN); between the
-    measured ε it is interpolated linearly from 0 at ε = 0, beyond the largest it keeps
-    the last value.
+    The model's entry of the convergence file holds it as ``model_error``, in one of two forms:
+
+    * per ε (SGN): the largest relative error of the amplitude at the last gauge over the
+      drives measured at each ε, against the converged potential-flow model, whatever the
+      grid; between the measured ε it is interpolated linearly from 0 at ε = 0, beyond the
+      largest it keeps the last value;
+    * per resolution (SPH, whose entry lists ``resolution``): the model's own law
+      C (βΔx)^p is its error against the converged potential-flow model (SPH is sized
+      by it), so the model error is that law's prediction at ``resolution`` — by default
+      ``scene.resolution`` where given, else the resolution the sizing picks for
+      ``scene.tolerance`` (:func:`sized_resolution`, capped at the finest run measured).
 
     Parameters
     ----------
     model : str
         A twin model's name.
     scene : Scene
-        Gives ε.
+        Gives ε (and β d, the tolerance and a given resolution).
+    resolution : float, optional
+        The resolution of the run, for a per-resolution law [-].
     laws : dict, optional
         Convergence laws (default: the package's stored ones).
     """
-    law = (convergence_laws() if laws is None else laws).get(model, {}).get("model_error")
+    laws = convergence_laws() if laws is None else laws
+    law = laws.get(model, {}).get("model_error")
     if law is None:
         return None
+    if "resolution" in law:
+        if resolution is None:
+            resolution = model_error_resolution(model, scene, laws=laws)
+        return predicted_error(model, resolution, scene, laws=laws)
     eps = [0.0, *map(float, law["epsilon"])]
     err = [0.0, *map(float, law["amplitude"])]
     return float(np.interp(scene.wave.epsilon, eps, err))
+
+
+def model_error_resolution(model: str, scene, *, laws=None) -> float | None:
+    """The resolution at which :func:`model_error` reads a per-resolution law by default [-].
+
+    ``scene.resolution`` where given, else the one the sizing picks for ``scene.tolerance``;
+    None for a model whose model error does not depend on its resolution (or is unmeasured).
+    """
+    laws = convergence_laws() if laws is None else laws
+    if "resolution" not in laws.get(model, {}).get("model_error", {}):
+        return None
+    if getattr(scene, "resolution", None) is not None:
+        return float(scene.resolution)
+    return sized_resolution(model, scene.tolerance, scene, laws=laws)[0]
 
 
 def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -> float:
