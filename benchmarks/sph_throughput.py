@@ -107,11 +107,9 @@ def _profile(sim):
     every = sim.steps / max(sim.list_builds, 1)
     parts = {
         "walls (eqs. 29-30)": _best(lambda: pf.wall_pass_list(
-            S[0], S[1], Wk[itg.W_UX], Wk[itg.W_UY], Wk[itg.W_RH], Wk[itg.W_P], Wk[itg.W_PR], Wk[itg.W_V],
-            S[itg.MASS], k, w["start"], w["nl"], ph, 0.0, 0.0)),
+            w["P"], Wk[itg.W_P], S[itg.MASS], k, w["start"], w["nl"], ph, 0.0, 0.0)),
         "fluid pair loop (eqs. 23-27 + gradient)": _best(lambda: pf.fluid_pass_list(
-            S[0], S[1], Wk[itg.W_UX], Wk[itg.W_UY], Wk[itg.W_RH], Wk[itg.W_PR], Wk[itg.W_V], k, w["start"],
-            w["split"], w["nl"], w["strips"], ph, S[itg.GX], S[itg.GY], w["mat"], Wk[itg.W_AX], Wk[itg.W_AY],
+            w["P"], k, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], Wk[itg.W_AX], Wk[itg.W_AY],
             Wk[itg.W_DR], Wk[itg.W_GNX], Wk[itg.W_GNY], 0.0)),
     }
     sort = _best(lambda: (pl.bin_columns(S[0], S[1], g.x0, g.y0, g.inv_cell, g.ncx, g.ncy, w["cell"]),

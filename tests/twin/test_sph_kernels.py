@@ -279,17 +279,22 @@ def test_list_pair_loops_match_the_numpy_reference(wall_slip, own):
     pu, pa = 0.3, -1.2
     ref_ux, ref_uy, ref_rh, ref_p, ref_gx, ref_gy = ref.wall_and_gradient_np(
         x, y, ux, uy, rh, p, mass, kind, ph, pu, pa)
-    nux, nuy, nrh, np_ = ux.copy(), uy.copy(), rh.copy(), p.copy()
-    pr, vol = p / rh ** 2, mass / rh
-    pf.wall_pass_list(x, y, nux, nuy, nrh, np_, pr, vol, mass, kind, w["start"], w["nl"], ph, pu, pa)
-    gx, gy = np.zeros_like(x), np.zeros_like(x)
-    pf.gradient_pass_list(x, y, nrh, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], gx, gy)
+    np_ = p.copy()
+    P = np.zeros((x.size, pf.NPACK))                 # the packed values the list loops read
+    for col, v in ((pf.P_X, x), (pf.P_Y, y), (pf.P_UX, ux), (pf.P_UY, uy), (pf.P_RH, rh),
+                   (pf.P_PR, p / rh ** 2), (pf.P_V, mass / rh)):
+        P[:, col] = v
+    pf.wall_pass_list(P, np_, mass, kind, w["start"], w["nl"], ph, pu, pa)
+    nux, nuy, nrh = P[:, pf.P_UX].copy(), P[:, pf.P_UY].copy(), P[:, pf.P_RH].copy()
+    assert np.array_equal(P[:, pf.P_PR], np_ / nrh ** 2) and np.array_equal(P[:, pf.P_V], mass / nrh)
+    pf.gradient_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"])
+    gx, gy = P[:, pf.P_GX].copy(), P[:, pf.P_GY].copy()
     for a, b in ((nux, ref_ux), (nuy, ref_uy), (nrh, ref_rh), (np_, ref_p), (gx, ref_gx), (gy, ref_gy)):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * (np.abs(b).max() + 1e-30))
     assert np.any(gx != 0) and np.any(np_[kind == fo.PISTON] > 0)
     ax, ay, dr, gnx, gny = (np.zeros_like(x) for _ in range(5))
-    pf.fluid_pass_list(x, y, nux, nuy, nrh, pr, vol, kind, w["start"], w["split"], w["nl"], w["strips"], ph,
-                       gx, gy, w["mat"], ax, ay, dr, gnx, gny, pu)
+    pf.fluid_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], ax, ay, dr, gnx, gny,
+                       pu)
     rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy, pu)
     for a, b in ((ax, rax), (ay, ray), (dr, rdr)):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())

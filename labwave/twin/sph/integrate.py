@@ -49,14 +49,17 @@ from labwave.twin.sph._jit import ijit, njit, pjit, prange
 from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, renormalised, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import fluid_pairs_list, fluid_pass_list, gradient_pass_list, wall_pass_list
+from labwave.twin.sph.pairforces import (NPACK, P_GX, P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y,
+                                         fluid_pairs_list, fluid_pass_list, gradient_pass_list, wall_pass_list)
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
 NVAR = 12
-#: work rows: interaction density, velocity, pressure, gradient, new derivatives
-W_RH, W_UX, W_UY, W_P, W_GX, W_GY, W_AX, W_AY, W_DR, W_PR, W_V, W_GNX, W_GNY = range(13)
+#: work rows: new derivatives and gradient, pressure, interaction density, velocity, gradient
+W_AX, W_AY, W_DR, W_GNX, W_GNY, W_P, W_RH, W_UX, W_UY, W_GX, W_GY, W_PR, W_V = range(13)
 NWORK = 13
+#: work rows of the Verlet-list path (the first ones: the rest live in its packed array ``P``)
+NWORK_LIST = 6
 
 #: status codes returned by :func:`advance`
 OK, NAN, DENSITY, LEFT = 0, 1, 2, 3
@@ -144,21 +147,27 @@ def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, fa
 
 
 @pjit
-def _predict_zero(S, kind, Wk, mat, dt, rho0, b_coef, p_floor):
-    """:func:`_predict`, and the accumulators of the list pair loops zeroed (one parallel region)."""
+def _predict_pack(S, kind, Wk, P, mat, dt, rho0, b_coef, p_floor):
+    """:func:`_predict` into the packed array ``P`` of the list pair loops (row i: position,
+    velocity, density, p/ρ², V and the lagged gradient of particle i, its columns ``P_*`` of
+    :mod:`~labwave.twin.sph.pairforces`; the pressure to ``Wk``), and the accumulators of the
+    pair loops zeroed (one parallel region). Wall entries of velocity, density, p/ρ², V are
+    left to the wall pass."""
     half = 0.5 * dt
     for i in prange(S.shape[1]):
+        P[i, P_X] = S[X, i]
+        P[i, P_Y] = S[Y, i]
+        P[i, P_GX] = S[GX, i]
+        P[i, P_GY] = S[GY, i]
         if kind[i] == FLUID:
             r = S[RHO, i] + half * S[DRHO, i]
-            Wk[W_RH, i] = r
-            Wk[W_UX, i] = S[VX, i] + half * S[AX, i]
-            Wk[W_UY, i] = S[VY, i] + half * S[AY, i]
+            P[i, P_RH] = r
+            P[i, P_UX] = S[VX, i] + half * S[AX, i]
+            P[i, P_UY] = S[VY, i] + half * S[AY, i]
             pr = max(tait_pressure(r, rho0, b_coef), p_floor)
             Wk[W_P, i] = pr
-            Wk[W_PR, i] = pr / (r * r)
-            Wk[W_V, i] = S[MASS, i] / r
-        Wk[W_GX, i] = 0.0
-        Wk[W_GY, i] = 0.0
+            P[i, P_PR] = pr / (r * r)
+            P[i, P_V] = S[MASS, i] / r
         Wk[W_AX, i] = 0.0
         Wk[W_AY, i] = 0.0
         Wk[W_DR, i] = 0.0
@@ -347,7 +356,7 @@ def _drift(S, kind, half, xp, ref):
 
 
 @njit
-def advance_list(S, kind, Wk, mat, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
+def advance_list(S, kind, Wk, P, mat, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
                  grid, phys, skin, dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh,
                  rebuild):
     """Run ``xp_half.size`` steps of Δt = ``dt`` over Verlet lists (same scheme as :func:`advance`).
@@ -360,12 +369,18 @@ def advance_list(S, kind, Wk, mat, row, kbuf, cell, cell_start, order, strips, s
 
     Parameters
     ----------
-    S, kind, Wk :
+    S, kind :
         As :func:`advance`.
+    Wk : float64[NWORK_LIST, N]
+        Work space: the rows :data:`W_AX` … :data:`W_P` of :func:`advance`'s.
+    P : float64[N, NPACK]
+        The packed per-particle values the pair loops read (row i: position, velocity, density,
+        p/ρ², V, gradient of particle i; :mod:`~labwave.twin.sph.pairforces`), written each step.
     mat : float64[3, N]
         Scratch of the pair loops (the renormalisation matrix).
     row, kbuf, cell, cell_start, order :
-        Work space of the in-place sort (float64[N], int8[N], int64[N], int64[ncell+1], int64[N]).
+        Work space of the in-place sort (float64[N], int8[N], int64[N], int64[ncell+1], int64[N]);
+        ``row`` may share ``P``'s memory (the sort runs before ``P`` is written).
     strips : int64[ns + 1]
         Output: first particle of each strip of two columns.
     start, split, nl :
@@ -429,25 +444,21 @@ def advance_list(S, kind, Wk, mat, row, kbuf, cell, cell_start, order, strips, s
             ref[1, :] = S[Y]
             builds += 1
         # 3.-5.
-        _predict_zero(S, kind, Wk, mat, dt, phys.rho0, phys.b_coef, phys.p_floor)
+        _predict_pack(S, kind, Wk, P, mat, dt, phys.rho0, phys.b_coef, phys.p_floor)
         use_lag = lagged and not (fresh and k == 0)
-        wall_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_P], Wk[W_PR], Wk[W_V], S[MASS], kind,
-                       start, nl, phys, up_half[k], ap_half[k])
+        wall_pass_list(P, Wk[W_P], S[MASS], kind, start, nl, phys, up_half[k], ap_half[k])
         faces = (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo)
         if use_lag:
             # the sums of the pair loops go to the zeroed outputs; finished with the kick
-            fluid_pairs_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split,
-                             nl, strips, phys, S[GX], S[GY], mat, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX],
-                             Wk[W_GNY], up_half[k])
+            fluid_pairs_list(P, kind, start, split, nl, strips, phys, mat, Wk[W_AX], Wk[W_AY], Wk[W_DR],
+                             Wk[W_GNX], Wk[W_GNY], up_half[k])
             _finish_kick_drift(S, kind, Wk, mat, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0,
                                phys.piston_thickness, faces)
         else:
-            if phys.c1 != 0.0:
-                gradient_pass_list(S[X], S[Y], Wk[W_RH], Wk[W_V], kind, start, split, nl, strips, phys, mat,
-                                   Wk[W_GX], Wk[W_GY])
-            fluid_pass_list(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, start, split,
-                            nl, strips, phys, Wk[W_GX], Wk[W_GY], mat, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX],
-                            Wk[W_GNY], up_half[k])
+            # this step's gradient (zero for C1 = 0) in P's gradient columns
+            gradient_pass_list(P, kind, start, split, nl, strips, phys, mat, phys.c1 != 0.0)
+            fluid_pass_list(P, kind, start, split, nl, strips, phys, mat, Wk[W_AX], Wk[W_AY], Wk[W_DR],
+                            Wk[W_GNX], Wk[W_GNY], up_half[k])
             # 6.
             _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness, faces)
         # 7.
@@ -463,8 +474,11 @@ def advance_list(S, kind, Wk, mat, row, kbuf, cell, cell_start, order, strips, s
 
 
 def empty_list_work(n, ncell, nstrip):
-    """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips."""
-    return dict(Wk=np.zeros((NWORK, n)), mat=np.zeros((3, n)), row=np.empty(n), kbuf=np.empty(n, dtype=np.int8),
+    """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips
+    (``row``, the sort's scratch, is a view of ``P``'s memory)."""
+    P = np.zeros((n, NPACK))
+    return dict(Wk=np.zeros((NWORK_LIST, n)), P=P, mat=np.zeros((3, n)), row=P.reshape(-1)[:n],
+                kbuf=np.empty(n, dtype=np.int8),
                 cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
                 order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),
                 start=np.zeros(n + 1, dtype=np.int64), split=np.zeros(n, dtype=np.int64),

@@ -18,11 +18,16 @@ terms are its inlined functions, shared with its gather loops), over the lists o
 The sums come out in another order than the gather loops': results agree with them to
 round-off (tests/twin/test_sph_kernels.py compares both with the numpy reference).
 
-Accumulators (float64[N] each): the outputs ``ax, ay, drho`` themselves, the raw
-gradient Σ (ρ_j − ρ_a) ∇_a W V_j in the gradient outputs, and the renormalisation
-matrix (xx, xy, yy) in three rows of scratch; :func:`finish_fluid` adds gravity and
-turns the gradient sums into the next step's gradient. The strip loops may fuse
-multiply–adds (:data:`~labwave.twin.sph._jit.pjit_fma`).
+Inputs: one packed array ``P`` (float64[N, :data:`NPACK`]) whose row i holds what a pair
+reads of particle i — position, velocity, density, p/ρ², V = m/ρ and the density gradient
+(columns :data:`P_X` … :data:`P_GY`) — so that a neighbour's values come from one or two
+cache lines instead of nine arrays (the time loop writes it each step,
+:func:`labwave.twin.sph.integrate.advance_list`; the pressure, which only the wall pass
+reads, is a separate array). Accumulators (float64[N] each): the outputs ``ax, ay, drho``
+themselves, the raw gradient Σ (ρ_j − ρ_a) ∇_a W V_j in the gradient outputs, and the
+renormalisation matrix (xx, xy, yy) in three rows of scratch; :func:`finish_fluid` adds
+gravity and turns the gradient sums into the next step's gradient. The strip loops may
+fuse multiply–adds (:data:`~labwave.twin.sph._jit.pjit_fma`).
 """
 
 from __future__ import annotations
@@ -34,23 +39,40 @@ from labwave.twin.sph.forces import (FLUID, PISTON, diffusion_psi, momentum_weig
                                      renormalised, wall_continuity_velocity, wall_push, wall_state, wall_weights)
 from labwave.twin.sph.kernels import w_grad_factor, w_grad_factor_inside
 
+#: columns of the packed array ``P``: position [m], velocity [m/s], density [kg/m³],
+#: p/ρ² [m⁵/(kg s²)], V = m/ρ [m²], renormalised density gradient [kg/m⁴]
+P_X, P_Y, P_UX, P_UY, P_RH, P_PR, P_V, P_GX, P_GY = range(9)
+NPACK = 9
+
 
 @pjit
-def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, piston_u, piston_a):
+def wall_pass_list(P, p, mass, kind, start, nl, phys, piston_u, piston_a):
     """Wall pressure, density and velocity (eqs. 29–30), each wall particle from its fluid neighbours.
 
-    Arguments as :func:`labwave.twin.sph.forces.wall_and_gradient_pass` (without the
-    gradient), with the list ``start``, ``nl`` of :func:`~labwave.twin.sph.pairlist.build_list`.
+    Parameters
+    ----------
+    P : float64[N, NPACK]
+        Packed values (module docstring): the fluid rows are read; a wall row's velocity
+        (v_w), density, p/ρ² and V are written.
+    p : float64[N]
+        Pressures [Pa]: fluid read, wall written.
+    mass : float64[N]
+        Particle masses [kg/m].
+    kind, start, nl :
+        Kinds and the list of :func:`~labwave.twin.sph.pairlist.build_list`.
+    phys : Physics
+    piston_u, piston_a : float
+        The piston's velocity [m/s] and acceleration [m/s²] (along x).
     """
     h = phys.h
     ad = phys.alpha_d
     r2max = 4.0 * h * h
-    for a in prange(x.size):
+    for a in prange(kind.size):
         ka = kind[a]
         if ka == FLUID:
             continue
-        xa = x[a]
-        ya = y[a]
+        xa = P[a, P_X]
+        ya = P[a, P_Y]
         vbx = piston_u if ka == PISTON else 0.0
         gx_rel = phys.gx - (piston_a if ka == PISTON else 0.0)
         sw = 0.0
@@ -60,18 +82,20 @@ def wall_pass_list(x, y, ux, uy, rh, p, pr, vol, mass, kind, start, nl, phys, pi
         svy = 0.0
         for q in range(start[a], start[a + 1]):
             j = nl[q]
-            dx = xa - x[j]
-            dy = ya - y[j]
+            dx = xa - P[j, P_X]
+            dy = ya - P[j, P_Y]
             r2 = dx * dx + dy * dy
             if r2 >= r2max:
                 continue
-            w, pw, hw, uw, vw = wall_weights(dx, dy, r2, h, ad, p[j], rh[j], ux[j], uy[j], gx_rel, phys.gy)
+            w, pw, hw, uw, vw = wall_weights(dx, dy, r2, h, ad, p[j], P[j, P_RH], P[j, P_UX], P[j, P_UY],
+                                             gx_rel, phys.gy)
             sw += w
             sp += pw
             shyd += hw
             svx += uw
             svy += vw
-        p[a], rh[a], ux[a], uy[a], pr[a], vol[a] = wall_state(sw, sp, shyd, svx, svy, ya, vbx, mass[a], phys)
+        p[a], P[a, P_RH], P[a, P_UX], P[a, P_UY], P[a, P_PR], P[a, P_V] = wall_state(
+            sw, sp, shyd, svx, svy, ya, vbx, mass[a], phys)
 
 
 @pjit
@@ -98,8 +122,8 @@ def _zero5(a, b, c, d, e):
 
 
 @pjit_fma
-def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                  gradx, grady, acc_ax, acc_ay, acc_dr, acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by, piston_u):
+def _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
+                  acc_ax, acc_ay, acc_dr, acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by, piston_u):
     h = phys.h
     r2max = 4.0 * h * h
     half_inv_h = 0.5 / h
@@ -115,16 +139,16 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
         for a in range(strips[s], strips[s + 1]):
             if kind[a] != FLUID:
                 continue
-            xa = x[a]
-            ya = y[a]
-            uxa = ux[a]
-            uya = uy[a]
-            rha = rh[a]
-            pra = pr[a]
-            va = vol[a]
+            xa = P[a, P_X]
+            ya = P[a, P_Y]
+            uxa = P[a, P_UX]
+            uya = P[a, P_UY]
+            rha = P[a, P_RH]
+            pra = P[a, P_PR]
+            va = P[a, P_V]
             ma = va * rha
-            gxa = gradx[a]
-            gya = grady[a]
+            gxa = P[a, P_GX]
+            gya = P[a, P_GY]
             dr = 0.0
             fx = 0.0
             fy = 0.0
@@ -136,17 +160,17 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
             # fluid neighbours j > a: each pair once, applied to both
             for q in range(start[a], split[a]):
                 j = nl[q]
-                dx = xa - x[j]
-                dy = ya - y[j]
+                dx = xa - P[j, P_X]
+                dy = ya - P[j, P_Y]
                 r2 = dx * dx + dy * dy
                 if r2 >= r2max:
                     continue
                 f = w_grad_factor_inside(math.sqrt(r2), half_inv_h, fc)
-                rhj = rh[j]
-                vj = vol[j]
+                rhj = P[j, P_RH]
+                vj = P[j, P_V]
                 mj = vj * rhj
-                vr = pair_normal_velocity(uxa, uya, ux[j], uy[j], dx, dy)
-                drj, psi = diffusion_psi(rha, rhj, gxa, gya, gradx[j], grady[j], dx, dy, c1h)
+                vr = pair_normal_velocity(uxa, uya, P[j, P_UX], P[j, P_UY], dx, dy)
+                drj, psi = diffusion_psi(rha, rhj, gxa, gya, P[j, P_GX], P[j, P_GY], dx, dy, c1h)
                 # continuity with diffusion (eqs. 23-24); ψ_aj = −ψ_ja
                 dr += vj * f * (rha * vr - zeta * psi)
                 acc_dr[j] += va * f * (rhj * vr + zeta * psi)
@@ -167,7 +191,7 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
                 acc_bx[j] += drj * fva * dx
                 acc_by[j] += drj * fva * dy
                 # momentum (eqs. 25-26)
-                coef = momentum_weight(pra, pr[j], rha, rhj, vr, r2, visc, eta2) * f
+                coef = momentum_weight(pra, P[j, P_PR], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= mj * coef * dx
                 fy -= mj * coef * dy
                 acc_ax[j] += ma * coef * dx
@@ -175,19 +199,21 @@ def _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, str
             # wall neighbours: they act on a only
             for q in range(split[a], start[a + 1]):
                 j = nl[q]
-                dx = xa - x[j]
-                dy = ya - y[j]
+                dx = xa - P[j, P_X]
+                dy = ya - P[j, P_Y]
                 r2 = dx * dx + dy * dy
                 if r2 >= r2max:
                     continue
                 f = w_grad_factor_inside(math.sqrt(r2), half_inv_h, fc)
-                rhj = rh[j]
-                vj = vol[j]
+                rhj = P[j, P_RH]
+                vj = P[j, P_V]
                 mj = vj * rhj
-                vr = pair_normal_velocity(uxa, uya, ux[j], uy[j], dx, dy)
+                uxj = P[j, P_UX]
+                uyj = P[j, P_UY]
+                vr = pair_normal_velocity(uxa, uya, uxj, uyj, dx, dy)
                 ubx = piston_u if kind[j] == PISTON else 0.0
-                dr += rha * vj * wall_continuity_velocity(uxa, uya, ux[j], uy[j], dx, dy, own, ubx) * f
-                coef = mj * momentum_weight(wall_push(pra), pr[j], rha, rhj, vr, r2, visc, eta2) * f
+                dr += rha * vj * wall_continuity_velocity(uxa, uya, uxj, uyj, dx, dy, own, ubx) * f
+                coef = mj * momentum_weight(wall_push(pra), P[j, P_PR], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= coef * dx
                 fy -= coef * dy
             acc_ax[a] += fx
@@ -213,33 +239,42 @@ def finish_fluid(kind, gx, gy, ax, ay, m, gnx, gny):
 
 
 @njit
-def fluid_pass_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                    gradx, grady, m, ax, ay, drho, gnx, gny, piston_u):
+def fluid_pass_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u):
     """Continuity with diffusion (eqs. 23–24) and momentum (eqs. 25–27), each fluid pair once.
 
-    Arguments as :func:`labwave.twin.sph.forces.fluid_pass`, with the list (``start``,
-    ``split``, ``nl``, ``strips``: :mod:`~labwave.twin.sph.pairlist`) in place of the
-    cells, and ``m`` float64[3, N] of scratch (the renormalisation matrix; the outputs
-    ``ax, ay, drho, gnx, gny`` are accumulated in place).
+    Parameters
+    ----------
+    P : float64[N, NPACK]
+        Packed values (module docstring), walls' entries from :func:`wall_pass_list`; its
+        gradient columns are the gradient used by eq. 24.
+    kind, start, split, nl, strips :
+        Kinds and the list (:mod:`~labwave.twin.sph.pairlist`).
+    phys : Physics
+    m : float64[3, N]
+        Scratch (the renormalisation matrix).
+    ax, ay, drho, gnx, gny : float64[N]
+        Output, fluid only (accumulated in place after zeroing): acceleration with gravity
+        [m/s²], dρ/dt [kg/m³/s], and the renormalised gradient of this state [kg/m⁴] (for the
+        next step when the gradient is lagged), as :func:`labwave.twin.sph.forces.fluid_pass`.
+    piston_u : float
+        The piston's velocity [m/s].
     """
     _zero(ax, ay, drho, m[0], m[1], m[2], gnx, gny)
-    fluid_pairs_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                     gradx, grady, m, ax, ay, drho, gnx, gny, piston_u)
+    fluid_pairs_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u)
     finish_fluid(kind, phys.gx, phys.gy, ax, ay, m, gnx, gny)
 
 
 @njit
-def fluid_pairs_list(x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                     gradx, grady, m, ax, ay, drho, gnx, gny, piston_u):
+def fluid_pairs_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u):
     """The pair sums of :func:`fluid_pass_list` added to its (zeroed) outputs, unfinished
     (the time loop finishes them with the kick: one parallel region fewer per step)."""
     for colour in range(2):
-        _fluid_strips(colour, x, y, ux, uy, rh, pr, vol, kind, start, split, nl, strips, phys,
-                      gradx, grady, ax, ay, drho, m[0], m[1], m[2], gnx, gny, piston_u)
+        _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
+                      ax, ay, drho, m[0], m[1], m[2], gnx, gny, piston_u)
 
 
 @pjit_fma
-def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys,
+def _gradient_strips(colour, P, kind, start, split, nl, strips, phys,
                      acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by):
     h = phys.h
     ad = phys.alpha_d
@@ -250,10 +285,10 @@ def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys
         for a in range(strips[s], strips[s + 1]):
             if kind[a] != FLUID:
                 continue
-            xa = x[a]
-            ya = y[a]
-            rha = rh[a]
-            va = vol[a]
+            xa = P[a, P_X]
+            ya = P[a, P_Y]
+            rha = P[a, P_RH]
+            va = P[a, P_V]
             mxx = 0.0
             mxy = 0.0
             myy = 0.0
@@ -261,14 +296,14 @@ def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys
             by = 0.0
             for q in range(start[a], split[a]):
                 j = nl[q]
-                dx = xa - x[j]
-                dy = ya - y[j]
+                dx = xa - P[j, P_X]
+                dy = ya - P[j, P_Y]
                 r2 = dx * dx + dy * dy
                 if r2 >= r2max:
                     continue
                 f = w_grad_factor(math.sqrt(r2), h, ad)
-                vj = vol[j]
-                drj = rh[j] - rha
+                vj = P[j, P_V]
+                drj = P[j, P_RH] - rha
                 fvj = f * vj
                 fva = f * va
                 mxx -= fvj * dx * dx
@@ -289,23 +324,28 @@ def _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys
 
 
 @pjit
-def _finish_gradient(kind, m, gradx, grady):
+def _finish_gradient(kind, m, P):
     for a in prange(kind.size):
         if kind[a] != FLUID:
-            gradx[a] = 0.0
-            grady[a] = 0.0
+            P[a, P_GX] = 0.0
+            P[a, P_GY] = 0.0
         else:
-            gradx[a], grady[a] = renormalised(m[0, a], m[1, a], m[2, a], gradx[a], grady[a])
+            P[a, P_GX], P[a, P_GY] = renormalised(m[0, a], m[1, a], m[2, a], P[a, P_GX], P[a, P_GY])
 
 
 @njit
-def gradient_pass_list(x, y, rh, vol, kind, start, split, nl, strips, phys, m, gradx, grady):
+def gradient_pass_list(P, kind, start, split, nl, strips, phys, m, do_gradient=True):
     """The renormalised density gradient of eq. 24 (Randles & Libersky 1996) alone, each fluid pair once.
 
-    ``m`` float64[3, N] is scratch; ``gradx``, ``grady`` [kg/m⁴] are accumulated in place.
+    Reads the positions, densities and volumes of the packed ``P`` and writes the gradient
+    [kg/m⁴] to its gradient columns (zero where ``do_gradient`` is false: C1 = 0);
+    ``m`` float64[3, N] is scratch.
     """
-    _zero5(m[0], m[1], m[2], gradx, grady)
+    gx = P[:, P_GX]
+    gy = P[:, P_GY]
+    _zero5(m[0], m[1], m[2], gx, gy)
+    if not do_gradient:
+        return
     for colour in range(2):
-        _gradient_strips(colour, x, y, rh, vol, kind, start, split, nl, strips, phys,
-                         m[0], m[1], m[2], gradx, grady)
-    _finish_gradient(kind, m, gradx, grady)
+        _gradient_strips(colour, P, kind, start, split, nl, strips, phys, m[0], m[1], m[2], gx, gy)
+    _finish_gradient(kind, m, P)

@@ -309,7 +309,7 @@ class Simulation:
         t0 = _time.perf_counter()
         if self.list_grid is not None:
             status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
-                self.S, self.kind, w["Wk"], w["mat"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
+                self.S, self.kind, w["Wk"], w["P"], w["mat"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
                 w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
                 self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
                 bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
@@ -396,8 +396,10 @@ class Simulation:
                     vy=self.S[itg.VY, m].copy(), rho=rho.copy(), p=p, mass=self.S[itg.MASS, m].copy())
 
     def memory_per_particle(self) -> float:
-        """Bytes of state and work arrays per particle [B]."""
-        total = self.S.nbytes + self.kind.nbytes + sum(a.nbytes for a in self.work.values())
+        """Bytes of state and work arrays per particle [B] (a work array that is a view of another counted once)."""
+        arrays = list(self.work.values())
+        total = self.S.nbytes + self.kind.nbytes + sum(
+            a.nbytes for a in arrays if not any(a.base is b for b in arrays))
         return total / self.n_particles
 
     # ---- checkpoints --------------------------------------------------------------
