@@ -109,8 +109,7 @@ def _profile(sim):
         "walls (eqs. 29-30)": _best(lambda: pf.wall_pass_list(
             w["P"], Wk[itg.W_P], S[itg.MASS], k, w["start"], w["nl"], ph, 0.0, 0.0)),
         "fluid pair loop (eqs. 23-27 + gradient)": _best(lambda: pf.fluid_pass_list(
-            w["P"], k, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], Wk[itg.W_AX], Wk[itg.W_AY],
-            Wk[itg.W_DR], Wk[itg.W_GNX], Wk[itg.W_GNY], 0.0)),
+            w["P"], k, w["start"], w["split"], w["nl"], w["strips"], ph, w["A"], 0.0)),
     }
     sort = _best(lambda: (pl.bin_columns(S[0], S[1], g.x0, g.y0, g.inv_cell, g.ncx, g.ncy, w["cell"]),
                           pl.sort_in_place(S, k, w["kbuf"], w["row"], w["cell"], w["cell_start"], w["order"],

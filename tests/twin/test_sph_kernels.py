@@ -194,11 +194,11 @@ def test_wall_guard_mirrors_a_particle_that_crosses_a_fixed_face(guard):
     face comes back mirrored, moving away from the wall; with the guard off it crosses."""
     lay = tank_layout(0.2, 0.1, 8, wall_height=0.15, c_s=10.0)
     sim = Simulation(lay, SPHOptions(wall_guard=guard), c_s=10.0)
-    S, kind, Wk, ph = sim.S.copy(), sim.kind, sim.work["Wk"], sim.phys
+    S, kind, ph = sim.S.copy(), sim.kind, sim.phys
+    Wk = np.zeros((itg.NWORK, S.shape[1]))                 # the cell path's work rows (new derivatives 0)
     fl = np.flatnonzero(kind == fo.FLUID)
     low, right = fl[np.argmin(S[itg.Y, fl])], fl[np.argmax(S[itg.X, fl])]
     dt = 1e-3
-    Wk[:] = 0.0
     S[itg.VX, fl] = 0.0
     S[itg.VY, fl] = 0.0
     y_low, x_right = S[itg.Y, low], S[itg.X, right]
@@ -287,14 +287,14 @@ def test_list_pair_loops_match_the_numpy_reference(wall_slip, own):
     pf.wall_pass_list(P, np_, mass, kind, w["start"], w["nl"], ph, pu, pa)
     nux, nuy, nrh = P[:, pf.P_UX].copy(), P[:, pf.P_UY].copy(), P[:, pf.P_RH].copy()
     assert np.array_equal(P[:, pf.P_PR], np_ / nrh ** 2) and np.array_equal(P[:, pf.P_V], mass / nrh)
-    pf.gradient_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"])
+    pf.gradient_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["A"])
     gx, gy = P[:, pf.P_GX].copy(), P[:, pf.P_GY].copy()
     for a, b in ((nux, ref_ux), (nuy, ref_uy), (nrh, ref_rh), (np_, ref_p), (gx, ref_gx), (gy, ref_gy)):
         assert np.allclose(a, b, rtol=1e-10, atol=1e-10 * (np.abs(b).max() + 1e-30))
     assert np.any(gx != 0) and np.any(np_[kind == fo.PISTON] > 0)
-    ax, ay, dr, gnx, gny = (np.zeros_like(x) for _ in range(5))
-    pf.fluid_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, w["mat"], ax, ay, dr, gnx, gny,
-                       pu)
+    A = w["A"]
+    pf.fluid_pass_list(P, kind, w["start"], w["split"], w["nl"], w["strips"], ph, A, pu)
+    ax, ay, dr, gnx, gny = (A[:, c] for c in (pf.A_AX, pf.A_AY, pf.A_DR, pf.A_GX, pf.A_GY))
     rax, ray, rdr = ref.fluid_derivatives_np(x, y, nux, nuy, nrh, np_, mass, kind, ph, gx, gy, pu)
     for a, b in ((ax, rax), (ay, ray), (dr, rdr)):
         assert np.allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())

@@ -49,17 +49,18 @@ from labwave.twin.sph._jit import ijit, njit, pjit, prange
 from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, renormalised, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import (NPACK, P_GX, P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y,
-                                         fluid_pairs_list, fluid_pass_list, gradient_pass_list, wall_pass_list)
+from labwave.twin.sph.pairforces import (A_AX, A_AY, A_DR, A_GX, A_GY, A_MXX, A_MXY, A_MYY, NACC, NPACK, P_GX,
+                                         P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y, fluid_pairs_list,
+                                         gradient_pass_list, wall_pass_list)
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
 NVAR = 12
-#: work rows: new derivatives and gradient, pressure, interaction density, velocity, gradient
-W_AX, W_AY, W_DR, W_GNX, W_GNY, W_P, W_RH, W_UX, W_UY, W_GX, W_GY, W_PR, W_V = range(13)
+#: work rows: pressure, new derivatives and gradient, interaction density, velocity, gradient
+W_P, W_AX, W_AY, W_DR, W_GNX, W_GNY, W_RH, W_UX, W_UY, W_GX, W_GY, W_PR, W_V = range(13)
 NWORK = 13
-#: work rows of the Verlet-list path (the first ones: the rest live in its packed array ``P``)
-NWORK_LIST = 6
+#: work rows of the Verlet-list path (the pressure: the rest live in its packed arrays ``P`` and ``A``)
+NWORK_LIST = 1
 
 #: status codes returned by :func:`advance`
 OK, NAN, DENSITY, LEFT = 0, 1, 2, 3
@@ -87,11 +88,12 @@ def _predict(S, kind, Wk, dt, rho0, b_coef, p_floor):
 
 
 @ijit
-def _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
-    """Step 6 for fluid particle i (see :func:`_kick_drift`)."""
+def _kick_fluid(S, i, ax, ay, drho, gnx, gny, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
+    """Step 6 for fluid particle i (see :func:`_kick_drift`) with its new derivatives ``ax``, ``ay``,
+    ``drho`` and gradient ``gnx``, ``gny``."""
     half = 0.5 * dt
-    vx = S[VX, i] + dt * Wk[W_AX, i]
-    vy = S[VY, i] + dt * Wk[W_AY, i]
+    vx = S[VX, i] + dt * ax
+    vy = S[VY, i] + dt * ay
     xn = S[X, i] + half * vx
     yn = S[Y, i] + half * vy
     if piston_thickness > 0.0 and yn > piston_y0:
@@ -114,14 +116,14 @@ def _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces
         vx = abs(vx)
     S[VX, i] = vx
     S[VY, i] = vy
-    S[RHO, i] += dt * Wk[W_DR, i]
+    S[RHO, i] += dt * drho
     S[X, i] = xn
     S[Y, i] = yn
-    S[AX, i] = Wk[W_AX, i]
-    S[AY, i] = Wk[W_AY, i]
-    S[DRHO, i] = Wk[W_DR, i]
-    S[GX, i] = Wk[W_GNX, i]
-    S[GY, i] = Wk[W_GNY, i]
+    S[AX, i] = ax
+    S[AY, i] = ay
+    S[DRHO, i] = drho
+    S[GX, i] = gnx
+    S[GY, i] = gny
 
 
 @pjit
@@ -140,19 +142,20 @@ def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, fa
     for i in prange(S.shape[1]):
         k = kind[i]
         if k == FLUID:
-            _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
+            _kick_fluid(S, i, Wk[W_AX, i], Wk[W_AY, i], Wk[W_DR, i], Wk[W_GNX, i], Wk[W_GNY, i], dt, xp_end,
+                        up_end, piston_y0, piston_thickness, faces)
         elif k == PISTON:
             S[X, i] = S[XREF, i] + xp_end
             S[VX, i] = up_end
 
 
 @pjit
-def _predict_pack(S, kind, Wk, P, mat, dt, rho0, b_coef, p_floor):
+def _predict_pack(S, kind, Wk, P, A, dt, rho0, b_coef, p_floor):
     """:func:`_predict` into the packed array ``P`` of the list pair loops (row i: position,
     velocity, density, p/ρ², V and the lagged gradient of particle i, its columns ``P_*`` of
     :mod:`~labwave.twin.sph.pairforces`; the pressure to ``Wk``), and the accumulators of the
-    pair loops zeroed (one parallel region). Wall entries of velocity, density, p/ρ², V are
-    left to the wall pass."""
+    pair loops ``A`` zeroed (one parallel region). Wall entries of velocity, density, p/ρ², V
+    are left to the wall pass."""
     half = 0.5 * dt
     for i in prange(S.shape[1]):
         P[i, P_X] = S[X, i]
@@ -168,27 +171,20 @@ def _predict_pack(S, kind, Wk, P, mat, dt, rho0, b_coef, p_floor):
             Wk[W_P, i] = pr
             P[i, P_PR] = pr / (r * r)
             P[i, P_V] = S[MASS, i] / r
-        Wk[W_AX, i] = 0.0
-        Wk[W_AY, i] = 0.0
-        Wk[W_DR, i] = 0.0
-        Wk[W_GNX, i] = 0.0
-        Wk[W_GNY, i] = 0.0
-        mat[0, i] = 0.0
-        mat[1, i] = 0.0
-        mat[2, i] = 0.0
+        for c in range(NACC):
+            A[i, c] = 0.0
 
 
 @pjit
-def _finish_kick_drift(S, kind, Wk, mat, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
+def _finish_kick_drift(S, kind, A, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
     """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finish_fluid`) and
     step 6 (:func:`_kick_drift`), in one parallel region."""
     for i in prange(S.shape[1]):
         k = kind[i]
         if k == FLUID:
-            Wk[W_AX, i] += gx
-            Wk[W_AY, i] += gy
-            Wk[W_GNX, i], Wk[W_GNY, i] = renormalised(mat[0, i], mat[1, i], mat[2, i], Wk[W_GNX, i], Wk[W_GNY, i])
-            _kick_fluid(S, Wk, i, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
+            gnx, gny = renormalised(A[i, A_MXX], A[i, A_MXY], A[i, A_MYY], A[i, A_GX], A[i, A_GY])
+            _kick_fluid(S, i, A[i, A_AX] + gx, A[i, A_AY] + gy, A[i, A_DR], gnx, gny, dt, xp_end, up_end,
+                        piston_y0, piston_thickness, faces)
         elif k == PISTON:
             S[X, i] = S[XREF, i] + xp_end
             S[VX, i] = up_end
@@ -356,7 +352,7 @@ def _drift(S, kind, half, xp, ref):
 
 
 @njit
-def advance_list(S, kind, Wk, P, mat, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
+def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
                  grid, phys, skin, dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh,
                  rebuild):
     """Run ``xp_half.size`` steps of Δt = ``dt`` over Verlet lists (same scheme as :func:`advance`).
@@ -372,12 +368,12 @@ def advance_list(S, kind, Wk, P, mat, row, kbuf, cell, cell_start, order, strips
     S, kind :
         As :func:`advance`.
     Wk : float64[NWORK_LIST, N]
-        Work space: the rows :data:`W_AX` … :data:`W_P` of :func:`advance`'s.
+        Work space: the row :data:`W_P` (pressure) of :func:`advance`'s.
     P : float64[N, NPACK]
         The packed per-particle values the pair loops read (row i: position, velocity, density,
         p/ρ², V, gradient of particle i; :mod:`~labwave.twin.sph.pairforces`), written each step.
-    mat : float64[3, N]
-        Scratch of the pair loops (the renormalisation matrix).
+    A : float64[N, NACC]
+        The pair loops' sums, one row per particle (:mod:`~labwave.twin.sph.pairforces`).
     row, kbuf, cell, cell_start, order :
         Work space of the in-place sort (float64[N], int8[N], int64[N], int64[ncell+1], int64[N]);
         ``row`` may share ``P``'s memory (the sort runs before ``P`` is written).
@@ -444,23 +440,16 @@ def advance_list(S, kind, Wk, P, mat, row, kbuf, cell, cell_start, order, strips
             ref[1, :] = S[Y]
             builds += 1
         # 3.-5.
-        _predict_pack(S, kind, Wk, P, mat, dt, phys.rho0, phys.b_coef, phys.p_floor)
+        _predict_pack(S, kind, Wk, P, A, dt, phys.rho0, phys.b_coef, phys.p_floor)
         use_lag = lagged and not (fresh and k == 0)
         wall_pass_list(P, Wk[W_P], S[MASS], kind, start, nl, phys, up_half[k], ap_half[k])
-        faces = (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo)
-        if use_lag:
-            # the sums of the pair loops go to the zeroed outputs; finished with the kick
-            fluid_pairs_list(P, kind, start, split, nl, strips, phys, mat, Wk[W_AX], Wk[W_AY], Wk[W_DR],
-                             Wk[W_GNX], Wk[W_GNY], up_half[k])
-            _finish_kick_drift(S, kind, Wk, mat, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0,
-                               phys.piston_thickness, faces)
-        else:
+        if not use_lag:
             # this step's gradient (zero for C1 = 0) in P's gradient columns
-            gradient_pass_list(P, kind, start, split, nl, strips, phys, mat, phys.c1 != 0.0)
-            fluid_pass_list(P, kind, start, split, nl, strips, phys, mat, Wk[W_AX], Wk[W_AY], Wk[W_DR],
-                            Wk[W_GNX], Wk[W_GNY], up_half[k])
-            # 6.
-            _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness, faces)
+            gradient_pass_list(P, kind, start, split, nl, strips, phys, A, phys.c1 != 0.0)
+        # the sums of the pair loops go to the zeroed A; finished with the kick (6.)
+        fluid_pairs_list(P, kind, start, split, nl, strips, phys, A, up_half[k])
+        _finish_kick_drift(S, kind, A, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0,
+                           phys.piston_thickness, (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
         # 7.
         status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
         if status != OK:
@@ -477,7 +466,7 @@ def empty_list_work(n, ncell, nstrip):
     """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips
     (``row``, the sort's scratch, is a view of ``P``'s memory)."""
     P = np.zeros((n, NPACK))
-    return dict(Wk=np.zeros((NWORK_LIST, n)), P=P, mat=np.zeros((3, n)), row=P.reshape(-1)[:n],
+    return dict(Wk=np.zeros((NWORK_LIST, n)), P=P, A=np.zeros((n, NACC)), row=P.reshape(-1)[:n],
                 kbuf=np.empty(n, dtype=np.int8),
                 cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
                 order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),

@@ -23,11 +23,12 @@ reads of particle i — position, velocity, density, p/ρ², V = m/ρ and the de
 (columns :data:`P_X` … :data:`P_GY`) — so that a neighbour's values come from one or two
 cache lines instead of nine arrays (the time loop writes it each step,
 :func:`labwave.twin.sph.integrate.advance_list`; the pressure, which only the wall pass
-reads, is a separate array). Accumulators (float64[N] each): the outputs ``ax, ay, drho``
-themselves, the raw gradient Σ (ρ_j − ρ_a) ∇_a W V_j in the gradient outputs, and the
-renormalisation matrix (xx, xy, yy) in three rows of scratch; :func:`finish_fluid` adds
-gravity and turns the gradient sums into the next step's gradient. The strip loops may
-fuse multiply–adds (:data:`~labwave.twin.sph._jit.pjit_fma`).
+reads, is a separate array). Sums: one array ``A`` (float64[N, :data:`NACC`]) whose row i
+holds particle i's acceleration, dρ/dt, renormalisation matrix (xx, xy, yy) and raw
+density gradient (columns :data:`A_AX` … :data:`A_GY`: the eight sums a pair adds to
+its higher particle go to one cache line); :func:`finish_fluid` adds gravity and turns the
+gradient sums into the next step's gradient. The strip loops may fuse multiply–adds
+(:data:`~labwave.twin.sph._jit.pjit_fma`).
 """
 
 from __future__ import annotations
@@ -43,6 +44,10 @@ from labwave.twin.sph.kernels import w_grad_factor, w_grad_factor_inside
 #: p/ρ² [m⁵/(kg s²)], V = m/ρ [m²], renormalised density gradient [kg/m⁴]
 P_X, P_Y, P_UX, P_UY, P_RH, P_PR, P_V, P_GX, P_GY = range(9)
 NPACK = 9
+#: columns of the sums ``A``: acceleration [m/s²], dρ/dt [kg/m³/s], renormalisation matrix
+#: (xx, xy, yy) [-] and the raw density gradient Σ (ρ_j − ρ_a) ∇_a W V_j [kg/m⁴]
+A_AX, A_AY, A_DR, A_MXX, A_MXY, A_MYY, A_GX, A_GY = range(8)
+NACC = 8
 
 
 @pjit
@@ -99,31 +104,14 @@ def wall_pass_list(P, p, mass, kind, start, nl, phys, piston_u, piston_a):
 
 
 @pjit
-def _zero(a, b, c, d, e, f, g, h):
-    for i in prange(a.size):
-        a[i] = 0.0
-        b[i] = 0.0
-        c[i] = 0.0
-        d[i] = 0.0
-        e[i] = 0.0
-        f[i] = 0.0
-        g[i] = 0.0
-        h[i] = 0.0
-
-
-@pjit
-def _zero5(a, b, c, d, e):
-    for i in prange(a.size):
-        a[i] = 0.0
-        b[i] = 0.0
-        c[i] = 0.0
-        d[i] = 0.0
-        e[i] = 0.0
+def _zero_rows(A):
+    for i in prange(A.shape[0]):
+        for c in range(A.shape[1]):
+            A[i, c] = 0.0
 
 
 @pjit_fma
-def _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
-                  acc_ax, acc_ay, acc_dr, acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by, piston_u):
+def _fluid_strips(colour, P, kind, start, split, nl, strips, phys, A, piston_u):
     h = phys.h
     r2max = 4.0 * h * h
     half_inv_h = 0.5 / h
@@ -173,7 +161,7 @@ def _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
                 drj, psi = diffusion_psi(rha, rhj, gxa, gya, P[j, P_GX], P[j, P_GY], dx, dy, c1h)
                 # continuity with diffusion (eqs. 23-24); ψ_aj = −ψ_ja
                 dr += vj * f * (rha * vr - zeta * psi)
-                acc_dr[j] += va * f * (rhj * vr + zeta * psi)
+                A[j, A_DR] += va * f * (rhj * vr + zeta * psi)
                 # renormalisation matrix and raw gradient
                 fvj = f * vj
                 fva = f * va
@@ -185,17 +173,17 @@ def _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
                 myy -= fvj * dyy
                 bx += drj * fvj * dx
                 by += drj * fvj * dy
-                acc_mxx[j] -= fva * dxx
-                acc_mxy[j] -= fva * dxy
-                acc_myy[j] -= fva * dyy
-                acc_bx[j] += drj * fva * dx
-                acc_by[j] += drj * fva * dy
+                A[j, A_MXX] -= fva * dxx
+                A[j, A_MXY] -= fva * dxy
+                A[j, A_MYY] -= fva * dyy
+                A[j, A_GX] += drj * fva * dx
+                A[j, A_GY] += drj * fva * dy
                 # momentum (eqs. 25-26)
                 coef = momentum_weight(pra, P[j, P_PR], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= mj * coef * dx
                 fy -= mj * coef * dy
-                acc_ax[j] += ma * coef * dx
-                acc_ay[j] += ma * coef * dy
+                A[j, A_AX] += ma * coef * dx
+                A[j, A_AY] += ma * coef * dy
             # wall neighbours: they act on a only
             for q in range(split[a], start[a + 1]):
                 j = nl[q]
@@ -216,30 +204,30 @@ def _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
                 coef = mj * momentum_weight(wall_push(pra), P[j, P_PR], rha, rhj, vr, r2, visc, eta2) * f
                 fx -= coef * dx
                 fy -= coef * dy
-            acc_ax[a] += fx
-            acc_ay[a] += fy
-            acc_dr[a] += dr
-            acc_mxx[a] += mxx
-            acc_mxy[a] += mxy
-            acc_myy[a] += myy
-            acc_bx[a] += bx
-            acc_by[a] += by
+            A[a, A_AX] += fx
+            A[a, A_AY] += fy
+            A[a, A_DR] += dr
+            A[a, A_MXX] += mxx
+            A[a, A_MXY] += mxy
+            A[a, A_MYY] += myy
+            A[a, A_GX] += bx
+            A[a, A_GY] += by
 
 
 @pjit
-def finish_fluid(kind, gx, gy, ax, ay, m, gnx, gny):
-    """Gravity added to the accelerations ``ax``, ``ay``; the renormalised gradient from the
-    matrix ``m`` (rows xx, xy, yy) and the raw gradient held in ``gnx``, ``gny`` (in place)."""
+def finish_fluid(kind, gx, gy, A):
+    """Gravity added to the accelerations; the raw gradient sums replaced by the renormalised
+    gradient (in place, fluid rows of ``A``)."""
     for a in prange(kind.size):
         if kind[a] != FLUID:
             continue
-        ax[a] += gx
-        ay[a] += gy
-        gnx[a], gny[a] = renormalised(m[0, a], m[1, a], m[2, a], gnx[a], gny[a])
+        A[a, A_AX] += gx
+        A[a, A_AY] += gy
+        A[a, A_GX], A[a, A_GY] = renormalised(A[a, A_MXX], A[a, A_MXY], A[a, A_MYY], A[a, A_GX], A[a, A_GY])
 
 
 @njit
-def fluid_pass_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u):
+def fluid_pass_list(P, kind, start, split, nl, strips, phys, A, piston_u):
     """Continuity with diffusion (eqs. 23–24) and momentum (eqs. 25–27), each fluid pair once.
 
     Parameters
@@ -250,32 +238,29 @@ def fluid_pass_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gn
     kind, start, split, nl, strips :
         Kinds and the list (:mod:`~labwave.twin.sph.pairlist`).
     phys : Physics
-    m : float64[3, N]
-        Scratch (the renormalisation matrix).
-    ax, ay, drho, gnx, gny : float64[N]
-        Output, fluid only (accumulated in place after zeroing): acceleration with gravity
-        [m/s²], dρ/dt [kg/m³/s], and the renormalised gradient of this state [kg/m⁴] (for the
-        next step when the gradient is lagged), as :func:`labwave.twin.sph.forces.fluid_pass`.
+    A : float64[N, NACC]
+        Output, fluid rows (zeroed, then accumulated): acceleration with gravity [m/s²],
+        dρ/dt [kg/m³/s] and, in the gradient columns, the renormalised gradient of this state
+        [kg/m⁴] (for the next step when the gradient is lagged), as
+        :func:`labwave.twin.sph.forces.fluid_pass`; the matrix columns are left as scratch.
     piston_u : float
         The piston's velocity [m/s].
     """
-    _zero(ax, ay, drho, m[0], m[1], m[2], gnx, gny)
-    fluid_pairs_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u)
-    finish_fluid(kind, phys.gx, phys.gy, ax, ay, m, gnx, gny)
+    _zero_rows(A)
+    fluid_pairs_list(P, kind, start, split, nl, strips, phys, A, piston_u)
+    finish_fluid(kind, phys.gx, phys.gy, A)
 
 
 @njit
-def fluid_pairs_list(P, kind, start, split, nl, strips, phys, m, ax, ay, drho, gnx, gny, piston_u):
-    """The pair sums of :func:`fluid_pass_list` added to its (zeroed) outputs, unfinished
-    (the time loop finishes them with the kick: one parallel region fewer per step)."""
+def fluid_pairs_list(P, kind, start, split, nl, strips, phys, A, piston_u):
+    """The pair sums of :func:`fluid_pass_list` added to a zeroed ``A``, unfinished (the time
+    loop finishes them with the kick: one parallel region fewer per step)."""
     for colour in range(2):
-        _fluid_strips(colour, P, kind, start, split, nl, strips, phys,
-                      ax, ay, drho, m[0], m[1], m[2], gnx, gny, piston_u)
+        _fluid_strips(colour, P, kind, start, split, nl, strips, phys, A, piston_u)
 
 
 @pjit_fma
-def _gradient_strips(colour, P, kind, start, split, nl, strips, phys,
-                     acc_mxx, acc_mxy, acc_myy, acc_bx, acc_by):
+def _gradient_strips(colour, P, kind, start, split, nl, strips, phys, A):
     h = phys.h
     ad = phys.alpha_d
     r2max = 4.0 * h * h
@@ -311,41 +296,51 @@ def _gradient_strips(colour, P, kind, start, split, nl, strips, phys,
                 myy -= fvj * dy * dy
                 bx += drj * fvj * dx
                 by += drj * fvj * dy
-                acc_mxx[j] -= fva * dx * dx
-                acc_mxy[j] -= fva * dx * dy
-                acc_myy[j] -= fva * dy * dy
-                acc_bx[j] += drj * fva * dx
-                acc_by[j] += drj * fva * dy
-            acc_mxx[a] += mxx
-            acc_mxy[a] += mxy
-            acc_myy[a] += myy
-            acc_bx[a] += bx
-            acc_by[a] += by
+                A[j, A_MXX] -= fva * dx * dx
+                A[j, A_MXY] -= fva * dx * dy
+                A[j, A_MYY] -= fva * dy * dy
+                A[j, A_GX] += drj * fva * dx
+                A[j, A_GY] += drj * fva * dy
+            A[a, A_MXX] += mxx
+            A[a, A_MXY] += mxy
+            A[a, A_MYY] += myy
+            A[a, A_GX] += bx
+            A[a, A_GY] += by
 
 
 @pjit
-def _finish_gradient(kind, m, P):
+def _finish_gradient(kind, A, P):
+    """The renormalised gradient from the sums in ``A`` to P's gradient columns (0 for walls);
+    ``A`` zeroed again for the fluid pass."""
     for a in prange(kind.size):
         if kind[a] != FLUID:
             P[a, P_GX] = 0.0
             P[a, P_GY] = 0.0
         else:
-            P[a, P_GX], P[a, P_GY] = renormalised(m[0, a], m[1, a], m[2, a], P[a, P_GX], P[a, P_GY])
+            P[a, P_GX], P[a, P_GY] = renormalised(A[a, A_MXX], A[a, A_MXY], A[a, A_MYY], A[a, A_GX], A[a, A_GY])
+        for c in range(NACC):
+            A[a, c] = 0.0
+
+
+@pjit
+def _zero_gradient(P):
+    for a in prange(P.shape[0]):
+        P[a, P_GX] = 0.0
+        P[a, P_GY] = 0.0
 
 
 @njit
-def gradient_pass_list(P, kind, start, split, nl, strips, phys, m, do_gradient=True):
+def gradient_pass_list(P, kind, start, split, nl, strips, phys, A, do_gradient=True):
     """The renormalised density gradient of eq. 24 (Randles & Libersky 1996) alone, each fluid pair once.
 
     Reads the positions, densities and volumes of the packed ``P`` and writes the gradient
-    [kg/m⁴] to its gradient columns (zero where ``do_gradient`` is false: C1 = 0);
-    ``m`` float64[3, N] is scratch.
+    [kg/m⁴] to its gradient columns (zero where ``do_gradient`` is false: C1 = 0); the sums
+    ``A`` (float64[N, NACC]) are scratch, left zero.
     """
-    gx = P[:, P_GX]
-    gy = P[:, P_GY]
-    _zero5(m[0], m[1], m[2], gx, gy)
     if not do_gradient:
+        _zero_gradient(P)
         return
+    _zero_rows(A)
     for colour in range(2):
-        _gradient_strips(colour, P, kind, start, split, nl, strips, phys, m[0], m[1], m[2], gx, gy)
-    _finish_gradient(kind, m, P)
+        _gradient_strips(colour, P, kind, start, split, nl, strips, phys, A)
+    _finish_gradient(kind, A, P)

@@ -309,7 +309,7 @@ class Simulation:
         t0 = _time.perf_counter()
         if self.list_grid is not None:
             status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
-                self.S, self.kind, w["Wk"], w["P"], w["mat"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
+                self.S, self.kind, w["Wk"], w["P"], w["A"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
                 w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
                 self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
                 bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
