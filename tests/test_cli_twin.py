@@ -34,15 +34,15 @@ def test_dry_run_seed_scene_at_one_percent_or_less_chooses_potential(capsys, tol
     assert "points per depth" in text
 
 
-def test_dry_run_with_gap_chooses_sph(capsys):
-    assert main(["twin", *SEED, "--gap", "0.005", "--dry-run", "--json"]) == 0
+def test_dry_run_with_gap_and_no_leak_model_chooses_sph(capsys):
+    assert main(["twin", *SEED, "--gap", "0.005", "--leak", "no", "--dry-run", "--json"]) == 0
     s = _json(capsys)
     assert s["model"] == "sph" and "gap" in s["reason"]
     assert s["particles"] > 1000
 
 
 def test_dry_run_prints_choice_and_reason(capsys):
-    assert main(["twin", *SEED, "--gap", "0.005", "--dry-run"]) == 0
+    assert main(["twin", *SEED, "--gap", "0.005", "--leak", "no", "--dry-run"]) == 0
     text = capsys.readouterr().out
     assert text.startswith("model: sph") and "particles" in text
 
@@ -61,14 +61,16 @@ def test_dry_run_costs_sph_by_its_law_against_potential_flow(capsys, tolerance, 
     assert f"measured model error {error:.1%} against the tolerance {tolerance}" in text
 
 
-def test_dry_run_gap_scene_says_why_sph_and_what_the_others_cost(capsys):
+def test_dry_run_gap_scene_says_why_and_what_the_others_cost(capsys):
+    """At 1 % nothing holds a 5 mm gap: the leak model (1.5 %) in potential flow is closer than SPH at ny = 16."""
     assert main(["twin", *SEED, "--gap", "0.005", "--dry-run"]) == 0
     text = capsys.readouterr().out
-    assert text.startswith("model: sph")
-    assert "no model that holds this scene meets the tolerance 0.01: sph" in text
-    assert "against the converged potential-flow model" in text and "tolerance 0.01 would need ny = " in text
-    assert "instead: sgn with the leak model at 2 cells per depth" in text
-    assert "instead: potential with the leak model" in text and "the leak model's 1.5%" in text
+    assert text.startswith("model: potential")
+    assert "no model that holds this scene meets the tolerance 0.01: potential with the leak model" in text
+    assert "sph's model error at ε = 0.3 and 16 particles over the depth" in text
+    assert "SPH would resolve the gap's flow at ny = 16" in text
+    assert "instead: sgn with the leak model at 2 cells per depth" in text and "the leak model's 1.5%" in text
+    assert "instead: sph at 16 particles over the depth" in text
 
 
 def test_forced_model_and_resolution(capsys):

@@ -167,6 +167,20 @@ def _holds(model, needs, scene, leak, error=None) -> tuple[bool, bool]:
     return (via_leak and model.can_hold(set(needs) - {"gap", "side_gap"})), via_leak
 
 
+def _leak_reasons(model, needs, scene) -> list[str]:
+    """Why ``model`` may carry the scene's gap through the leak model, and the scene's other needs (list of str)."""
+    from labwave.twin.losses import DISCHARGE_COEFFICIENT, LEAK_AMPLITUDE_ERROR
+
+    leaks = [f"a gap of {scene.gap * 1e3:g} mm under the paddle"] if scene.gap > 0 else []
+    if "side_gap" in needs:
+        leaks.append(f"a side gap of {scene.flume.side_gap * 1e3:g} mm around it")
+    rest = [why for need, why in needs.items() if need not in ("gap", "side_gap")]
+    return [f"{' and '.join(leaks)} {'is' if len(leaks) == 1 else 'are'} carried by the leak model (orifice law, "
+            f"C_d = {DISCHARGE_COEFFICIENT:g}, measured error {LEAK_AMPLITUDE_ERROR:.1%} of the amplitude "
+            f"against SPH) in {model.scope}: no flow field asked for, no breaking expected "
+            f"(ε = {scene.wave.epsilon:g} < {BREAKING_EPSILON:.3f})"] + rest
+
+
 def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -> tuple[str, str]:
     """The cheapest registered model that can describe ``scene`` within its tolerance, and why.
 
@@ -193,8 +207,13 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
     needs = scene_needs(scene, flow_field=flow_field)
     eps = scene.wave.epsilon
     too_far = []
-    fallback = None  # (model, error): the most accurate model that holds the scene, past the tolerance
+    fallback = None  # (model, error, via_leak): the most accurate model that holds the scene, past the tolerance
     from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
+
+    def keep_most_accurate(model, error, via_leak):
+        nonlocal fallback
+        if fallback is None or error < fallback[1]:
+            fallback = (model, error, via_leak)
 
     for model in MODELS.values():  # cheapest first
         error = model_error(model.name, scene)
@@ -204,6 +223,7 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
             too_far.append(f"{model.name} with the leak model: its measured error against SPH's gap runs "
                            f"({LEAK_AMPLITUDE_ERROR:.1%}) and the model's ({(error or 0.0):.1%}) exceed the "
                            f"tolerance {scene.tolerance:g}")
+            keep_most_accurate(model, (error or 0.0) + LEAK_AMPLITUDE_ERROR, True)
             continue
         held, via_leak = _holds(model, needs, scene, leak, error)
         if not held:
@@ -215,30 +235,21 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
                     f"model error at ε = {eps:g} and {res:g} {model.resolution_unit}, by its measured law,")
             too_far.append(f"{model.name}'s {what} is {error:.1%} of the amplitude at the last gauge against "
                            f"{reference} flow, more than the tolerance {scene.tolerance:g}")
-            if not via_leak and (fallback is None or error < fallback[1]):
-                fallback = (model, error)
+            keep_most_accurate(model, error + (LEAK_AMPLITUDE_ERROR if via_leak else 0.0), via_leak)
             continue
         if via_leak:
-            from labwave.twin.losses import DISCHARGE_COEFFICIENT
-
-            rest = [why for need, why in needs.items() if need not in ("gap", "side_gap")]
-            leaks = [f"a gap of {scene.gap * 1e3:g} mm under the paddle"] if scene.gap > 0 else []
-            if "side_gap" in needs:
-                leaks.append(f"a side gap of {scene.flume.side_gap * 1e3:g} mm around it")
-            return model.name, "; ".join(too_far + [
-                f"{' and '.join(leaks)} {'is' if len(leaks) == 1 else 'are'} carried by the leak model (orifice law, "
-                f"C_d = {DISCHARGE_COEFFICIENT:g}, measured error {LEAK_AMPLITUDE_ERROR:.1%} of the amplitude "
-                f"against SPH) in {model.scope}: no flow field asked for, no breaking expected "
-                f"(ε = {eps:g} < {BREAKING_EPSILON:.3f})"] + rest)
+            return model.name, "; ".join(too_far + _leak_reasons(model, needs, scene))
         why = "; ".join(needs.values()) if needs else (
             f"{model.scope} describes this scene: no gap under the paddle, no breaking expected "
             f"(ε = {eps:g} < {BREAKING_EPSILON:.3f}), no flow field asked for")
         return model.name, "; ".join(too_far + [why])
     if fallback is not None:
-        model, error = fallback
-        return model.name, "; ".join(too_far + [
-            f"no model that holds this scene meets the tolerance {scene.tolerance:g}: {model.name}, the most "
-            f"accurate that does ({error:.1%}), is taken"] + list(needs.values()))
+        model, error, via_leak = fallback
+        taken = [f"no model that holds this scene meets the tolerance {scene.tolerance:g}: {model.name}"
+                 f"{' with the leak model' if via_leak else ''}, the most accurate that does ({error:.1%}"
+                 f"{', its own error and the leak model' if via_leak else ''}), is taken"]
+        return model.name, "; ".join(too_far + taken + (_leak_reasons(model, needs, scene) if via_leak
+                                                        else list(needs.values())))
     raise ConfigError("no twin model holds what this scene needs within its tolerance: "
                       + "; ".join(too_far + list(needs.values())))
 
@@ -288,7 +299,8 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         spec, reason = get_model(auto), why
     else:
         spec = get_model(model)
-        via = _leak_allowed(spec, needs, scene, True if leak else leak, model_error(spec.name, scene))
+        # a fast model forced on a gap scene carries the gap by the leak model unless that is refused
+        via = _leak_allowed(spec, needs, scene, leak is not False, model_error(spec.name, scene))
         missing = [need for need in needs if not spec.can_hold({need}) and not (need in ("gap", "side_gap") and via)]
         if missing:
             raise ConfigError(f"the {spec.name} model cannot hold this scene: "

@@ -174,7 +174,9 @@ def test_chooser_runs_a_gap_in_a_fast_model_when_the_tolerance_allows(flume):
     assert model in ("sgn", "potential") and "leak model" in reason
     assert choose_model(loose, leak=False)[0] == "sph"
     tight = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005, tolerance=0.5 * LEAK_AMPLITUDE_ERROR)
-    assert choose_model(tight)[0] == "sph"
+    # nothing meets the tolerance: the leak model is still more accurate than SPH at its finest sized ny
+    model, reason = choose_model(tight)
+    assert model == "potential" and "the most accurate" in reason and "leak model" in reason
     assert choose_model(tight, leak=True)[0] in ("sgn", "potential")
     plan = plan_twin(loose)
     assert plan.leak and plan.losses == "walls"

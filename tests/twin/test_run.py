@@ -44,10 +44,32 @@ def test_seed_scene_choice_follows_the_tolerance_and_sgns_measured_model_error(s
     assert choose_model(seed_scene)[0] == "potential"            # the default 1 %
 
 
-def test_gap_chooses_sph(flume):
+def test_gap_goes_to_the_most_accurate_model_that_holds_it(flume):
+    """A gap scene with no flow field or breaking goes to a fast model through the leak model where the
+    leak's measured error (plus the model's own) is within the tolerance; where none is, to whichever of
+    SPH (its law's error at the ny it would run) and the leak model is the more accurate."""
+    import dataclasses
+
+    from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
+    from labwave.twin.sizing import model_error
+
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005)
+    sph_error, sgn_error = model_error("sph", scene), model_error("sgn", scene)
+    assert scene.tolerance < LEAK_AMPLITUDE_ERROR < sph_error   # nothing meets 1 %; the leak model is closer
     model, reason = choose_model(scene)
+    assert model == "potential" and "5 mm" in reason and "leak model" in reason
+    assert "most accurate" in reason and f"{LEAK_AMPLITUDE_ERROR:.1%}" in reason
+    # a tolerance that the potential model with the leak meets, SGN with the leak not
+    mid = dataclasses.replace(scene, tolerance=0.5 * (LEAK_AMPLITUDE_ERROR + sgn_error + LEAK_AMPLITUDE_ERROR))
+    assert LEAK_AMPLITUDE_ERROR < mid.tolerance < sgn_error + LEAK_AMPLITUDE_ERROR
+    model, reason = choose_model(mid)
+    assert model == "potential" and "most accurate" not in reason
+    loose = dataclasses.replace(scene, tolerance=1.01 * (sgn_error + LEAK_AMPLITUDE_ERROR))
+    assert choose_model(loose)[0] == "sgn"
+    # the leak model refused, or the flow field asked for: only SPH holds the gap
+    model, reason = choose_model(scene, leak=False)
     assert model == "sph" and "5 mm" in reason
+    assert choose_model(scene, flow_field=True)[0] == "sph"
 
 
 def test_breaking_and_flow_field_choose_sph(flume, seed_scene):
@@ -122,7 +144,7 @@ def test_run_twin_sgn_records_the_choice(seed_scene):
 def test_run_twin_dispatches_to_sph(flume):
     pytest.importorskip("labwave.twin.sph")
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005, resolution=6)
-    ds = run_twin(scene, progress=False, until=0.05)
+    ds = run_twin(scene, progress=False, until=0.05, leak=False)
     assert ds.attrs["model"] == "sph" and ds.attrs["source"] == "sph"
     assert "gap" in ds.attrs["reason"]
 
@@ -178,5 +200,7 @@ def test_a_forced_model_that_cannot_hold_the_scene_is_refused(flume):
     gap = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005)
     for model in ("sgn", "potential"):
         with pytest.raises(ConfigError, match=r"cannot hold this scene: a gap of 5 mm.*chooser takes sph"):
-            plan_twin(gap, model)
+            plan_twin(gap, model, leak=False)
+        forced = plan_twin(gap, model)          # forced, a fast model carries the gap by the leak model
+        assert forced.model == model and forced.leak and "forced" in forced.reason
     assert plan_twin(gap, "sph").model == "sph"

@@ -94,11 +94,12 @@ def test_sph_sizing_at_one_percent_stops_at_ny_16_and_says_what_it_would_need(ru
 
 
 def test_chooser_and_sizing_read_one_sph_law(flume, seed_scene):
-    """On a gap scene SPH is the only model that holds the gap's flow; at 1 % its error at the ny the
-    sizing picks (the law's prediction at ny = 16) is past the tolerance and the reason says so."""
+    """On a gap scene without the leak model SPH is the only model that holds the gap's flow; at 1 % its
+    error at the ny the sizing picks (the law's prediction at ny = 16) is past the tolerance and the
+    reason says so."""
     gap = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, gap=0.005)
     error = model_error("sph", gap)
-    plan = plan_twin(gap, alternatives=True)
+    plan = plan_twin(gap, alternatives=True, leak=False)
     assert plan.model == "sph" and plan.resolution == 16
     assert error == pytest.approx(plan.predicted_error) == pytest.approx(predicted_error("sph", 16, gap))
     assert f"{error:.1%}" in plan.reason and "no model that holds this scene meets the tolerance 0.01" in plan.reason
