@@ -8,13 +8,21 @@
   the height-to-stroke ratio of the waves against Biesel's linear theory;
 * where SGN is right: the seed's scene at ε = 0.1 (Rayleigh by GM, d = 0.3 m) in the
   potential model (4 per depth) and in SGN (16 cells per depth): amplitude at 80 d and
-  the celerity between 10 d and 80 d.
+  the celerity between 10 d and 80 d;
+* through the stroke: the seed's drive (Rayleigh by GM, ε = 0.3, one gauge at 10 d, as
+  tests/twin/test_potential.py runs it) stepped to the end of the stroke at 2 (the
+  default for its tolerance), 4 and 8 grid intervals per depth, and at 4 with half the
+  time step and with 12 levels: ∫η dx against d S (with the trapezoid rule, the model's
+  4th-order Gregory rule and an 8th-order one), the energy against the piston's work,
+  and the two discrete parts of d/dt ∫η dx − d Ẋ_p integrated over the stroke (the
+  surface flux ℓ∫η_t dx − Ẋ_p (d + η_p) and the grid-motion term), all relative to d S.
 
 Prints one line per case and writes docs/validation/potential_validation.csv (one row
 per case: kind, parameters, measured, reference, error, wall time, date, machine).
-About 10 minutes on 2 cores.
+About 13 minutes on 2 cores (the part ``stroke`` about 3).
 
     python -m benchmarks.studies.potential_validation
+    python -m benchmarks.studies.potential_validation --parts stroke
 """
 
 from __future__ import annotations
@@ -26,7 +34,14 @@ import pandas as pd
 
 from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
 from labwave.analysis import analyse
-from labwave.twin.potential import propagation_test, run_potential, wavemaker_test
+from labwave.twin.potential import (
+    PotentialFlume,
+    gregory_weights,
+    propagation_test,
+    run_potential,
+    size_potential,
+    wavemaker_test,
+)
 from labwave.twin.sgn import run_sgn
 
 RUNS = VALIDATION / "potential_validation.csv"
@@ -79,8 +94,58 @@ def against_sgn(rows) -> None:
           f"celerity {c_p:.4f} against {c_s:.4f} m/s ({c_p / c_s - 1:+.3%}); {w_p:.1f} s against {w_s:.1f} s")
 
 
+STROKE = ((2.0, 0.5, 8), (4.0, 0.5, 8), (8.0, 0.5, 8), (4.0, 0.25, 8), (4.0, 0.5, 12))
+"""(grid intervals per depth, CFL, levels) of the runs through the stroke."""
+
+
+def through_the_stroke(points_per_depth: float, cfl: float, levels: int) -> dict:
+    """The seed's drive stepped to the end of its stroke: volume and energy closure, and the volume's budget."""
+    scene = seed_scene(gauges=[("WG1", 3.0)])
+    trajectory, depth = scene.trajectory, scene.depth
+    size = size_potential(scene, points_per_depth, levels=levels, cfl=cfl)
+    flume = PotentialFlume(size.length, depth, size.nodes, size.levels, trajectory, g=scene.wave.g)
+    d_stroke = depth * (trajectory.x_end - trajectory.x_start)
+    one_minus_xi = 1.0 - flume.xi
+
+    def budget():
+        f = flume.current_rates()[3]
+        u, ell, eta = f["u_p"], f["ell"], flume.eta
+        surface = ell * float(flume.quad_x @ f["eta_t_x"]) - u * (depth + eta[0])
+        motion = u * (float(flume.quad_x @ (one_minus_xi * (flume.d1 @ eta))) - float(flume.quad_x @ eta) + eta[0])
+        return np.array([surface, motion])
+
+    start = time.perf_counter()
+    booked, last = np.zeros(2), budget()
+    while flume.t < trajectory.duration - 0.5 * size.dt:
+        flume.step(size.dt)
+        now = budget()
+        booked += 0.5 * size.dt * (last + now)                  # trapezoid over the steps
+        last = now
+    wall = time.perf_counter() - start
+    ell = flume.length - float(trajectory.position(flume.t))
+    moved = float(trajectory.position(flume.t)) - flume.x_paddle0
+    volumes = {name: (ell * flume.dxi * float(gregory_weights(flume.nodes, k) @ flume.eta) - depth * moved) / d_stroke
+               for name, k in (("trapezoid", 0), ("gregory4", 2), ("gregory8", 6))}
+    return {"kind": "through the stroke", "epsilon": scene.wave.epsilon, "resolution": points_per_depth,
+            "cfl": cfl, "levels": levels, "dt": size.dt, "time": flume.t,
+            **{f"volume_error_{k}": v for k, v in volumes.items()},
+            "energy_error": (flume.energy() - flume.work) / flume.work,
+            "surface_flux_defect": booked[0] / d_stroke, "grid_motion_defect": booked[1] / d_stroke, "wall_s": wall}
+
+
+def stroke(rows) -> None:
+    for ppd, cfl, levels in STROKE:
+        r = through_the_stroke(ppd, cfl, levels)
+        rows.append(r)
+        print(f"stroke, {ppd:g} per depth, CFL {cfl:g}, {levels} levels (Δt {r['dt'] * 1e3:.1f} ms, t {r['time']:.3f} s): "
+              f"volume − d S over d S {r['volume_error_gregory4']:+.3e} (trapezoid {r['volume_error_trapezoid']:+.3e}, "
+              f"8th-order {r['volume_error_gregory8']:+.3e}); surface flux {r['surface_flux_defect']:+.3e}, "
+              f"grid motion {r['grid_motion_defect']:+.3e}; energy − work over work {r['energy_error']:+.2e}; "
+              f"{r['wall_s']:.1f} s", flush=True)
+
+
 def main(argv=None) -> None:
-    parts = {"steady": steady, "biesel": small_strokes, "sgn": against_sgn}
+    parts = {"steady": steady, "biesel": small_strokes, "sgn": against_sgn, "stroke": stroke}
     ap = parser(__doc__)
     ap.add_argument("--parts", nargs="+", choices=list(parts), default=list(parts),
                     help="which parts to run (default all; the CSV is written only when all run)")

@@ -56,7 +56,11 @@ Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
 
 In exact inviscid flow energy and piston work are equal; their difference,
 ``energy_error`` (relative to the work done), is the model's own error, as is
-``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S.
+``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S. The volume
+error is the dynamics', not the quadrature's: the collocated Laplace solve keeps no
+discrete divergence theorem at the paddle, so the surface's flux ∫η_t dx misses the
+piston's Ẋ_p (d + η_p) by a truncation error (order 3: 6.3e-4 of d S after the seed's
+stroke at 2 points per depth, 6.7e-5 at 4; docs/validation/potential_validation.md).
 
 Losses (optional, :mod:`labwave.twin.losses`; :meth:`PotentialFlume.set_losses`): the bed's
 and side walls' laminar boundary layers as a depth-uniform body force −∂ₓΨ in the surface
@@ -145,14 +149,30 @@ def chebyshev(levels: int):
     return (1.0 - s) / 2.0, -2.0 * dmat, w / 2.0
 
 
-def gregory_weights(nodes: int) -> np.ndarray:
-    """4th-order Gregory quadrature weights on ``nodes`` unit-spaced nodes (trapezoid with end corrections)."""
-    if nodes < 8:
-        raise ConfigError(f"potential flume: at least 8 nodes are needed, got {nodes}")
+GREGORY_COEFFICIENTS = (1.0 / 12.0, 1.0 / 24.0, 19.0 / 720.0, 3.0 / 160.0, 863.0 / 60480.0, 275.0 / 24192.0)
+"""Gregory's end-correction coefficients γ₁ … γ₆ (of the k-th forward/backward differences at the ends)."""
+
+
+def gregory_weights(nodes: int, corrections: int = 2) -> np.ndarray:
+    """Gregory quadrature weights on ``nodes`` unit-spaced nodes: the trapezoid rule with ``corrections``
+    end-difference terms, exact for polynomials of degree ≤ 2⌊``corrections``/2⌋ + 1.
+
+    The default (2) is the 4th-order rule the model uses, weights 3/8, 7/6, 23/24 at each end;
+    0 is the trapezoid rule and 6 is exact to degree 7 (the volume diagnosis of
+    ``benchmarks/studies/potential_validation.py``, part ``stroke``, compares them).
+    """
+    if nodes < 8 or nodes < 2 * corrections + 2:
+        raise ConfigError(f"potential flume: at least {max(8, 2 * corrections + 2)} nodes are needed for "
+                          f"{corrections} Gregory corrections, got {nodes}")
+    if not 0 <= corrections <= len(GREGORY_COEFFICIENTS):
+        raise ConfigError(f"Gregory quadrature: 0 … {len(GREGORY_COEFFICIENTS)} corrections, got {corrections}")
     w = np.ones(nodes)
-    ends = np.array([3.0 / 8.0, 7.0 / 6.0, 23.0 / 24.0])
-    w[:3] = ends
-    w[-3:] = ends[::-1]
+    w[0] = w[-1] = 0.5
+    for k, gamma in enumerate(GREGORY_COEFFICIENTS[:corrections], start=1):
+        # −γ_k (∇^k f_end + (−1)^k Δ^k f_start): both ends get γ_k C(k, j) (−1)^(j+1) on node j from them
+        c = np.array([math.comb(k, j) * (-1.0) ** (j + 1) for j in range(k + 1)]) * gamma
+        w[:k + 1] += c
+        w[-1:-k - 2:-1] += c
     return w
 
 class PotentialFlume:

@@ -35,8 +35,19 @@ def test_gregory_weights_integrate_cubics_exactly():
     n = 41
     x = np.linspace(0.0, 1.0, n)
     w = gregory_weights(n) / (n - 1)
+    np.testing.assert_allclose(gregory_weights(n)[:4], [3 / 8, 7 / 6, 23 / 24, 1.0], rtol=1e-14)
     for p in range(4):
         assert w @ x**p == pytest.approx(1.0 / (p + 1), rel=1e-12)
+
+
+@pytest.mark.parametrize("corrections,degree", [(0, 1), (4, 5), (6, 7)])
+def test_gregory_weights_of_other_orders_are_exact_to_their_degree(corrections, degree):
+    n = 41
+    x = np.linspace(0.0, 1.0, n)
+    w = gregory_weights(n, corrections) / (n - 1)
+    for p in range(degree + 1):
+        assert w @ x**p == pytest.approx(1.0 / (p + 1), rel=1e-12)
+    assert abs(w @ x ** (degree + 1) - 1.0 / (degree + 2)) > 1e-13     # and not beyond
 
 
 def test_laplace_solve_recovers_an_exact_harmonic_field_under_a_curved_surface():
@@ -92,10 +103,27 @@ def test_piston_run_keeps_volume_and_energy_through_the_stroke(short_run, short_
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert moved == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
-    assert abs(volume_error) < 1e-4       # 4 points per depth: 7e-5; 8e-6 at 8 (order 3)
+    assert abs(volume_error) < 1e-4       # 4 points per depth: 6.7e-5 (see the test below)
     work = float(ds["piston_work"][after])
     assert work > 0.5 * 1000 * 9.81 * short_scene.depth ** 2 * stroke   # at least the hydrostatic part
     assert abs(float(ds["energy"][after]) - work) < 1e-4 * work
+
+
+def test_volume_after_the_stroke_at_the_default_resolution(short_scene):
+    """∫η dx just after the stroke against the volume the piston displaced, d S, at the resolution the
+    model sizes for the scene's tolerance (2 points per depth). Issue 16 asks for 1e-6; this is the
+    measured bound, not that target. The error is the dynamics' own: the collocated Laplace solve does
+    not keep a discrete divergence theorem near the paddle, so the surface's flux ℓ∫η_t dx differs
+    from the piston's Ẋ_p (d + η_p) by a truncation error. The quadrature, the time step and the
+    levels hardly change it (docs/validation/potential_validation.md); the grid does, at order 3.2:
+    6.3e-4 of d S at 2 points per depth, 6.7e-5 at 4, 7.7e-6 at 8."""
+    ds = run_potential(short_scene, progress=False)
+    ppd = ds.attrs["points_per_depth"]
+    after = int(np.searchsorted(ds["time"].values, short_scene.trajectory.duration))
+    stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
+    assert ds["paddle_x"].values[after] - ds["paddle_x"].values[0] == pytest.approx(stroke, rel=1e-12)
+    volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
+    assert abs(volume_error) < 1e-3 * (2.0 / ppd) ** 3      # measured 6.3e-4 at 2 per depth
 
 
 class _Shove:
