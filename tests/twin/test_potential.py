@@ -123,7 +123,7 @@ def test_volume_after_the_stroke_at_the_default_resolution(short_scene):
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert ds["paddle_x"].values[after] - ds["paddle_x"].values[0] == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
-    assert abs(volume_error) < 1e-3 * (2.0 / ppd) ** 3      # measured 6.3e-4 at 2 per depth
+    assert abs(volume_error) < 1e-3 * (2.0 / ppd) ** 3      # measured 6.1e-4 here (6.25e-4 at the step end)
 
 
 class _Shove:
