@@ -167,6 +167,11 @@ def gregory_weights(nodes: int, corrections: int = 2) -> np.ndarray:
     if not 0 <= corrections <= len(GREGORY_COEFFICIENTS):
         raise ConfigError(f"Gregory quadrature: 0 … {len(GREGORY_COEFFICIENTS)} corrections, got {corrections}")
     w = np.ones(nodes)
+    if corrections == 2:                              # the model's rule, in exact fractions
+        ends = np.array([3.0 / 8.0, 7.0 / 6.0, 23.0 / 24.0])
+        w[:3] = ends
+        w[-3:] = ends[::-1]
+        return w
     w[0] = w[-1] = 0.5
     for k, gamma in enumerate(GREGORY_COEFFICIENTS[:corrections], start=1):
         # −γ_k (∇^k f_end + (−1)^k Δ^k f_start): both ends get γ_k C(k, j) (−1)^(j+1) on node j from them

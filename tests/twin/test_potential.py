@@ -40,7 +40,7 @@ def test_gregory_weights_integrate_cubics_exactly():
         assert w @ x**p == pytest.approx(1.0 / (p + 1), rel=1e-12)
 
 
-@pytest.mark.parametrize("corrections,degree", [(0, 1), (4, 5), (6, 7)])
+@pytest.mark.parametrize("corrections,degree", [(0, 1), (1, 1), (3, 3), (4, 5), (6, 7)])
 def test_gregory_weights_of_other_orders_are_exact_to_their_degree(corrections, degree):
     n = 41
     x = np.linspace(0.0, 1.0, n)
