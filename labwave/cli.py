@@ -441,6 +441,11 @@ def _add_sweep(sub) -> None:
                                                                  "(default 0.01)")
     p.add_argument("--tail", type=float, default=None,
                    help="record this many wave half-lengths after the crest at the last gauge (default 3)")
+    p.add_argument("--losses", choices=("walls", "none"), default=None,
+                   help="the twin's boundary layers of the bed and side walls (default walls where the flume has "
+                        "a width); part of each case's hash")
+    p.add_argument("--leak", choices=("auto", "yes", "no"), default=None,
+                   help="carry a gap by the fast models' leak model: auto (default), yes, no (SPH); part of the hash")
     p.add_argument("--job", choices=("twin", "drive", "correct"), default=None,
                    help="twin: drive -> twin -> analysis (default); drive: the drive programme only; correct: "
                         "the closed loop in the twin (drive -> twin -> correct, twice)")
@@ -476,9 +481,11 @@ def _run_sweep(args) -> int:
     tolerance = args.tolerance if args.tolerance is not None else settings.get("tolerance", 0.01)
     job = args.job or settings.get("job", "twin")
     tail = args.tail if args.tail is not None else settings.get("tail_lengths")
+    losses = args.losses if args.losses is not None else settings.get("losses")
+    leak = {"auto": None, "yes": True, "no": False}[args.leak or settings.get("leak", "auto")]
     result = run_sweep(cases, args.output, flume=flume, tolerance=tolerance, job=job, tail_lengths=tail,
                        scheduler=args.scheduler, workers=args.workers, retry_failed=not args.keep_failed,
-                       force=args.force, progress=not args.quiet)
+                       force=args.force, progress=not args.quiet, losses=losses, leak=leak)
     frame = summary_frame(result.summary)
     if args.json:
         _print_json({"output": str(args.output), "engine": result.engine, "wall_s": result.wall_s,

@@ -188,7 +188,8 @@ def read_cases(path, *, default_depth: float = 0.3) -> tuple[list[Case], dict]:
     CSV: a header with any of :data:`CASE_COLUMNS` (missing columns and empty
     cells take :data:`CASE_DEFAULTS`), one case per row; ``#`` starts a comment line.
 
-    TOML: optional top-level settings ``flume``, ``tolerance``, ``job``, ``tail_lengths``; a
+    TOML: optional top-level settings ``flume``, ``tolerance``, ``job``, ``tail_lengths``,
+    ``losses`` (``"walls"`` / ``"none"``), ``leak`` (``"auto"`` / ``"yes"`` / ``"no"``); a
     ``[grid]`` table of columns whose values (a value or a list) are crossed
     (:func:`grid_cases`); and/or ``[[case]]`` tables, one case each. Both may
     appear: the grid's cases come first. Example::
@@ -236,12 +237,16 @@ def read_cases(path, *, default_depth: float = 0.3) -> tuple[list[Case], dict]:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-        settings = {k: data.pop(k) for k in ("flume", "tolerance", "job", "tail_lengths") if k in data}
+        settings = {k: data.pop(k) for k in ("flume", "tolerance", "job", "tail_lengths", "losses", "leak")
+                    if k in data}
         grid = data.pop("grid", None)
         rows = data.pop("case", [])
         if data:
             raise ConfigError(f"{path}: unknown key(s) {', '.join(sorted(data))}; expected flume, tolerance, "
-                              f"job, tail_lengths, [grid] and [[case]]")
+                              f"job, tail_lengths, losses, leak, [grid] and [[case]]")
+        for key, allowed in (("losses", ("walls", "none")), ("leak", ("auto", "yes", "no"))):
+            if key in settings and settings[key] not in allowed:
+                raise ConfigError(f"{path}: {key} = {settings[key]!r}; expected one of {', '.join(allowed)}")
         depth = default_depth
         if "flume" in settings:
             from labwave.flume import load_flume

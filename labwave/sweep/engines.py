@@ -48,7 +48,7 @@ def task(case: Case, settings: dict, threads) -> dict:
     case : Case
     settings : dict
         Keyword arguments of :func:`~labwave.sweep.one_case.run_case` (``flume``,
-        ``tolerance``, ``job``, optionally ``tail_lengths``).
+        ``tolerance``, ``job``, ``losses``, ``leak``, optionally ``tail_lengths``).
     threads : int or dict
         numba threads for this task, or (on a Dask cluster) worker address → threads.
 

@@ -57,7 +57,8 @@ def case_measures(ds: xr.Dataset, case: Case) -> xr.Dataset:
 
 
 def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01, job: str = "twin",
-             tail_lengths: float | None = None, progress: bool = False) -> xr.Dataset:
+             tail_lengths: float | None = None, progress: bool = False, losses: str | None = None,
+             leak: bool | None = None) -> xr.Dataset:
     """Run one case: drive programme and limit check, then (``job="twin"``) the twin and its analysis.
 
     Parameters
@@ -80,6 +81,11 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
         have fallen far behind a steep wave.
     progress : bool
         Show the twin's own progress bar.
+    losses : {'walls', 'none'}, optional
+        The twin's boundary layers (default ``walls`` where the profile has a width;
+        :func:`labwave.twin.run.run_twin`).
+    leak : bool, optional
+        Carry a gap by the fast models' leak model (None: by its measured error and the tolerance).
 
     Returns
     -------
@@ -126,7 +132,8 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
                                   resolution=case.resolution, tolerance=tolerance,
                                   model=None if case.model == AUTO_MODEL else case.model,
                                   tail_lengths=tail_lengths, progress=progress,
-                                  sensitivity_model="sgn" if case.model == "sgn" else None)
+                                  sensitivity_model="sgn" if case.model == "sgn" else None,
+                                  losses=losses, leak=leak)
             ds = xr.merge([ds, case_measures(ds, case), loop_measures(ds, steps), drive], combine_attrs="override")
         else:
             from labwave.twin.run import run_twin
@@ -135,10 +142,15 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
                                resolution=case.resolution, tolerance=tolerance)
             if tail_lengths is not None:
                 scene = dataclasses.replace(scene, tail_lengths=float(tail_lengths))
-            ds = run_twin(scene, None if case.model == AUTO_MODEL else case.model, progress=progress)
+            ds = run_twin(scene, None if case.model == AUTO_MODEL else case.model, progress=progress,
+                          losses=losses, leak=leak)
             measures = case_measures(ds, case)
             ds = xr.merge([ds, measures, drive], combine_attrs="override")
     attrs = {f"case_{k}": ("" if v is None else v) for k, v in case.as_dict().items()}
+    from labwave.twin.losses import resolve_losses
+
+    attrs["sweep_losses"] = resolve_losses(losses, fl)
+    attrs["sweep_leak"] = {None: "auto", True: "yes", False: "no"}[leak]
     attrs.update({f"drive_{k}": v for k, v in summary.items() if k not in ("flume", "theory", "method")})
     attrs["warnings"] = json.dumps(sorted({str(w.message) for w in caught}))
     ds.attrs.update({k: netcdf_attr(v) for k, v in attrs.items()})

@@ -51,7 +51,8 @@ class SweepResult:
 
 def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 0.01, job: str = "twin",
               tail_lengths: float | None = None, scheduler=None, workers: int | None = None,
-              retry_failed: bool = True, force: bool = False, progress: bool = True) -> SweepResult:
+              retry_failed: bool = True, force: bool = False, progress: bool = True,
+              losses: str | None = None, leak: bool | None = None) -> SweepResult:
     """Run every case that has no up-to-date result in ``output``, then write the summary.
 
     Parameters
@@ -80,6 +81,13 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
         after changing labwave's code without changing its version).
     progress : bool
         A tqdm bar for the whole sweep: cases done, running, failed, time left.
+    losses : {'walls', 'none'}, optional
+        The twin's boundary layers of the bed and side walls (:func:`labwave.twin.run.run_twin`);
+        default ``walls`` where the profile has a width. Resolved against the profile and part of
+        every case's hash: a resumed sweep with other losses runs its cases again.
+    leak : bool, optional
+        Carry a gap by the fast models' leak model: None by its measured error and the tolerance,
+        True always, False never (SPH). Part of the hash too.
 
     Returns
     -------
@@ -91,7 +99,16 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
     if job not in JOBS:
         raise ConfigError(f"unknown sweep job {job!r}; valid jobs: {', '.join(JOBS)}")
     check_unique(cases)
-    settings = {"flume": str(flume), "tolerance": float(tolerance), "job": job}
+    from labwave.flume import load_flume
+    from labwave.twin.losses import resolve_losses
+
+    if leak not in (None, True, False):
+        raise ConfigError(f"leak = {leak!r}: expected None (auto), True or False")
+    # the workers get the losses as asked (None: each model's default, so SPH cases still run);
+    # the hash and the summary hold them resolved against the profile
+    resolved = resolve_losses(losses, load_flume(flume))
+    settings = {"flume": str(flume), "tolerance": float(tolerance), "job": job,
+                "losses": None if losses is None else resolved, "leak": leak}
     if tail_lengths is not None:
         settings["tail_lengths"] = float(tail_lengths)
     out = Path(output)
@@ -115,14 +132,14 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
         todo.append(case)
     if stale:
         warnings.warn(f"{out}: {len(stale)} result file(s) do not match their case (another labwave version, "
-                      f"flume profile or setting) and are run again: {', '.join(stale)}", LabwaveWarning,
-                      stacklevel=2)
+                      f"flume profile or setting, losses and leak included) and are run again: "
+                      f"{', '.join(stale)}", LabwaveWarning, stacklevel=2)
     ran, engine_text = [], "nothing to run"
     if todo:
         ran, new_failed, engine_text = _run_pending(todo, digests, settings, out, scheduler, workers, progress,
                                                     n_total=len(cases), n_skipped=len(skipped))
         failed += new_failed
-    summary = summarise(cases, out, settings=settings, digests=digests)
+    summary = summarise(cases, out, settings={**settings, "losses": resolved}, digests=digests)
     write_summary(summary, out)
     return SweepResult(summary, ran, skipped, sorted(failed), _time.perf_counter() - start, engine_text)
 

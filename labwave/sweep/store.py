@@ -62,19 +62,30 @@ def _flume_text(flume) -> str:
 def case_hash(case: Case, settings: dict) -> str:
     """Content hash of a case: its fields, the sweep settings, the flume profile's text, labwave's version.
 
+    The settings hashed include the boundary layers (``losses``) and the leak model's use
+    (``leak``), so results run with other losses are never taken for up to date.
+
     Parameters
     ----------
     case : Case
     settings : dict
-        ``flume`` (name or path), ``tolerance`` [-], ``job``, optionally ``tail_lengths`` [-].
+        ``flume`` (name or path), ``tolerance`` [-], ``job``, optionally ``tail_lengths`` [-],
+        ``losses`` (``walls`` / ``none`` / None: the default) and ``leak`` (None: auto, True,
+        False). The losses are hashed resolved against the profile
+        (:func:`labwave.twin.losses.resolve_losses`: None is ``walls`` where it has a width).
 
     Returns
     -------
     str
         SHA-256 hex digest.
     """
+    from labwave.flume import load_flume
+    from labwave.twin.losses import resolve_losses
+
+    losses = resolve_losses(settings.get("losses"), load_flume(settings["flume"]))
     blob = json.dumps({"case": case.as_dict(), "tolerance": float(settings["tolerance"]),
                        "job": settings["job"], "tail_lengths": settings.get("tail_lengths"),
+                       "losses": losses, "leak": settings.get("leak"),
                        "flume_profile": _flume_text(settings["flume"]),
                        "labwave_version": __version__}, sort_keys=True)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()

@@ -23,7 +23,8 @@ SUMMARY_CSV = "summary.csv"
 
 
 #: per-case attributes of a case file copied into the summary (when present)
-_SUMMARY_ATTRS = {"model": "model", "resolution": "resolution_used", "wall_s": "wall_s"}
+_SUMMARY_ATTRS = {"model": "model", "resolution": "resolution_used", "wall_s": "wall_s",
+                  "losses": "losses_used", "leak_model": "leak_model"}
 
 
 def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:

@@ -14,8 +14,9 @@ from labwave.tuning.correct import DEFAULT_MODEL, TunedDrive, correct_drive
 
 
 def twin_run(drive: TunedDrive, *, gap: float = 0.0, resolution=None, tolerance: float = 0.01, model=None,
-             tail_lengths=None, progress: bool = False):
-    """A twin run of ``drive`` on its target's scene with the flume's gauges (a GaugeDataset)."""
+             tail_lengths=None, progress: bool = False, losses=None, leak=None):
+    """A twin run of ``drive`` on its target's scene with the flume's gauges (a GaugeDataset);
+    ``losses`` and ``leak`` as for :func:`labwave.twin.run.run_twin`."""
     from labwave.twin import make_scene, run_twin
 
     scene = make_scene(drive.flume, drive.theory, drive.method, drive.depth, drive.target_amplitude / drive.depth,
@@ -23,12 +24,12 @@ def twin_run(drive: TunedDrive, *, gap: float = 0.0, resolution=None, tolerance:
     scene = dataclasses.replace(scene, trajectory=drive.trajectory())
     if tail_lengths is not None:
         scene = dataclasses.replace(scene, tail_lengths=float(tail_lengths))
-    return run_twin(scene, model, progress=progress)
+    return run_twin(scene, model, progress=progress, losses=losses, leak=leak)
 
 
 def twin_loop(flume, theory: str, method: str, depth: float, epsilon: float, *, steps: int = 2, gauge=None,
               gap: float = 0.0, resolution=None, tolerance: float = 0.01, model=None, tail_lengths=None,
-              sensitivity_model: str = DEFAULT_MODEL, progress: bool = False):
+              sensitivity_model: str = DEFAULT_MODEL, progress: bool = False, losses=None, leak=None):
     """Run the loop ``steps`` times in the twin from the theory's drive at the target ε.
 
     Parameters
@@ -43,7 +44,7 @@ def twin_loop(flume, theory: str, method: str, depth: float, epsilon: float, *, 
         Corrections to make.
     gauge : str, optional
         The gauge to correct at (default the first).
-    gap, resolution, tolerance, model, tail_lengths
+    gap, resolution, tolerance, model, tail_lengths, losses, leak
         The twin run standing in for the lab (:func:`twin_run`).
     sensitivity_model : str, optional
         The correction's model for its slope (default the twin's choice).
@@ -59,12 +60,12 @@ def twin_loop(flume, theory: str, method: str, depth: float, epsilon: float, *, 
     corrections = []
     for _ in range(int(steps)):
         ds = twin_run(drive, gap=gap, resolution=resolution, tolerance=tolerance, model=model,
-                      tail_lengths=tail_lengths, progress=progress)
+                      tail_lengths=tail_lengths, progress=progress, losses=losses, leak=leak)
         c = correct_drive(ds, drive, gauge=gauge, model=sensitivity_model)
         corrections.append(c)
         drive = c.corrected_drive()
     ds = twin_run(drive, gap=gap, resolution=resolution, tolerance=tolerance, model=model,
-                  tail_lengths=tail_lengths, progress=progress)
+                  tail_lengths=tail_lengths, progress=progress, losses=losses, leak=leak)
     return ds, corrections
 
 

@@ -64,3 +64,16 @@ def test_duplicate_cases_are_refused(tmp_path):
     cases = grid_cases(theory=["rayleigh", "rayleigh"], epsilon=0.3)
     with pytest.raises(ConfigError, match="repeats case 1"):
         run_sweep(cases, tmp_path / "out", job="drive", progress=False)
+
+
+def test_toml_losses_and_leak_settings(tmp_path):
+    """A case file may set the twin's losses and leak (issue 17); a bad value names the file and key."""
+    path = tmp_path / "cases.toml"
+    path.write_text('losses = "none"\nleak = "no"\n[grid]\ntheory = "rayleigh"\nepsilon = 0.3\n', encoding="utf-8")
+    cases, settings = read_cases(path)
+    assert settings == {"losses": "none", "leak": "no"} and len(cases) == 1
+    path.write_text('losses = "wall"\n[grid]\ntheory = "rayleigh"\nepsilon = 0.3\n', encoding="utf-8")
+    with pytest.raises(ConfigError, match="cases.toml: losses = 'wall'"):
+        read_cases(path)
+    with pytest.raises(ConfigError, match="leak"):
+        run_sweep(cases, tmp_path / "out", job="drive", progress=False, leak="no")

@@ -15,6 +15,7 @@ import math
 
 import pandas as pd
 import pytest
+import xarray as xr
 
 from labwave.cli import main
 from labwave.sweep import Case, case_hash, run_sweep, summarise
@@ -85,8 +86,9 @@ def test_the_newest_record_of_the_current_hash_is_the_one_reported(tmp_path):
     out = tmp_path / "out"
     done = run_sweep([case], out, job="drive", workers=1, progress=False)
     assert done.summary.status.item() == "done"
-    settings = {"flume": "iitb_hr_wallingford", "tolerance": 0.01, "job": "drive"}
+    settings = {"flume": "iitb_hr_wallingford", "tolerance": 0.01, "job": "drive", "losses": "walls", "leak": None}
     digest = case_hash(case, settings)
+    assert digest == done.summary.case_hash.item()
     # a failure record of the same hash, written after the result (a re-run stopped before it
     # could remove the old result): the failure is the newer outcome
     record = {"error_type": "SimulationError", "error": "diverged at step 7", "traceback": "", "wall_s": 0.1,
@@ -107,3 +109,42 @@ def test_the_newest_record_of_the_current_hash_is_the_one_reported(tmp_path):
     record.update(finished_utc="9999-01-01T00:00:00.000000Z", case_hash="0" * 64)
     (out / f"{case.name}.error.json").write_text(json.dumps(record), encoding="utf-8")
     assert summarise([case], out, digests={case.name: digest}).status.item() == "done"
+
+
+def test_a_sweep_resumed_with_other_losses_runs_its_cases_again(tmp_path, capsys, short_profile):
+    """The losses and the leak choice are in each case's hash (issue 17): a sweep resumed with
+    another --losses must not report the old runs, and the summary says which losses each case had."""
+    name = "rayleigh_gm_d0.3_e0.3_sgn_r2"
+    args = ["sweep", "--theory", "rayleigh", "--epsilon", "0.3", "--model", "sgn", "--resolution", "2",
+            "--flume", str(short_profile), "--workers", "1", "--quiet", "--json", "--output", str(tmp_path / "out")]
+    assert main([*args, "--losses", "none"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["ran"] == [name]
+    row0 = _csv_row_of(tmp_path / "out", name)
+    assert row0["losses_used"] == "none"
+    # resumed with the boundary layers: run again (not skipped), and its numbers are the walls run's
+    assert main([*args, "--losses", "walls"]) == 0
+    second = json.loads(capsys.readouterr().out)
+    assert second["ran"] == [name] and second["skipped"] == []
+    row1 = _csv_row_of(tmp_path / "out", name)
+    assert row1["losses_used"] == "walls"
+    assert row1["case_hash"] != row0["case_hash"]
+    # the layers take amplitude: the walls run's crest at the farther gauge is lower
+    assert row1["amplitude_m_G2"] < row0["amplitude_m_G2"] * (1 - 1e-4)
+    # the default is walls on a profile with a width: the same hash, so resuming skips
+    assert main(args) == 0
+    third = json.loads(capsys.readouterr().out)
+    assert third["skipped"] == [name] and third["ran"] == []
+    with xr.open_dataset(tmp_path / "out" / f"{name}.nc") as ds:
+        assert ds.attrs["sweep_losses"] == "walls" and ds.attrs["sweep_leak"] == "auto"
+        assert ds.attrs["case_hash"] == row1["case_hash"]
+    # the leak choice is in the hash too
+    base = {"flume": str(short_profile), "tolerance": 0.01, "job": "twin", "losses": "walls"}
+    case = Case("rayleigh", "gm", 0.3, 0.3, model="sgn", resolution=2.0)
+    assert case_hash(case, {**base, "leak": None}) == row1["case_hash"]
+    assert len({case_hash(case, {**base, "leak": v}) for v in (None, True, False)}) == 3
+
+
+def _csv_row_of(out, name) -> pd.Series:
+    frame = pd.read_csv(out / "summary.csv", index_col="case", keep_default_na=False, na_values=[""])
+    return frame.loc[name]

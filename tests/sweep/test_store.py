@@ -38,5 +38,5 @@ def test_stale_result_is_run_again(tmp_path):
         again = run_sweep(cases, out, job="drive", workers=1, progress=False)
     assert again.ran == [cases[0].name]
     with xr.open_dataset(path) as ds:
-        assert ds.attrs["case_hash"] == case_hash(cases[0], {"flume": "iitb_hr_wallingford",
-                                                             "tolerance": 0.01, "job": "drive"})
+        assert ds.attrs["case_hash"] == case_hash(cases[0], {"flume": "iitb_hr_wallingford", "tolerance": 0.01,
+                                                             "job": "drive", "losses": "walls", "leak": None})
