@@ -75,6 +75,48 @@ def adiabatic_rate(depth: float, width: float, nu: float, g: float = GRAVITY) ->
     return adiabatic_coefficient() * (1.0 + 2.0 * depth / width) * math.sqrt(nu / (math.sqrt(g) * depth ** 1.5))
 
 
+def left_going_offset(epsilon: float, depth: float, width: float, nu: float, g: float = GRAVITY) -> float:
+    """The crest a two-way model keeps above the damped KdV's: the left-going wave the wall stress sheds [-, of A].
+
+    A stress F on the momentum of linear long waves (u_t + g η_x = −F) forces the right-going part
+    R = (η + (d/c₀)u)/2 by −(d/c₀)F/2 — the damped KdV's term — and the left-going part
+    L = (η − (d/c₀)u)/2 by +(d/c₀)F/2. L runs back through the crest at 2c₀ relative to it; once
+    steady, under the crest it is L = (d/4c₀²) ∫_crest^∞ F dξ, with F = (K√ν/d) ∂ₜ^½u and u = c₀η/d.
+    A model that carries the stress on the momentum (SGN, potential flow) and starts from a pure
+    right-going wave builds this L under its crest over the first pulse width, so its crest loses
+    L/A less than the damped KdV's, once. Evaluated here on η = A sech²(κx) with ∂ₜ^½ → (−c₀∂ₓ)^½
+    by FFT.
+
+    Parameters
+    ----------
+    epsilon : float
+        A/d [-].
+    depth, width, nu, g : float
+        d [m], B [m] (``inf``: the bed alone), ν [m²/s], gravity [m/s²].
+
+    Returns
+    -------
+    float
+        L at the crest over A [-].
+    """
+    if not (epsilon > 0 and depth > 0 and width > 0 and nu >= 0):
+        raise ConfigError(f"left_going_offset needs epsilon, depth, width > 0 and nu >= 0; got epsilon = {epsilon}, "
+                          f"d = {depth} m, B = {width} m, nu = {nu} m2/s")
+    c0 = math.sqrt(g * depth)
+    amp = epsilon * depth
+    kappa = math.sqrt(3.0 * amp / (4.0 * depth ** 3))
+    n = 1 << 16
+    length = 400.0 / kappa
+    dx = length / n
+    x = (np.arange(n) - n // 2) * dx
+    eta = amp / np.cosh(np.minimum(np.abs(kappa * x), 300.0)) ** 2
+    k = 2.0 * math.pi * np.fft.rfftfreq(n, dx)
+    half = np.fft.irfft(np.sqrt(-1j * c0 * k + 0j) * np.fft.rfft(eta), n)
+    ahead = float(np.sum(half[x >= 0.0]) * dx)
+    factor = 1.0 + 2.0 * depth / width
+    return factor * math.sqrt(nu) / (4.0 * c0 * depth) * ahead / amp
+
+
 @dataclass(frozen=True)
 class KdVDampingResult:
     """A damped KdV soliton's crest along the tank.

@@ -17,7 +17,8 @@ from scipy.integrate import quad
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError
-from labwave.theory.damped_kdv import adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton
+from labwave.theory.damped_kdv import (adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton,
+                                       left_going_offset)
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
 
 D, B, NU = 0.3, 1.0, 1.0e-6
@@ -80,3 +81,18 @@ def test_damped_soliton_energy_loses_at_the_adiabatic_rate(half, distance):
         assert 0.9 * per_distance < r.slope(10.0, distance) < per_distance
     keulegan = 1 - keulegan_amplitude(r.amplitude[0], r.distance[-1], D, B, NU) / r.amplitude[0]
     assert 0.7 * keulegan < r.loss(distance) < keulegan
+
+
+def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
+    """ε = 0.025 over 10 d: SGN (the stress on the momentum, two-way) loses less than the damped KdV
+    (one-way) by the left-going wave the stress sheds under the crest (:func:`left_going_offset`,
+    0.155 % of A); the rates differ by O(ε) only, so over 10 d that is most of the difference."""
+    from labwave.twin.keulegan import placed_wave_damping
+
+    eps = 0.025
+    sgn = placed_wave_damping("sgn", eps, D, B, nu=NU, resolution=4.0, distance_depths=10.0, margin_depths=35.0)
+    kdv = damped_kdv_soliton(eps, D, B, nu=NU, distance_depths=10.0, records=3, ahead_depths=80.0,
+                             behind_depths=120.0, cells_per_depth=4.0)
+    offset = left_going_offset(eps, D, B, NU)
+    assert offset == pytest.approx(1.55e-3, rel=0.02)
+    assert kdv.loss(sgn.distance / D) - sgn.loss == pytest.approx(offset, rel=0.1)    # measured 1.56e-3
