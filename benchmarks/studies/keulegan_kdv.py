@@ -1,6 +1,6 @@
 """Keulegan's law from the damped KdV equation, set beside eq. 32 and beside SGN: bug or physics?
 
-The damped KdV equation (:mod:`labwave.theory.damped_kdv`) carries the same laminar
+The damped KdV equation (:mod:`labwave.twin.damped_kdv`) carries the same laminar
 wall stress as the fast models (√ν ∂ₜ^½ u × (1 + 2d/B)) in its weakly nonlinear
 limit, with nothing of SGN's code. For a KdV soliton placed at ε = A/d, it measures
 over 80 d and 320 d:
@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks._common import VALIDATION, parser, write_csv
-from labwave.theory.damped_kdv import adiabatic_rate, damped_kdv_soliton
+from labwave.twin.damped_kdv import adiabatic_rate, damped_kdv_soliton
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
 
 OUT = VALIDATION / "keulegan_kdv.csv"

@@ -1,4 +1,4 @@
-"""The damped KdV equation (labwave.theory.damped_kdv): an independent check of Keulegan's law (issue 17).
+"""The damped KdV equation (labwave.twin.damped_kdv): an independent check of Keulegan's law (issue 17).
 
 Three checks that could fail: the adiabatic coefficient in closed form against a numerical
 quadrature and against Keulegan's 1/12; the wall stress's work on a sech² evaluated by FFT
@@ -17,7 +17,7 @@ from scipy.integrate import quad
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError
-from labwave.theory.damped_kdv import (adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton,
+from labwave.twin.damped_kdv import (adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton,
                                        left_going_offset)
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
 
