@@ -186,7 +186,7 @@ def _add_twin(sub) -> None:
                         "SPH has none)")
     p.add_argument("--leak", choices=("auto", "yes", "no"), default="auto",
                    help="carry a gap by the fast models' leak model: auto (when its measured error fits the "
-                        "tolerance), yes, no (SPH)")
+                        "tolerance, or is the smallest where nothing fits), yes, no (SPH)")
     p.add_argument("--drive", help="follow this drive file instead of the computed trajectory")
     p.add_argument("--model", default=None,
                    help=f"force a model: {', '.join(MODELS)} (default: chosen from the scene)")

@@ -104,11 +104,14 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
 
     if leak not in (None, True, False):
         raise ConfigError(f"leak = {leak!r}: expected None (auto), True or False")
-    # the workers get the losses as asked (None: each model's default, so SPH cases still run);
-    # the hash and the summary hold them resolved against the profile
-    resolved = resolve_losses(losses, load_flume(flume))
+    # the workers get the losses as asked, or None where that is the profile's default (each
+    # model's default: SPH cases still run, without layers); the hash and the summary hold them
+    # resolved against the profile
+    profile = load_flume(flume)
+    resolved = resolve_losses(losses, profile)
     settings = {"flume": str(flume), "tolerance": float(tolerance), "job": job,
-                "losses": None if losses is None else resolved, "leak": leak}
+                "losses": None if losses is None or resolved == resolve_losses(None, profile) else resolved,
+                "leak": leak}
     if tail_lengths is not None:
         settings["tail_lengths"] = float(tail_lengths)
     out = Path(output)

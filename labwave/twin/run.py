@@ -27,8 +27,12 @@ A gap is held by SPH (its flow resolved) and by the fast models through the leak
 model of :mod:`labwave.twin.losses` (``leak``): the chooser takes a fast model for a
 gap scene when the leak model's measured error
 (:data:`labwave.twin.losses.LEAK_AMPLITUDE_ERROR`, against SPH's gap runs) added to
-the model's own error is within the tolerance, or always with ``leak=True``
-(``leak=False``: never). The fast models also hold the bed's and side walls'
+the model's own error is within the tolerance; where neither that nor SPH meets the
+tolerance, the fast model with the leak model when its summed error is below SPH's
+(the leak model's error is measured against SPH's gap runs, SPH's against the potential
+model: the two are added as if they shared a reference); always with ``leak=True``;
+never with ``leak=False``. A fast model forced (``model=``) on a gap scene carries the gap
+by the leak model unless ``leak=False``. The fast models also hold the bed's and side walls'
 boundary layers (``losses="walls"``, the default where the flume has a width);
 SPH's walls are free-slip, so an SPH run has none.
 """
@@ -190,9 +194,10 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
     one is stored, must be within ``scene.tolerance``. Where no model that holds the scene
     meets the tolerance (a gap, breaking or the flow field at a tolerance tighter than SPH's
     error at the finest run its law measured), the most accurate that holds it is taken and
-    the reason says so. A gap is held by a fast model through the leak model where its
-    measured error, added, stays within the tolerance (``leak=None``), always (``leak=True``)
-    or never (``leak=False``).
+    the reason says so (a fast model with the leak model counts, with the two errors added).
+    A gap is held by a fast model through the leak model where its measured error, added,
+    stays within the tolerance or is the smallest past it (``leak=None``), always
+    (``leak=True``) or never (``leak=False``).
 
     Returns
     -------
@@ -220,9 +225,10 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
         if "leak" in model.holds and "gap" in needs and leak is None and model.can_hold(set(needs) - {"gap"}) \
                 and (error or 0.0) + LEAK_AMPLITUDE_ERROR > scene.tolerance and \
                 (error is None or error <= scene.tolerance):
-            too_far.append(f"{model.name} with the leak model: its measured error against SPH's gap runs "
-                           f"({LEAK_AMPLITUDE_ERROR:.1%}) and the model's ({(error or 0.0):.1%}) exceed the "
-                           f"tolerance {scene.tolerance:g}")
+            own = "" if error is None else f" and the model's ({error:.1%})"
+            too_far.append(f"{model.name} with the leak model: the leak model's measured error against SPH's gap "
+                           f"runs ({LEAK_AMPLITUDE_ERROR:.1%}){own} {'exceeds' if error is None else 'exceed'} "
+                           f"the tolerance {scene.tolerance:g}")
             keep_most_accurate(model, (error or 0.0) + LEAK_AMPLITUDE_ERROR, True)
             continue
         held, via_leak = _holds(model, needs, scene, leak, error)
@@ -250,7 +256,7 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
                  f"{', its own error and the leak model' if via_leak else ''}), is taken"]
         return model.name, "; ".join(too_far + taken + (_leak_reasons(model, needs, scene) if via_leak
                                                         else list(needs.values())))
-    raise ConfigError("no twin model holds what this scene needs within its tolerance: "
+    raise ConfigError("no twin model holds what this scene needs: "
                       + "; ".join(too_far + list(needs.values())))
 
 
@@ -325,7 +331,8 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         from labwave.twin.losses import LEAK_AMPLITUDE_ERROR
 
         for other in MODELS.values():
-            held, via_leak = _holds(other, needs, scene, True)   # a fast model with the leak model counts too
+            # a fast model with the leak model counts too, unless the leak model is refused
+            held, via_leak = _holds(other, needs, scene, leak is not False)
             if other is spec or not held:
                 continue
             o_res, _, _, o_size = _sized(other, scene, None)

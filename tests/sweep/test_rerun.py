@@ -148,3 +148,27 @@ def test_a_sweep_resumed_with_other_losses_runs_its_cases_again(tmp_path, capsys
 def _csv_row_of(out, name) -> pd.Series:
     frame = pd.read_csv(out / "summary.csv", index_col="case", keep_default_na=False, na_values=[""])
     return frame.loc[name]
+
+
+def test_an_explicit_default_losses_reaches_the_workers_as_each_models_default(tmp_path, monkeypatch, short_profile):
+    """``--losses walls`` on a profile with a width is the default: the workers get None, so an SPH case
+    (no layers) still runs rather than being refused; ``none`` reaches them as asked. The first two share a hash."""
+    from labwave.sweep import engines
+
+    seen = []
+    submit = engines.Engine.submit
+
+    def spy(self, case, settings, key):
+        seen.append(settings["losses"])
+        return submit(self, case, settings, key)
+
+    monkeypatch.setattr(engines.Engine, "submit", spy)
+    case = Case("rayleigh", "gm", 0.3, 0.3, model="sph", resolution=4.0)
+    hashes = []
+    for losses, folder in ((None, "a"), ("walls", "b"), ("none", "c")):
+        result = run_sweep([case], tmp_path / folder, flume=str(short_profile), job="drive", workers=1,
+                           progress=False, losses=losses)
+        assert result.ran == [case.name]
+        hashes.append(_csv_row_of(tmp_path / folder, case.name)["case_hash"])
+    assert seen == [None, None, "none"]
+    assert hashes[0] == hashes[1]

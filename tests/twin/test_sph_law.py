@@ -103,8 +103,9 @@ def test_chooser_and_sizing_read_one_sph_law(flume, seed_scene):
     assert plan.model == "sph" and plan.resolution == 16
     assert error == pytest.approx(plan.predicted_error) == pytest.approx(predicted_error("sph", 16, gap))
     assert f"{error:.1%}" in plan.reason and "no model that holds this scene meets the tolerance 0.01" in plan.reason
-    # the fast models that would carry the gap through the leak model are costed too
-    others = {o["model"]: o for o in plan.alternatives}
+    # with the leak model refused no fast model holds the gap; allowed, they are costed with its error
+    assert plan.alternatives == ()
+    others = {o["model"]: o for o in plan_twin(gap, "sph", alternatives=True).alternatives}
     assert set(others) == {"sgn", "potential"} and all(o["leak_error"] for o in others.values())
     # a loose tolerance that SPH's law meets: SPH is chosen for the flow field without the caveat
     loose = dataclasses.replace(seed_scene, tolerance=0.2)
