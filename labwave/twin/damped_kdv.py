@@ -24,9 +24,10 @@ dispersive radiation before it wraps round. The half-derivative is taken two way
   from the steady history of the placed wave (:func:`labwave.twin.losses.steady_history`).
 
 The adiabatic (slowly varying sech²) limit of the ``frame`` form is
-:func:`adiabatic_rate`: (A/d)^(−1/4) grows by that much per depth, 1.0062 × Keulegan's
-k of eq. 32 (:func:`labwave.theory.damping.keulegan_rate`, whose 1/12 is this
-coefficient rounded).
+:func:`adiabatic_rate`: (A/d)^(−1/4) grows by that much per unit c₀t/d (per distance
+travelled, 1/(1 + ε/2) of it, as the crest moves at c = c₀(1 + ε/2)). For c = c₀ it is
+1.0062 × Keulegan's k of eq. 32 (:func:`labwave.theory.damping.keulegan_rate`, per depth
+travelled, whose 1/12 is this coefficient rounded).
 """
 
 from __future__ import annotations
@@ -46,14 +47,14 @@ exponential sum in time."""
 
 
 def adiabatic_coefficient() -> float:
-    """The exact coefficient c in d(A/d)^(−1/4)/d(x/d) = c (1 + 2d/B) √(ν/(g^½ d^(3/2))) for damped KdV [-].
+    """The exact coefficient c in d(A/d)^(−1/4)/d(c₀t/d) = c (1 + 2d/B) √(ν/(g^½ d^(3/2))) for damped KdV [-].
 
     From the energy balance d/dt ∫η² = −2α ∫η (−c₀∂ₓ)^½η dx on η = A sech²(κx),
     κ = √(3A/4d³)::
 
         c = (3/4)^(1/4) / (2 √2 π) · (2/π)^(3/2) · 2^(−3/2) Γ(7/2) ζ(5/2) = 0.083851…
 
-    Keulegan's eq. 32 has 1/12 = 0.083333 (0.62 % less).
+    Keulegan's eq. 32 has 1/12 = 0.083333 (0.62 % less), per x/d: the two compare for c = c₀.
     """
     integral = 2.0 ** -1.5 * gamma(3.5) * zeta(2.5)          # ∫₀^∞ q^(5/2) / sinh²q dq
     shape = 4.0 * (2.0 / math.pi) ** 1.5 * integral / (math.pi * math.sqrt(2.0))
@@ -61,7 +62,10 @@ def adiabatic_coefficient() -> float:
 
 
 def adiabatic_rate(depth: float, width: float, nu: float, g: float = GRAVITY) -> float:
-    """Growth of (A/d)^(−1/4) per depth travelled for a slowly damped KdV soliton [-] (:func:`adiabatic_coefficient`).
+    """Growth of (A/d)^(−1/4) per unit c₀t/d for a slowly damped KdV soliton [-] (:func:`adiabatic_coefficient`).
+
+    Per distance travelled the growth is this over 1 + ε/2 (the crest moves at c = c₀(1 + ε/2)); for
+    c = c₀ it is 1.0062 × :func:`labwave.theory.damping.keulegan_rate`.
 
     Parameters
     ----------
@@ -325,8 +329,8 @@ def damped_kdv_soliton(epsilon: float, depth: float = 0.3, width: float = 1.0, *
             amps.append(ac)
             # ∫η² = (4/3) A^(3/2)/κ₁
             energy.append((0.75 * kappa1 * np.sum(eta[outside] ** 2) * dx) ** (2.0 / 3.0))
-            width = 1.0 / math.sqrt(3.0 * max(ac, 1e-12) / (4.0 * d ** 3))
-            behind_sel = (x > xc - 12.0 * width) & (x < xc - 8.0 * width)
+            pulse_width = 1.0 / math.sqrt(3.0 * max(ac, 1e-12) / (4.0 * d ** 3))     # 1/κ [m]
+            behind_sel = (x > xc - 12.0 * pulse_width) & (x < xc - 8.0 * pulse_width)
             shelf.append(float(np.mean(eta[behind_sel])) if behind_sel.any() else float("nan"))
         if step == steps:
             break

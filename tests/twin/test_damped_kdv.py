@@ -28,7 +28,8 @@ def test_adiabatic_coefficient_closed_form_against_quadrature_and_keulegan():
     integral = quad(lambda q: q ** 2.5 / math.sinh(q) ** 2, 1e-12, 60.0, limit=200)[0]
     shape = 4.0 * (2.0 / math.pi) ** 1.5 * integral / (math.pi * math.sqrt(2.0))
     assert adiabatic_coefficient() == pytest.approx(0.75 ** 0.25 * shape / 8.0, rel=1e-9)
-    # Keulegan's 1/12 is this coefficient to 0.6 %
+    # Keulegan's 1/12 is this coefficient to 0.6 %. Regression pin (the code's own value); the
+    # independent checks are the quadrature above and test_stress_work_on_a_sech2_gives_the_adiabatic_rate.
     assert adiabatic_coefficient() * 12.0 == pytest.approx(1.00621, abs=2e-5)
     assert adiabatic_rate(D, B, NU) / keulegan_rate(D, B, NU) == pytest.approx(1.00621, abs=2e-5)
     with pytest.raises(ConfigError, match="width"):
@@ -94,5 +95,6 @@ def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     kdv = damped_kdv_soliton(eps, D, B, nu=NU, distance_depths=10.0, records=3, ahead_depths=80.0,
                              behind_depths=120.0, cells_per_depth=4.0)
     offset = left_going_offset(eps, D, B, NU)
+    # regression pin (the formula's own value); the independent check is the SGN run against the damped KdV below
     assert offset == pytest.approx(1.55e-3, rel=0.02)
     assert kdv.loss(sgn.distance / D) - sgn.loss == pytest.approx(offset, rel=0.1)    # measured 1.56e-3
