@@ -123,6 +123,9 @@ def test_volume_after_the_stroke_at_the_default_resolution(short_scene):
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert ds["paddle_x"].values[after] - ds["paddle_x"].values[0] == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
+    # regression pin: the bound is the code's own measured 6.1e-4 plus margin, scaled at order 3 (3.2 measured);
+    # the independent checks beside it are the paddle's stroke above and, in the test before, the energy
+    # against the piston's work
     assert abs(volume_error) < 1e-3 * (2.0 / ppd) ** 3      # measured 6.1e-4 here (6.25e-4 at the step end)
 
 
