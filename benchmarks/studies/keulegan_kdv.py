@@ -130,7 +130,8 @@ def main(argv=None):
                     print({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}, flush=True)
                 rows += new
                 if old is not None:   # keep what this invocation does not remeasure
-                    old = old[~((old.model == model) & np.isclose(old.epsilon, eps) & (old.walls == walls))]
+                    redone = np.isclose(old.distance_depths.to_numpy()[:, None], np.array(dists)[None, :]).any(axis=1)
+                    old = old[~((old.model == model) & np.isclose(old.epsilon, eps) & (old.walls == walls) & redone)]
                 frame = pd.DataFrame(rows) if old is None else pd.concat([old, pd.DataFrame(rows)])
                 write_csv(frame.sort_values(["walls", "epsilon", "distance_depths", "model"]), OUT)
 
