@@ -19,7 +19,7 @@
 
 Prints one line per case and writes docs/validation/potential_validation.csv (one row
 per case: kind, parameters, measured, reference, error, wall time, date, machine).
-About 13 minutes on 2 cores (the part ``stroke`` about 3).
+About 13 minutes on 2 cores (the part ``stroke`` about 2).
 
     python -m benchmarks.studies.potential_validation
     python -m benchmarks.studies.potential_validation --parts stroke

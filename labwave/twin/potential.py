@@ -59,8 +59,9 @@ In exact inviscid flow energy and piston work are equal; their difference,
 ``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S. The volume
 error is the dynamics', not the quadrature's: the collocated Laplace solve keeps no
 discrete divergence theorem at the paddle, so the surface's flux ∫η_t dx misses the
-piston's Ẋ_p (d + η_p) by a truncation error (order 3: 6.3e-4 of d S after the seed's
-stroke at 2 points per depth, 6.7e-5 at 4; docs/validation/potential_validation.md).
+piston's Ẋ_p (d + η_p) by a truncation error (of order about 3, 3.2 measured: 6.3e-4 of
+d S after the seed's stroke at 2 points per depth, 6.7e-5 at 4, 7.7e-6 at 8;
+docs/validation/potential_validation.md).
 
 Losses (optional, :mod:`labwave.twin.losses`; :meth:`PotentialFlume.set_losses`): the bed's
 and side walls' laminar boundary layers as a depth-uniform body force −∂ₓΨ in the surface
