@@ -204,3 +204,14 @@ def test_a_forced_model_that_cannot_hold_the_scene_is_refused(flume):
         forced = plan_twin(gap, model)          # forced, a fast model carries the gap by the leak model
         assert forced.model == model and forced.leak and "forced" in forced.reason
     assert plan_twin(gap, "sph").model == "sph"
+
+
+def test_a_given_resolution_outside_the_measured_range_is_flagged_as_extrapolated(seed_scene):
+    """The law's prediction at a resolution the study did not span is said to be an extrapolation."""
+    law = convergence_laws()["sgn"]
+    beta_d = seed_scene.wave.decay * seed_scene.depth
+    inside = beta_d / (0.5 * (law["beta_dx_max"] + law["beta_dx_min_fitted"]))
+    assert "extrapolation" not in plan_twin(seed_scene, "sgn", resolution=inside).sizing
+    coarse = plan_twin(seed_scene, "sgn", resolution=0.5 * beta_d / law["beta_dx_max"])
+    fine = plan_twin(seed_scene, "sgn", resolution=2.0 * beta_d / law["beta_dx_min_fitted"])
+    assert "extrapolation" in coarse.sizing and "extrapolation" in fine.sizing
