@@ -106,7 +106,13 @@ class TwinModel:
         is stored). ``C``, ``p`` and ``points`` are the law that sizes it — against its own finest
         run for SGN and potential, against the converged potential-flow model for SPH — and
         ``model_error`` its error against the potential model (SGN: per ε; SPH: per ny, the
-        same law), read by :func:`labwave.twin.sizing.model_error`."""
+        same law), read by :func:`labwave.twin.sizing.model_error`.
+
+        Returns
+        -------
+        dict
+            The stored entry (``metric``, ``C``, ``p``, ``beta_d``, ``points``, ``model_error``, …).
+        """
         from labwave.twin.sizing import convergence_laws
 
         return convergence_laws().get(self.name, {})

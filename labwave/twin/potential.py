@@ -161,12 +161,24 @@ def gregory_weights(nodes: int, corrections: int = 2) -> np.ndarray:
     The default (2) is the 4th-order rule the model uses, weights 3/8, 7/6, 23/24 at each end;
     0 is the trapezoid rule and 6 is exact to degree 7 (the volume diagnosis of
     ``benchmarks/studies/potential_validation.py``, part ``stroke``, compares them).
+
+    Parameters
+    ----------
+    nodes : int
+        Number of nodes (at least 8 and 2 ``corrections`` + 2).
+    corrections : int, optional
+        End-difference terms, 0 … ``len(GREGORY_COEFFICIENTS)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Weights for unit spacing [-] (multiply by the spacing for an integral).
     """
+    if not 0 <= corrections <= len(GREGORY_COEFFICIENTS):
+        raise ConfigError(f"Gregory quadrature: 0 … {len(GREGORY_COEFFICIENTS)} corrections, got {corrections}")
     if nodes < 8 or nodes < 2 * corrections + 2:
         raise ConfigError(f"potential flume: at least {max(8, 2 * corrections + 2)} nodes are needed for "
                           f"{corrections} Gregory corrections, got {nodes}")
-    if not 0 <= corrections <= len(GREGORY_COEFFICIENTS):
-        raise ConfigError(f"Gregory quadrature: 0 … {len(GREGORY_COEFFICIENTS)} corrections, got {corrections}")
     w = np.ones(nodes)
     if corrections == 2:                              # the model's rule, in exact fractions
         ends = np.array([3.0 / 8.0, 7.0 / 6.0, 23.0 / 24.0])

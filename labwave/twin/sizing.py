@@ -135,6 +135,20 @@ def model_error_resolution(model: str, scene, *, laws=None) -> float | None:
 
     ``scene.resolution`` where given, else the one the sizing picks for ``scene.tolerance``;
     None for a model whose model error does not depend on its resolution (or is unmeasured).
+
+    Parameters
+    ----------
+    model : str
+        A twin model's name.
+    scene : Scene
+        Gives the resolution or the tolerance (and β d).
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    float or None
+        Resolution in the model's unit (SPH: particles over the depth) [-].
     """
     laws = convergence_laws() if laws is None else laws
     if "resolution" not in laws.get(model, {}).get("model_error", {}):
