@@ -63,7 +63,8 @@ def case_hash(case: Case, settings: dict) -> str:
     """Content hash of a case: its fields, the sweep settings, the flume profile's text, labwave's version.
 
     The settings hashed include the boundary layers (``losses``) and the leak model's use
-    (``leak``), so results run with other losses are never taken for up to date.
+    (``leak``), so results run with other losses are never taken for up to date (except
+    for the ``drive`` job, which runs no twin and does not hash them).
 
     Parameters
     ----------
@@ -82,10 +83,11 @@ def case_hash(case: Case, settings: dict) -> str:
     from labwave.flume import load_flume
     from labwave.twin.losses import resolve_losses
 
-    losses = resolve_losses(settings.get("losses"), load_flume(settings["flume"]))
+    runs_a_twin = settings["job"] != "drive"          # the drive job alone never reads them
+    losses = resolve_losses(settings.get("losses"), load_flume(settings["flume"])) if runs_a_twin else None
     blob = json.dumps({"case": case.as_dict(), "tolerance": float(settings["tolerance"]),
                        "job": settings["job"], "tail_lengths": settings.get("tail_lengths"),
-                       "losses": losses, "leak": settings.get("leak"),
+                       "losses": losses, "leak": settings.get("leak") if runs_a_twin else None,
                        "flume_profile": _flume_text(settings["flume"]),
                        "labwave_version": __version__}, sort_keys=True)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()

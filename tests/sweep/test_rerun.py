@@ -152,7 +152,7 @@ def _csv_row_of(out, name) -> pd.Series:
 
 def test_an_explicit_default_losses_reaches_the_workers_as_each_models_default(tmp_path, monkeypatch, short_profile):
     """``--losses walls`` on a profile with a width is the default: the workers get None, so an SPH case
-    (no layers) still runs rather than being refused; ``none`` reaches them as asked. The first two share a hash."""
+    (no layers) still runs rather than being refused; ``none`` reaches them as asked."""
     from labwave.sweep import engines
 
     seen = []
@@ -171,4 +171,6 @@ def test_an_explicit_default_losses_reaches_the_workers_as_each_models_default(t
         assert result.ran == [case.name]
         hashes.append(_csv_row_of(tmp_path / folder, case.name)["case_hash"])
     assert seen == [None, None, "none"]
-    assert hashes[0] == hashes[1]
+    assert hashes[0] == hashes[1] == hashes[2]      # the drive job runs no twin: losses are not in its hash
+    twin = {"flume": str(short_profile), "tolerance": 0.01, "job": "twin", "leak": None}
+    assert case_hash(case, {**twin, "losses": "walls"}) != case_hash(case, {**twin, "losses": "none"})
