@@ -19,6 +19,7 @@ from labwave import __version__
 from labwave._io import check_writable
 from labwave.errors import LabwaveError
 from labwave.theory import THEORIES
+from labwave.twin.losses import LEAK_CHOICES, LOSSES
 from labwave.twin.models import MODELS
 from labwave.wavemaker.trajectory import METHODS
 
@@ -181,10 +182,10 @@ def _add_twin(sub) -> None:
                    help="resolution: SPH particles over the depth, SGN cells per depth, potential "
                         "points per depth (default: the coarsest that meets --tolerance)")
     p.add_argument("--gap", type=float, default=0.0, help="gap between paddle and bed [m] (default 0)")
-    p.add_argument("--losses", choices=("walls", "none"), default=None,
+    p.add_argument("--losses", choices=LOSSES, default=None,
                    help="boundary layers of the bed and side walls (default walls where the flume has a width; "
                         "SPH has none)")
-    p.add_argument("--leak", choices=("auto", "yes", "no"), default="auto",
+    p.add_argument("--leak", choices=tuple(LEAK_CHOICES), default="auto",
                    help="carry a gap by the fast models' leak model: auto (when its measured error fits the "
                         "tolerance, or is the smallest where nothing fits), yes, no (SPH)")
     p.add_argument("--drive", help="follow this drive file instead of the computed trajectory")
@@ -224,7 +225,7 @@ def _run_twin(args) -> int:
         scene.wave.check()
     for w in caught:
         print(f"labwave twin: warning: {w.message}", file=sys.stderr)
-    leak = {"auto": None, "yes": True, "no": False}[args.leak]
+    leak = LEAK_CHOICES[args.leak]
     plan = plan_twin(scene, args.model, alternatives=bool(args.dry_run), losses=args.losses, leak=leak)
     summary = plan.as_dict()
     summary.update(dry_run=bool(args.dry_run), output=args.output, warnings=[str(w.message) for w in caught])
@@ -441,10 +442,10 @@ def _add_sweep(sub) -> None:
                                                                  "(default 0.01)")
     p.add_argument("--tail", type=float, default=None,
                    help="record this many wave half-lengths after the crest at the last gauge (default 3)")
-    p.add_argument("--losses", choices=("walls", "none"), default=None,
+    p.add_argument("--losses", choices=LOSSES, default=None,
                    help="the twin's boundary layers of the bed and side walls (default walls where the flume has "
                         "a width); part of each case's hash")
-    p.add_argument("--leak", choices=("auto", "yes", "no"), default=None,
+    p.add_argument("--leak", choices=tuple(LEAK_CHOICES), default=None,
                    help="carry a gap by the fast models' leak model: auto (default), yes, no (SPH); part of the hash")
     p.add_argument("--job", choices=("twin", "drive", "correct"), default=None,
                    help="twin: drive -> twin -> analysis (default); drive: the drive programme only; correct: "
@@ -482,7 +483,7 @@ def _run_sweep(args) -> int:
     job = args.job or settings.get("job", "twin")
     tail = args.tail if args.tail is not None else settings.get("tail_lengths")
     losses = args.losses if args.losses is not None else settings.get("losses")
-    leak = {"auto": None, "yes": True, "no": False}[args.leak or settings.get("leak", "auto")]
+    leak = LEAK_CHOICES[args.leak or settings.get("leak", "auto")]
     result = run_sweep(cases, args.output, flume=flume, tolerance=tolerance, job=job, tail_lengths=tail,
                        scheduler=args.scheduler, workers=args.workers, retry_failed=not args.keep_failed,
                        force=args.force, progress=not args.quiet, losses=losses, leak=leak)

@@ -21,6 +21,7 @@ import numpy as np
 
 from labwave.errors import ConfigError
 from labwave.theory import get_theory
+from labwave.twin.losses import LEAK_CHOICES, LOSSES
 from labwave.twin.models import MODELS
 from labwave.wavemaker.trajectory import METHODS, check_method
 
@@ -244,7 +245,7 @@ def read_cases(path, *, default_depth: float = 0.3) -> tuple[list[Case], dict]:
         if data:
             raise ConfigError(f"{path}: unknown key(s) {', '.join(sorted(data))}; expected flume, tolerance, "
                               f"job, tail_lengths, losses, leak, [grid] and [[case]]")
-        for key, allowed in (("losses", ("walls", "none")), ("leak", ("auto", "yes", "no"))):
+        for key, allowed in (("losses", LOSSES), ("leak", tuple(LEAK_CHOICES))):
             if key in settings and settings[key] not in allowed:
                 raise ConfigError(f"{path}: {key} = {settings[key]!r}; expected one of {', '.join(allowed)}")
         depth = default_depth

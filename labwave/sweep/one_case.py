@@ -147,10 +147,10 @@ def run_case(case: Case, *, flume="iitb_hr_wallingford", tolerance: float = 0.01
             measures = case_measures(ds, case)
             ds = xr.merge([ds, measures, drive], combine_attrs="override")
     attrs = {f"case_{k}": ("" if v is None else v) for k, v in case.as_dict().items()}
-    from labwave.twin.losses import resolve_losses
+    from labwave.twin.losses import LEAK_CHOICES, resolve_losses
 
     attrs["sweep_losses"] = resolve_losses(losses, fl)
-    attrs["sweep_leak"] = {None: "auto", True: "yes", False: "no"}[leak]
+    attrs["sweep_leak"] = next(name for name, value in LEAK_CHOICES.items() if value is leak)
     attrs.update({f"drive_{k}": v for k, v in summary.items() if k not in ("flume", "theory", "method")})
     attrs["warnings"] = json.dumps(sorted({str(w.message) for w in caught}))
     ds.attrs.update({k: netcdf_attr(v) for k, v in attrs.items()})

@@ -71,6 +71,10 @@ from labwave.errors import ConfigError
 LOSSES = ("walls", "none")
 """The choices of ``losses=`` / ``--losses``: the bed's and side walls' laminar boundary layers, or none."""
 
+LEAK_CHOICES = {"auto": None, "yes": True, "no": False}
+"""The choices of ``--leak`` (CLI, sweep files) and the ``leak=`` of each: the leak model by its
+measured error (None), always (True), never (False)."""
+
 S_MIN = 1e-6
 """Slowest memory rate of the kernel's exponential sum [1/s] (memory of 10⁶ s: longer than any run)."""
 
