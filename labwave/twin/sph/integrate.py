@@ -46,12 +46,11 @@ import math
 import numpy as np
 
 from labwave.twin.sph._jit import ijit, njit, pjit, prange
-from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, renormalised, wall_and_gradient_pass
+from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
 from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import (A_AX, A_AY, A_DR, A_GX, A_GY, A_MXX, A_MXY, A_MYY, NACC, NPACK, P_GX,
-                                         P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y, fluid_pairs_list,
-                                         gradient_pass_list, wall_pass_list)
+from labwave.twin.sph.pairforces import (NACC, NPACK, P_GX, P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y,
+                                         finished_sums, fluid_pairs_list, gradient_pass_list, wall_pass_list)
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
@@ -177,14 +176,13 @@ def _predict_pack(S, kind, Wk, P, A, dt, rho0, b_coef, p_floor):
 
 @pjit
 def _finish_kick_drift(S, kind, A, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
-    """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finish_fluid`) and
-    step 6 (:func:`_kick_drift`), in one parallel region."""
+    """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finished_sums`, as
+    ``finish_fluid``) and step 6 (:func:`_kick_drift`), in one parallel region."""
     for i in prange(S.shape[1]):
         k = kind[i]
         if k == FLUID:
-            gnx, gny = renormalised(A[i, A_MXX], A[i, A_MXY], A[i, A_MYY], A[i, A_GX], A[i, A_GY])
-            _kick_fluid(S, i, A[i, A_AX] + gx, A[i, A_AY] + gy, A[i, A_DR], gnx, gny, dt, xp_end, up_end,
-                        piston_y0, piston_thickness, faces)
+            ax, ay, dr, gnx, gny = finished_sums(A, i, gx, gy)
+            _kick_fluid(S, i, ax, ay, dr, gnx, gny, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
         elif k == PISTON:
             S[X, i] = S[XREF, i] + xp_end
             S[VX, i] = up_end

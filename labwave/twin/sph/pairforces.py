@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 
-from labwave.twin.sph._jit import njit, pjit, pjit_fma, prange
+from labwave.twin.sph._jit import ijit, njit, pjit, pjit_fma, prange
 from labwave.twin.sph.forces import (FLUID, PISTON, diffusion_psi, momentum_weight, pair_normal_velocity,
                                      renormalised, wall_continuity_velocity, wall_push, wall_state, wall_weights)
 from labwave.twin.sph.kernels import w_grad_factor, w_grad_factor_inside
@@ -214,16 +214,22 @@ def _fluid_strips(colour, P, kind, start, split, nl, strips, phys, A, piston_u):
             A[a, A_GY] += by
 
 
+@ijit
+def finished_sums(A, a, gx, gy):
+    """Fluid row ``a``'s pair sums finished: (a_x, a_y) with gravity [m/s²], dρ/dt [kg/m³/s] and the
+    renormalised gradient (∂ρ/∂x, ∂ρ/∂y) [kg/m⁴] (``A`` unchanged)."""
+    gnx, gny = renormalised(A[a, A_MXX], A[a, A_MXY], A[a, A_MYY], A[a, A_GX], A[a, A_GY])
+    return A[a, A_AX] + gx, A[a, A_AY] + gy, A[a, A_DR], gnx, gny
+
+
 @pjit
 def finish_fluid(kind, gx, gy, A):
     """Gravity added to the accelerations; the raw gradient sums replaced by the renormalised
-    gradient (in place, fluid rows of ``A``)."""
+    gradient (in place, fluid rows of ``A``; :func:`finished_sums`)."""
     for a in prange(kind.size):
         if kind[a] != FLUID:
             continue
-        A[a, A_AX] += gx
-        A[a, A_AY] += gy
-        A[a, A_GX], A[a, A_GY] = renormalised(A[a, A_MXX], A[a, A_MXY], A[a, A_MYY], A[a, A_GX], A[a, A_GY])
+        A[a, A_AX], A[a, A_AY], _, A[a, A_GX], A[a, A_GY] = finished_sums(A, a, gx, gy)
 
 
 @njit
