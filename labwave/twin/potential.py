@@ -55,13 +55,21 @@ Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
   on the piston), integrated with the same Runge–Kutta weights as the state.
 
 In exact inviscid flow energy and piston work are equal; their difference,
-``energy_error`` (relative to the work done), is the model's own error, as is
-``displaced_volume_error``, ∫η dx against d (X_p − X_p(0)) relative to d S. The volume
-error is the dynamics', not the quadrature's: the collocated Laplace solve keeps no
-discrete divergence theorem at the paddle, so the surface's flux ∫η_t dx misses the
-piston's Ẋ_p (d + η_p) by a truncation error (of order about 3, 3.2 measured: 6.3e-4 of
-d S after the seed's stroke at 2 points per depth, 6.7e-5 at 4, 7.7e-6 at 8;
-docs/validation/potential_validation.md).
+``energy_error`` (relative to the work done), is the model's own error.
+``displaced_volume_error`` is ∫η dx against d (X_p − X_p(0)) relative to d S.
+
+The face's flux correction keeps the volume to round-off. The collocated Laplace solve keeps
+no discrete divergence theorem at the paddle: left alone, the surface's uptake ℓ∫η_t dξ
+misses the inflow Ẋ_p ∫(d + η) dξ by a truncation error, which after the seed's stroke
+leaves ∫η dx off d S by 6.3e-4 at 2 points per depth, 6.7e-5 at 4 and 7.7e-6 at 8. So
+every stage also solves for the potential of a unit face velocity under a still surface
+(a second back-substitution with the same LU) and adds it, times the one factor c that
+makes the uptake equal the inflow (the leak's q included); the face's velocity is then
+Ẋ_p + c, and the piston's work counts it. The surface is stepped as the water column
+ℓ (d + η), whose rate is linear in the RK stages, so the volume is kept through whole steps.
+c is a truncation error too: its largest value is the dataset's ``face_flux_correction``
+[m/s], 0.9 % of the peak paddle speed on the seed's drive at 2 points per depth, 0.07 % at
+4 and 0.006 % at 8 (order 3.4–3.8; docs/validation/potential_validation.md).
 
 Losses (optional, :mod:`labwave.twin.losses`; :meth:`PotentialFlume.set_losses`): the bed's
 and side walls' laminar boundary layers as a depth-uniform body force −∂ₓΨ in the surface
@@ -349,6 +357,16 @@ class PotentialFlume:
         return phi.reshape(self.nodes, nz)
 
     # ---- the evolution ------------------------------------------------------------
+    def _uptake(self, phi, phis_x, face_u, eta_x, depth) -> np.ndarray:
+        """η_t at fixed x [m/s] from the potential ``phi`` (nodes, levels), the surface's φ̃_x
+        [m/s] and the face's velocity φ_x [m/s]: −η_x φ̃_x + w (1 + η_x²), with the walls'
+        conditions at the contact points (φ_x = face_u on the face, 0 on the far wall)."""
+        w = (phi @ self.dsig[-1]) / depth
+        phis_x = phis_x.copy()
+        phis_x[0] = face_u + w[0] * eta_x[0]
+        phis_x[-1] = w[-1] * eta_x[-1]
+        return -eta_x * phis_x + w * (1.0 + eta_x ** 2)
+
     def rates(self, t: float, eta: np.ndarray, phis: np.ndarray, aux=None):
         """Time derivatives at fixed ξ of η and φ̃, the piston's power [W/m], and the surface fields.
 
@@ -358,7 +376,9 @@ class PotentialFlume:
         -------
         (numpy.ndarray, numpy.ndarray, float, dict)
             dη/dt, dφ̃/dt [m/s, m²/s²], power [W/m], and ``w``, ``eta_x``, ``phis_x``,
-            ``eta_t_x`` (η_t at fixed x), ``phi_paddle`` (Φ on the piston face) for the diagnostics;
+            ``eta_t_x`` (η_t at fixed x), ``phi_paddle`` (Φ on the piston face), ``u_face`` (φ_x on
+            the face: Ẋ_p, the flux correction and the leak's q/h) and ``face_correction`` (the
+            flux correction [m/s]) for the diagnostics;
             with losses also ``aux_rates`` (d/dt of ``aux``), ``dissipation`` [W/m] and ``leak`` q [m²/s].
         """
         xp = float(self.paddle.position(t))
@@ -370,17 +390,27 @@ class PotentialFlume:
         if self.leak is not None:
             q = self.leak.discharge(float(eta[0]), aux[2])
             face_u = u_p + q / depth[0]
+        grid_speed = (1.0 - self.xi) * u_p
+        phis_x = self.d1 @ phis / ell
         phi = self._solve(lu, piv, phis, face_u)
+        eta_t = self._uptake(phi, phis_x, face_u, eta_x, depth)       # at fixed x
+        # the face's flux correction (module docstring): the response to a unit face velocity,
+        # scaled so that the surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
+        phi_unit = self._solve(lu, piv, 0.0, 1.0)
+        uptake_unit = self._uptake(phi_unit, np.zeros(self.nodes), 1.0, eta_x, depth)
+        inflow = u_p * float(self.quad_x @ depth) + q
+        correction = ((inflow - ell * float(self.quad_x @ (eta_t + grid_speed * eta_x)))
+                      / (ell * float(self.quad_x @ uptake_unit)))
+        phi = phi + correction * phi_unit
+        face_u = face_u + correction
+        eta_t = eta_t + correction * uptake_unit
         phi_s = phi @ self.dsig.T                                     # Φ_σ on every node
         w = phi_s[:, -1] / depth
-        phis_x = self.d1 @ phis / ell
         # at the contact points the wall's condition holds on the surface too: φ_x = Ẋ_p, 0
         phis_x[0] = face_u + w[0] * eta_x[0]
         phis_x[-1] = w[-1] * eta_x[-1]
         slope2 = 1.0 + eta_x ** 2
-        eta_t = -eta_x * phis_x + w * slope2                          # at fixed x
         phis_t = -self.g * eta - 0.5 * phis_x ** 2 + 0.5 * w ** 2 * slope2
-        grid_speed = (1.0 - self.xi) * u_p
         # the piston's power: φ_t from the same matrix, then Bernoulli on the face
         u_s = phis_x - w * eta_x                                      # φ_x on the surface
         phi_t_surface = -self.g * eta - 0.5 * (u_s ** 2 + w ** 2)
@@ -411,9 +441,9 @@ class PotentialFlume:
         phi_t = self._solve(lu, piv, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
-        power = u_p * depth[0] * float(self.quad_z @ pressure)
+        power = (u_p + correction) * depth[0] * float(self.quad_z @ pressure)
         fields = dict(w=w, eta_x=eta_x, eta_t_x=eta_t, phi_paddle=phi[0], depth=depth,
-                      u_p=u_p, ell=ell, **extra)
+                      u_p=u_p, u_face=face_u, face_correction=correction, ell=ell, **extra)
         return eta_t + grid_speed * eta_x, phis_t + grid_speed * phis_x, power, fields
 
     def _check(self, fields, eta) -> None:
@@ -455,49 +485,46 @@ class PotentialFlume:
             self._check(self._rates[3], self.eta)
         return self._rates
 
-    def _step_losses(self, dt: float) -> None:
-        """:meth:`step` with the losses' state (memory fields, back level), the dissipated and the leaked."""
-        t, eta, phis, aux = self.t, self.eta, self.phis, self.aux
+    def step(self, dt: float) -> None:
+        """Advance by ``dt`` [s] with classical RK4: the state, the piston's work and, with losses,
+        their state (:meth:`set_losses`), the dissipated energy and the leaked volume.
 
-        def stage(k, f):
-            r = k[3]["aux_rates"]
-            return (eta + f * k[0], phis + f * k[1], (aux[0] + f * r[0], aux[1] + f * r[1], aux[2] + f * r[2]))
+        The surface is stepped as the water column ℓ (d + η) at fixed ξ, whose rate
+        ℓ η_t|ξ − Ẋ_p (d + η) is linear in the stages, so the face's flux correction keeps
+        ∫(d + η) dx − (leaked volume) to round-off through every step, not only within one
+        stage.
+        """
+        t, eta, phis, aux = self.t, self.eta, self.phis, self.aux
+        d = self.depth
+
+        def ell(tt):
+            return self.length - float(self.paddle.position(tt))
+
+        column = ell(t) * (d + eta)
+        times = (t, t + 0.5 * dt, t + 0.5 * dt, t + dt)
+        fractions = (0.5 * dt, 0.5 * dt, dt)
 
         def rk(values):
             return dt / 6.0 * (values[0] + 2.0 * values[1] + 2.0 * values[2] + values[3])
 
         try:
-            k1 = self.current_rates()
-            k2 = self.rates(t + 0.5 * dt, *stage(k1, 0.5 * dt))
-            k3 = self.rates(t + 0.5 * dt, *stage(k2, 0.5 * dt))
-            k4 = self.rates(t + dt, *stage(k3, dt))
-            ks = (k1, k2, k3, k4)
-            self.eta = eta + rk([k[0] for k in ks])
+            k, e = self.current_rates(), eta
+            ks, column_rates = [], []
+            for s in range(4):
+                if s:
+                    f, prev = fractions[s - 1], ks[-1]
+                    e = (column + f * column_rates[-1]) / ell(times[s]) - d
+                    a = None if aux is None else tuple(aux[j] + f * prev[3]["aux_rates"][j] for j in range(3))
+                    k = self.rates(times[s], e, phis + f * prev[1], a)
+                ks.append(k)
+                column_rates.append(ell(times[s]) * k[0] - float(self.paddle.velocity(times[s])) * (d + e))
+            self.eta = (column + rk(column_rates)) / ell(t + dt) - d
             self.phis = phis + rk([k[1] for k in ks])
-            self.aux = tuple(aux[j] + rk([k[3]["aux_rates"][j] for k in ks]) for j in range(3))
             self.work += rk([k[2] for k in ks])
-            self.dissipated += rk([k[3]["dissipation"] for k in ks])
-            self.leaked += rk([k[3]["leak"] for k in ks])
-            self.t = t + dt
-            self.steps += 1
-            self._rates = None
-            self.current_rates()
-        except np.linalg.LinAlgError:
-            self._fail("the Laplace matrix became singular (diverged)")
-
-    def step(self, dt: float) -> None:
-        """Advance by ``dt`` [s] with classical RK4 (state, and the piston's work)."""
-        if self.aux is not None:
-            return self._step_losses(dt)
-        t, eta, phis = self.t, self.eta, self.phis
-        try:
-            k1 = self.current_rates()
-            k2 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k1[0], phis + 0.5 * dt * k1[1])
-            k3 = self.rates(t + 0.5 * dt, eta + 0.5 * dt * k2[0], phis + 0.5 * dt * k2[1])
-            k4 = self.rates(t + dt, eta + dt * k3[0], phis + dt * k3[1])
-            self.eta = eta + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            self.phis = phis + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            self.work += dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+            if aux is not None:
+                self.aux = tuple(aux[j] + rk([k[3]["aux_rates"][j] for k in ks]) for j in range(3))
+                self.dissipated += rk([k[3]["dissipation"] for k in ks])
+                self.leaked += rk([k[3]["leak"] for k in ks])
             self.t = t + dt
             self.steps += 1
             self._rates = None
@@ -535,7 +562,7 @@ class PotentialFlume:
         fields = self.current_rates()[3]
         ell = fields["ell"]
         surface = ell * float(self.quad_x @ (self.phis * fields["eta_t_x"]))
-        face = fields["u_p"] * fields["depth"][0] * float(self.quad_z @ fields["phi_paddle"])
+        face = fields["u_face"] * fields["depth"][0] * float(self.quad_z @ fields["phi_paddle"])
         kinetic = 0.5 * self.rho * (surface - face)
         moved = float(self.paddle.position(self.t)) - self.x_paddle0
         potential = 0.5 * self.rho * self.g * (ell * float(self.quad_x @ self.eta ** 2) + self.depth ** 2 * moved)
@@ -661,7 +688,8 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         ``volume`` [m²], ``energy`` and ``piston_work`` [J/m] over time, and attributes
         ``nodes``, ``levels``, ``points_per_depth``, ``steps``, ``dt``, ``wall_s``,
         ``domain_length``, ``displaced_volume_error`` (∫η dx against d ΔX_p plus the leaked volume
-        at the end, relative to d S), ``energy_error`` (energy plus the boundary layers' dissipation
+        at the end, relative to d S), ``face_flux_correction`` (the largest flux correction of the
+        face's velocity at a step end [m/s], module docstring), ``energy_error`` (energy plus the boundary layers' dissipation
         against work, relative to the work; with a leak the energy carried to the back water is
         not counted), and the losses' attributes as :func:`labwave.twin.sgn.run_sgn` has them
         (``losses``, ``kinematic_viscosity``, ``wall_width``; ``gap``, ``discharge_coefficient``,
@@ -690,6 +718,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     times = np.arange(n_samples) / fs
     eta_rec = np.full((gx.size, n_samples), np.nan)
     history = []                                  # (t, volume, energy, work) at step ends
+    largest_correction = [0.0]                    # the largest face flux correction at a step end [m/s]
     stroke = float(scene.trajectory.x_end - scene.trajectory.x_start)
     start = _time.perf_counter()
 
@@ -699,8 +728,12 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     def dataset(k_done, **extra):
         sel = slice(0, k_done + 1)
         steps = np.array(history).T
-        diag = [_interpolate(steps[0], steps[j], times[sel]) for j in (1, 2, 3)]
         paddle = np.asarray(scene.trajectory.position(times[sel]), dtype=float)
+        diag = [_interpolate(steps[0], steps[j], times[sel]) for j in (1, 2, 3)]
+        # the volume as the displaced d ΔX_p, exact at the samples, plus its interpolated remainder
+        # (a spline through d X_p(t) itself would add its own error, 5e-7 of d S after the stroke)
+        displaced = scene.depth * (np.asarray(scene.trajectory.position(steps[0]), dtype=float) - flume.x_paddle0)
+        diag[0] = _interpolate(steps[0], steps[1] - displaced, times[sel]) + scene.depth * (paddle - flume.x_paddle0)
         ds = make_gauge_dataset(
             eta_rec[:, sel], times[sel], scene.gauge_names, gx, depth=scene.depth, sample_rate_hz=fs,
             source="potential", theory=scene.wave.name, method=scene.method, epsilon=scene.wave.epsilon,
@@ -709,7 +742,8 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
                    "depth, banded LU, RK4",
             nodes=size.nodes, levels=size.levels, points_per_depth=float(size.points_per_depth),
             steps=flume.steps, dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
-            domain_length=size.length, **loss_attrs, **extra)
+            domain_length=size.length,
+            face_flux_correction=largest_correction[0], **loss_attrs, **extra)
         for j, (name, units, long_name) in enumerate((
                 ("volume", "m2", "water volume above still water per unit width, ∫η dx"),
                 ("energy", "J m-1", "kinetic + potential energy relative to the still tank"),
@@ -719,6 +753,7 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
 
     def diagnostics():
         history.append((flume.t, flume.volume(), flume.energy(), flume.work))
+        largest_correction[0] = max(largest_correction[0], abs(float(flume.current_rates()[3]["face_correction"])))
 
     bar = None
     if progress:

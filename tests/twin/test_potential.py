@@ -103,30 +103,31 @@ def test_piston_run_keeps_volume_and_energy_through_the_stroke(short_run, short_
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert moved == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
-    assert abs(volume_error) < 1e-4       # 4 points per depth: 6.7e-5 (see the test below)
+    assert abs(volume_error) < 1e-9       # issue 16: 1e-6; without the face's flux correction 6.7e-5
     work = float(ds["piston_work"][after])
     assert work > 0.5 * 1000 * 9.81 * short_scene.depth ** 2 * stroke   # at least the hydrostatic part
     assert abs(float(ds["energy"][after]) - work) < 1e-4 * work
 
 
-def test_volume_after_the_stroke_at_the_default_resolution(short_scene):
+def test_volume_after_the_stroke_at_the_default_resolution(short_scene, short_run):
     """∫η dx just after the stroke against the volume the piston displaced, d S, at the resolution the
-    model sizes for the scene's tolerance (2 points per depth). Issue 16 asks for 1e-6; this is the
-    measured bound, not that target. The error is the dynamics' own: the collocated Laplace solve does
-    not keep a discrete divergence theorem near the paddle, so the surface's flux ℓ∫η_t dx differs
-    from the piston's Ẋ_p (d + η_p) by a truncation error. The quadrature, the time step and the
-    levels hardly change it (docs/validation/potential_validation.md); the grid does, at order 3.2:
-    6.3e-4 of d S at 2 points per depth, 6.7e-5 at 4, 7.7e-6 at 8."""
+    model sizes for the scene's tolerance (2 points per depth; issue 16 asks for 1e-6). The face's
+    flux correction keeps it; the correction itself must be a truncation error: a small part of the
+    paddle's speed that falls fast with the grid (without it the volume misses by 6.3e-4 of d S here,
+    6.7e-5 at 4 points per depth)."""
     ds = run_potential(short_scene, progress=False)
     ppd = ds.attrs["points_per_depth"]
+    assert ppd < short_run.attrs["points_per_depth"]
     after = int(np.searchsorted(ds["time"].values, short_scene.trajectory.duration))
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert ds["paddle_x"].values[after] - ds["paddle_x"].values[0] == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
-    # regression pin: the bound is the code's own measured 6.1e-4 plus margin, scaled at order 3 (3.2 measured);
-    # the independent checks beside it are the paddle's stroke above and, in the test before, the energy
-    # against the piston's work
-    assert abs(volume_error) < 1e-3 * (2.0 / ppd) ** 3      # measured 6.1e-4 here (6.25e-4 at the step end)
+    assert abs(volume_error) < 1e-9
+    peak = short_scene.trajectory.peak_velocity
+    coarse, fine = ds.attrs["face_flux_correction"], short_run.attrs["face_flux_correction"]
+    assert 0.0 < coarse < 0.02 * peak
+    # order about 3 in the grid: at least 2 between the two resolutions
+    assert fine < coarse * (ppd / short_run.attrs["points_per_depth"]) ** 2
 
 
 class _Shove:

@@ -56,17 +56,22 @@ def test_amplitude_agrees_with_sgn_at_small_amplitude(small_amplitude):
 
 
 def test_seed_scene_runs_converged_within_a_minute(flume):
-    """At 3 per depth the 80 d amplitude is within 0.1 % of the finest run's (potential_refinement.csv)."""
+    """At the resolution its stored law sizes for 1e-3 the 80 d amplitude is within 0.1 % of the finest
+    run's (potential_refinement.csv)."""
     import time
     from pathlib import Path
 
     import pandas as pd
 
+    from labwave.twin.sizing import size_for_tolerance
+
     runs = Path(__file__).resolve().parents[2] / "docs" / "validation" / "potential_refinement.csv"
     finest = pd.read_csv(runs).sort_values("points_per_depth").iloc[-1]
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    ppd = size_for_tolerance("potential", 1e-3, scene)
+    assert ppd < finest["points_per_depth"]
     start = time.perf_counter()
-    ds = run_potential(scene, points_per_depth=3.0, progress=False)
+    ds = run_potential(scene, points_per_depth=ppd, progress=False)
     wall = time.perf_counter() - start
     a80 = float(analyse(ds).gauges["amplitude_m"].iloc[-1]) / scene.wave.amplitude
     assert abs(a80 / finest["A_80d_over_target"] - 1.0) < 1e-3
