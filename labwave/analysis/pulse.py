@@ -29,6 +29,8 @@ PULSE_END_LEVEL = 0.5
 #: smoothed-noise standard deviations (on the SPH-like record of tests/analysis/test_pulse.py, 1 %
 #: noise, a ripple on the shelf behind the pulse passes 4 in 5 records of 200, 6 in none)
 TRAILING_PROMINENCE_SIGMAS = 6.0
+#: fraction of the record's highest crest that the main pulse reaches (the first such pulse is taken)
+FIRST_PULSE_LEVEL = 0.8
 #: fraction of the crest above which samples enter the crest fit
 CREST_FIT_LEVEL = 0.4
 #: degree of the least-squares polynomial through them (noise-free bias: 6e-5 A for a sech² crest,
@@ -117,7 +119,11 @@ def _moving_average(y: np.ndarray, width: int) -> np.ndarray:
 
 
 def main_pulse(time, eta, *, window=None) -> MainPulse:
-    """Amplitude and crest arrival of the main (largest) pulse.
+    """Amplitude and crest arrival of the main pulse: the first that reaches 80 % of the highest crest.
+
+    The first such pulse, not the highest, so that a reflection from the tank's far end, which
+    arrives later and at about the incident height (a little above it, after its run-up), is
+    not taken for the incident wave; in a record without one the two are the same pulse.
 
     Parameters
     ----------
@@ -144,10 +150,17 @@ def main_pulse(time, eta, *, window=None) -> MainPulse:
     search = np.ones_like(good) if window is None else (t >= window[0]) & (t <= window[1])
     if not search.any():
         return NAN_PULSE
-    i0 = int(np.argmax(np.where(search, smooth, -np.inf)))
-    peak = smooth[i0]
-    if not peak > 0:
+    searched = np.where(search, smooth, -np.inf)
+    highest = float(np.max(searched))
+    if not highest > 0:
         return NAN_PULSE
+    # the first pulse that reaches FIRST_PULSE_LEVEL of the highest crest: a later one of about the
+    # same height (the reflection from the tank's far end) is not the incident wave
+    first = int(np.argmax(searched >= FIRST_PULSE_LEVEL * highest))
+    ends = np.flatnonzero(searched[first:] < 0.5 * highest)
+    end = first + int(ends[0]) if ends.size else y.size
+    i0 = first + int(np.argmax(searched[first:end]))
+    peak = smooth[i0]
     # full width at half maximum, and the contiguous region above CREST_FIT_LEVEL of the crest
     below = np.flatnonzero(smooth[:i0] < 0.5 * peak)
     above = np.flatnonzero(smooth[i0:] < 0.5 * peak)
@@ -220,7 +233,8 @@ def trailing_wave(time, eta, pulse: MainPulse, *, horizon=None) -> TrailingWave:
     pulse : MainPulse
         The main pulse of the same series.
     horizon : float, optional
-        Look at most this long after the crest [s] (default 12 pulse widths).
+        Look at most this long after the crest [s] (default 12 pulse widths); an extremum
+        there stands out (its prominence) against the record up to twice as far.
 
     Returns
     -------
@@ -237,8 +251,12 @@ def trailing_wave(time, eta, pulse: MainPulse, *, horizon=None) -> TrailingWave:
     stop = int(min(t.size, np.searchsorted(t, pulse.arrival + horizon)))
     if stop - start < 9:
         return NAN_TRAILING
-    seg_t = t[start:stop]
-    seg = _filled(y[start:stop])
+    # an extremum's prominence is judged over twice the horizon, so that one near the horizon's
+    # end is not flattened by the segment's edge; only those within the horizon are taken
+    reach = int(min(t.size, np.searchsorted(t, pulse.arrival + 2.0 * horizon)))
+    inside = stop - start
+    seg_t = t[start:reach]
+    seg = _filled(y[start:reach])
     width = max(5, int(round(0.5 * pulse.fwhm / dt)) | 1)  # odd
     if width > seg.size:
         width = seg.size if seg.size % 2 else seg.size - 1
@@ -264,6 +282,8 @@ def trailing_wave(time, eta, pulse: MainPulse, *, horizon=None) -> TrailingWave:
     candidates = sorted([(int(i), "trough") for i in troughs if i >= end and prominence[int(i)] >= bar]
                         + [(int(i), "peak") for i in peaks if i > end and prominence[int(i)] >= bar])
     for n, (i, kind) in enumerate(candidates):
+        if i >= inside:
+            break  # beyond the horizon
         if abs(smooth[i]) < threshold:
             continue  # within the noise of still water
         if kind == "trough" and smooth[i] > 0:

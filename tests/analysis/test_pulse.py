@@ -45,6 +45,19 @@ def test_sub_sample_beats_the_highest_sample_when_sampling_is_coarse():
     assert abs(p.arrival - crest) < 0.05 / 20.0
 
 
+def test_the_incident_pulse_not_a_later_higher_reflection():
+    """A reflection from the far wall passes the gauge again later, a little higher after its
+    run-up: the main pulse is the incident wave (its crest and time), not the higher one."""
+    t, eta, wave = sampled(duration=40.0)
+    reflected = wave.eta(-wave.celerity * (t - 30.0)) * 1.001     # leftward, 0.1 % higher
+    p = main_pulse(t, eta + reflected)
+    assert p.arrival == pytest.approx(10.0 + 0.37 / RATE, abs=1e-3)
+    assert p.amplitude == pytest.approx(wave.amplitude, rel=1e-4)
+    # a record whose later pulse is far higher (a different event) still takes the higher one
+    big = main_pulse(t, eta + 3.0 * reflected)
+    assert big.arrival == pytest.approx(30.0, abs=1e-3)
+
+
 def test_noise_level_estimate():
     rng = np.random.default_rng(0)
     t, eta, _ = sampled()
@@ -102,6 +115,25 @@ def sph_like(t, tc, wave, trailing):
     amp = 0.9 * wave.amplitude
     shelf = 0.1 * amp * np.exp(-np.clip(s, 0.0, None) / 4.0) * 0.5 * (1.0 + np.tanh((s - 0.8) / 0.3))
     return 0.9 * wave.eta(0.8 * wave.celerity * s) + shelf + amp * trailing(s)
+
+
+def test_a_peak_near_the_end_of_the_horizon_counts():
+    """A trailing peak just inside the search horizon, behind a positive shelf: the segment's end
+    must not flatten its prominence (the potential model's R MMTM at ε = 0.6 at 80 d)."""
+    t, eta, wave = sampled(duration=40.0)
+    p = main_pulse(t, eta)
+    horizon = 12.0 * p.fwhm
+    shelf = 0.005 * wave.amplitude * (t > p.arrival + 0.6)
+    shelf = np.convolve(shelf, np.ones(20) / 20, mode="same")
+    t1 = p.arrival + horizon - 0.1
+    bump = 0.03 * wave.amplitude * tail(t, t1, 0.3, 2.0, 1.0)
+    tr = trailing_wave(t, eta + shelf + bump, p)
+    assert tr.kind == "peak"
+    assert tr.ratio == pytest.approx(0.035, abs=1e-3)
+    assert tr.time == pytest.approx(t1, abs=0.02)
+    # beyond the horizon it is not taken
+    late = 0.03 * wave.amplitude * tail(t, p.arrival + horizon + 1.0, 0.3, 2.0, 1.0)
+    assert math.isnan(trailing_wave(t, eta + shelf + late, p).ratio)
 
 
 @pytest.mark.parametrize("seed", range(6))
