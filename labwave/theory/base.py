@@ -21,7 +21,7 @@ from functools import cached_property
 from typing import ClassVar
 
 import numpy as np
-from scipy import integrate
+from scipy import integrate, optimize
 
 from labwave.constants import FASTEST_FROUDE, GRAVITY, HIGHEST_WAVE_EPSILON
 from labwave.errors import ConfigError, LabwaveWarning
@@ -88,6 +88,25 @@ class SolitaryWave:
     def from_epsilon(cls, depth: float, epsilon: float, g: float = GRAVITY) -> "SolitaryWave":
         """Build the wave from its depth d [m] and relative amplitude ε = A/d [-]."""
         return cls(depth=depth, amplitude=epsilon * depth, g=g)
+
+    @classmethod
+    def from_volume(cls, depth: float, volume: float, g: float = GRAVITY,
+                    epsilon_max: float = 0.75) -> "SolitaryWave":
+        """The wave of this theory that holds ``volume`` [m²] (∫η dθ per unit width) at depth d [m].
+
+        Solved for ε between 1e-3 and ``epsilon_max`` [-] (the volume grows with ε there);
+        a volume outside that range raises ConfigError with the range it had.
+        """
+        def held(eps):
+            return cls.from_epsilon(depth, eps, g).volume
+
+        lo, hi = 1e-3, float(epsilon_max)
+        low, high = held(lo), held(hi)
+        if not low < volume < high:
+            raise ConfigError(f"{cls.name or 'solitary wave'}: no wave at depth {depth:g} m holds volume "
+                              f"{volume:.6g} m²; ε = {lo:g} … {hi:g} hold {low:.6g} … {high:.6g} m²")
+        eps = optimize.brentq(lambda e: held(e) - volume, lo, hi, xtol=1e-13, rtol=1e-12)
+        return cls.from_epsilon(depth, eps, g)
 
     # ---- the interface --------------------------------------------------
     @property

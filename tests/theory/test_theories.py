@@ -27,6 +27,25 @@ def test_eta_integrates_to_volume(name, eps):
     assert w.eta(0.0) == pytest.approx(w.amplitude, rel=2e-4)  # crest (Fenton's rounding: 1e-4)
 
 
+def test_boussinesq_from_volume_is_the_closed_form_inverse():
+    """A sech²(βθ/2) with β = √(3A/d³) holds V = 4A/β = 4√(A d³/3), so A = 3V²/(16 d³)."""
+    depth, volume = 0.3, 0.05
+    w = get_theory("boussinesq").from_volume(depth, volume)
+    assert w.amplitude == pytest.approx(3.0 * volume ** 2 / (16.0 * depth ** 3), rel=1e-10)
+
+
+@pytest.mark.parametrize("name", list(THEORIES))
+@pytest.mark.parametrize("eps", [0.1, 0.5])
+def test_from_volume_finds_the_wave_that_holds_it(name, eps):
+    theory = get_theory(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabwaveWarning)
+        w = theory.from_epsilon(0.4, eps)
+        assert theory.from_volume(0.4, w.volume).epsilon == pytest.approx(eps, rel=1e-9)
+    with pytest.raises(ConfigError, match="holds volume"):
+        theory.from_volume(0.4, 10.0)
+
+
 @pytest.mark.parametrize("name", list(THEORIES))
 def test_small_amplitude_limit_is_first_order_wave(name):
     # as ε → 0 every theory tends to η = A sech²(√(3ε/4) θ/d), c = √(gd)(1 + ε/2)
