@@ -1,6 +1,6 @@
 """The seed's Tables 1–2 in potential flow: every theory × method × ε beside the seed's lab/SPH and labwave's SGN.
 
-    nice python -m benchmarks.studies.potential_seed_tables      # ≈ 8 min on 2 cores
+    nice python -m benchmarks.studies.potential_seed_tables      # ≈ 10 min on 2 cores
 
 Runs the seed's scene (flume iitb_hr_wallingford, d = 0.3 m, gauges 10 d … 80 d,
 recorded 8 wave half-lengths past the crest at 80 d, as benchmarks/studies/sgn_seed_tables.py)
@@ -81,10 +81,13 @@ def main(argv=None):
     write_csv(df, RUNS, float_format="%.5g")
     if "trailing_ratio" in df:
         for eps, sub in df.groupby("epsilon"):
-            order = sub.dropna(subset=["trailing_ratio"]).sort_values("trailing_ratio").case
+            # a case with no trailing wave above the detection level is the purest: it ranks first
+            failed = sub["failure"].notna() if "failure" in sub else False
+            none = list(sub.case[sub.trailing_ratio.isna() & ~failed])
+            order = list(sub.dropna(subset=["trailing_ratio"]).sort_values("trailing_ratio").case)
             seed = sub.sort_values("sph_trailing_ratio_seed").case
-            print(f"ε = {eps}: trailing waves from smallest, potential flow: {', '.join(order)}; "
-                  f"seed SPH: {', '.join(seed)}")
+            print(f"ε = {eps}: trailing waves from smallest, potential flow: {', '.join(none + order)} "
+                  f"(none detected: {', '.join(none) or '-'}); seed SPH: {', '.join(seed)}")
     print(f"{len(df)} runs in {time.perf_counter() - t0:.0f} s")
 
 

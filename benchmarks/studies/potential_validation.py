@@ -6,20 +6,24 @@
   exact one, volume and energy change, and the order of the amplitude change;
 * small strokes: a sinusoidal piston motion of stroke 0.005 d at kd = 0.5, 1 and 2,
   the height-to-stroke ratio of the waves against Biesel's linear theory;
-* where SGN is right: the seed's scene at ε = 0.1 (Rayleigh by GM, d = 0.3 m) in the
-  potential model (4 per depth) and in SGN (16 cells per depth): amplitude at 80 d and
-  the celerity between 10 d and 80 d;
+* where SGN is right: the seed's scene at ε = 0.05, 0.1 and 0.2 (Rayleigh by GM, d = 0.3 m)
+  in the potential model (4 per depth) and in SGN (16 cells per depth): amplitude at 80 d,
+  the celerity between 10 d and 80 d, the order in ε of the amplitude difference, and the
+  amplitude of the exact (Euler) solitary wave that holds the Rayleigh wave's volume (the
+  wave potential flow would make of the same water, were none of it left behind);
 * through the stroke: the seed's drive (Rayleigh by GM, ε = 0.3, one gauge at 10 d, as
   tests/twin/test_potential.py runs it) stepped to the end of the stroke at 2 (the
   default for its tolerance), 4 and 8 grid intervals per depth, and at 4 with half the
   time step and with 12 levels: ∫η dx against d S (with the trapezoid rule, the model's
   4th-order Gregory rule and an 8th-order one), the energy against the piston's work,
-  and the two discrete parts of d/dt ∫η dx − d Ẋ_p integrated over the stroke (the
-  surface flux ℓ∫η_t dx − Ẋ_p (d + η_p) and the grid-motion term), all relative to d S.
+  the two discrete parts of d/dt ∫η dx − d Ẋ_p integrated over the stroke (the
+  surface flux ℓ∫η_t dx − Ẋ_p (d + η_p) and the grid-motion term), all relative to d S,
+  and the largest face flux correction relative to the peak paddle speed.
 
 Prints one line per case and writes docs/validation/potential_validation.csv (one row
-per case: kind, parameters, measured, reference, error, wall time, date, machine).
-About 13 minutes on 2 cores (the part ``stroke`` about 2).
+per case: part, kind, parameters, measured, reference, error, wall time, date, machine;
+with --parts, the stored rows of the other parts are kept). About 13 minutes on 2 cores
+(the part ``stroke`` under a minute).
 
     python -m benchmarks.studies.potential_validation
     python -m benchmarks.studies.potential_validation --parts stroke
@@ -34,6 +38,7 @@ import pandas as pd
 
 from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
 from labwave.analysis import analyse
+from labwave.theory import get_theory
 from labwave.twin.potential import (
     PotentialFlume,
     gregory_weights,
@@ -77,21 +82,39 @@ def small_strokes(rows) -> None:
               f"({r.relative_error:+.2%}; stations within {r.spread:.2%}), {r.wall_s:.1f} s", flush=True)
 
 
+SGN_EPSILONS = (0.05, 0.1, 0.2)
+"""ε of the seed's scene run in both models (where SGN is right: the difference must vanish as ε → 0)."""
+
+
+def same_volume_exact(wave) -> float:
+    """Amplitude of the exact (Euler) solitary wave with ``wave``'s volume, over ``wave``'s amplitude."""
+    return get_theory("exact").from_volume(wave.depth, wave.volume, wave.g).amplitude / wave.amplitude
+
+
 def against_sgn(rows) -> None:
-    scene = seed_scene(epsilon=0.1)
-    results = {}
-    for model, run in (("potential", lambda: run_potential(scene, points_per_depth=4.0, progress=False)),
-                       ("sgn", lambda: run_sgn(scene, cells_per_depth=16.0, progress=False))):
-        start = time.perf_counter()
-        ds = run()
-        wall = time.perf_counter() - start
-        res = analyse(ds)
-        results[model] = (float(res.gauges["amplitude_m"].iloc[-1]), float(res.runs[0]["celerity_m_s"]), wall)
-    (a_p, c_p, w_p), (a_s, c_s, w_s) = results["potential"], results["sgn"]
-    rows.append({"kind": "SGN at ε = 0.1, 80 d", "epsilon": 0.1, "measured": a_p, "reference": a_s,
-                 "error": a_p / a_s - 1.0, "celerity_error": c_p / c_s - 1.0, "wall_s": w_p})
-    print(f"ε = 0.1 at 80 d: potential A = {a_p * 1e3:.3f} mm, SGN {a_s * 1e3:.3f} mm ({a_p / a_s - 1:+.2%}); "
-          f"celerity {c_p:.4f} against {c_s:.4f} m/s ({c_p / c_s - 1:+.3%}); {w_p:.1f} s against {w_s:.1f} s")
+    differences = []
+    for eps in SGN_EPSILONS:
+        scene = seed_scene(epsilon=eps)
+        results = {}
+        for model, run in (("potential", lambda: run_potential(scene, points_per_depth=4.0, progress=False)),
+                           ("sgn", lambda: run_sgn(scene, cells_per_depth=16.0, progress=False))):
+            start = time.perf_counter()
+            ds = run()
+            wall = time.perf_counter() - start
+            res = analyse(ds)
+            results[model] = (float(res.gauges["amplitude_m"].iloc[-1]), float(res.runs[0]["celerity_m_s"]), wall)
+        (a_p, c_p, w_p), (a_s, c_s, w_s) = results["potential"], results["sgn"]
+        differences.append(abs(a_p / a_s - 1.0))
+        same_volume = same_volume_exact(scene.wave)
+        rows.append({"kind": "SGN, 80 d", "epsilon": eps, "measured": a_p, "reference": a_s,
+                     "error": a_p / a_s - 1.0, "celerity_error": c_p / c_s - 1.0,
+                     "same_volume_exact": same_volume, "wall_s": w_p})
+        print(f"ε = {eps} at 80 d: potential A = {a_p * 1e3:.3f} mm, SGN {a_s * 1e3:.3f} mm ({a_p / a_s - 1:+.2%}); "
+              f"celerity {c_p:.4f} against {c_s:.4f} m/s ({c_p / c_s - 1:+.3%}); {w_p:.1f} s against {w_s:.1f} s; "
+              f"the exact wave of the Rayleigh wave's volume is {same_volume - 1:+.2%} above it", flush=True)
+    order = np.polyfit(np.log(SGN_EPSILONS), np.log(differences), 1)[0]
+    rows[-1]["order"] = order
+    print(f"  the amplitude difference falls as ε^{order:.2f}")
 
 
 STROKE = ((2.0, 0.5, 8), (4.0, 0.5, 8), (8.0, 0.5, 8), (4.0, 0.25, 8), (4.0, 0.5, 12))
@@ -115,12 +138,13 @@ def through_the_stroke(points_per_depth: float, cfl: float, levels: int) -> dict
         return np.array([surface, motion])
 
     start = time.perf_counter()
-    booked, last = np.zeros(2), budget()
+    booked, last, correction = np.zeros(2), budget(), 0.0
     while flume.t < trajectory.duration - 0.5 * size.dt:
         flume.step(size.dt)
         now = budget()
         booked += 0.5 * size.dt * (last + now)                  # trapezoid over the steps
         last = now
+        correction = max(correction, abs(float(flume.current_rates()[3]["face_correction"])))
     wall = time.perf_counter() - start
     ell = flume.length - float(trajectory.position(flume.t))
     moved = float(trajectory.position(flume.t)) - flume.x_paddle0
@@ -130,7 +154,8 @@ def through_the_stroke(points_per_depth: float, cfl: float, levels: int) -> dict
             "cfl": cfl, "levels": levels, "dt": size.dt, "time": flume.t,
             **{f"volume_error_{k}": v for k, v in volumes.items()},
             "energy_error": (flume.energy() - flume.work) / flume.work,
-            "surface_flux_defect": booked[0] / d_stroke, "grid_motion_defect": booked[1] / d_stroke, "wall_s": wall}
+            "surface_flux_defect": booked[0] / d_stroke, "grid_motion_defect": booked[1] / d_stroke,
+            "face_flux_correction": correction / trajectory.peak_velocity, "wall_s": wall}
 
 
 def stroke(rows) -> None:
@@ -141,6 +166,7 @@ def stroke(rows) -> None:
               f"volume − d S over d S {r['volume_error_gregory4']:+.3e} (trapezoid {r['volume_error_trapezoid']:+.3e}, "
               f"8th-order {r['volume_error_gregory8']:+.3e}); surface flux {r['surface_flux_defect']:+.3e}, "
               f"grid motion {r['grid_motion_defect']:+.3e}; energy − work over work {r['energy_error']:+.2e}; "
+              f"largest flux correction {r['face_flux_correction']:.2e} of the peak paddle speed; "
               f"{r['wall_s']:.1f} s", flush=True)
 
 
@@ -148,15 +174,23 @@ def main(argv=None) -> None:
     parts = {"steady": steady, "biesel": small_strokes, "sgn": against_sgn, "stroke": stroke}
     ap = parser(__doc__)
     ap.add_argument("--parts", nargs="+", choices=list(parts), default=list(parts),
-                    help="which parts to run (default all; the CSV is written only when all run)")
+                    help="which parts to run (default all; the other parts' stored rows are kept)")
     args = ap.parse_args(argv)
-    rows: list = []
+    frames = []
     for name in args.parts:
+        rows: list = []
         parts[name](rows)
-    if len(args.parts) < len(parts):
-        return
-    df = pd.DataFrame(rows)
-    df["date"], df["machine"] = today(), machine()
+        frames.append(pd.DataFrame(rows).assign(part=name, date=today(), machine=machine()))
+    if len(args.parts) < len(parts) and RUNS.exists():
+        stored = pd.read_csv(RUNS)
+        if "part" not in stored:
+            print(f"{RUNS.name} has no part column, so its other parts' rows cannot be kept: not written "
+                  "(run every part to rewrite it)")
+            return
+        frames.insert(0, stored[~stored["part"].isin(args.parts)])
+    df = pd.concat(frames, ignore_index=True)
+    position = df["part"].map({name: i for i, name in enumerate(parts)})
+    df = df.iloc[np.argsort(position.to_numpy(), kind="stable")]
     write_csv(df, RUNS, float_format="%.8g")
 
 

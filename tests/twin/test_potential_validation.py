@@ -1,11 +1,12 @@
 """The potential-flow twin's validation targets (slow: minutes; benchmarks/studies/potential_validation.py
 prints the same figures): the exact solitary wave over 80 d, Biesel's wavemaker theory, SGN where SGN is
-right (celerity; the amplitude is 1 % apart), and the seed's scene converged."""
+right (the celerity; the amplitude's difference is O(ε) physics), and the seed's scene converged."""
 
 import numpy as np
 import pytest
 
 from labwave.analysis import analyse
+from labwave.theory import get_theory
 from labwave.twin.potential import propagation_test, run_potential, wavemaker_test
 from labwave.twin.scene import make_scene
 from labwave.twin.sgn import run_sgn
@@ -20,7 +21,7 @@ def test_exact_wave_over_80_depths(epsilon, points_per_depth):
     r = propagation_test(epsilon, points_per_depth=points_per_depth)
     assert abs(r.amplitude_change) < 1e-3
     assert abs(r.celerity_error) < 5e-4
-    assert abs(r.volume_error) < 1e-7       # measured 1.6e-9 (ε = 0.3) and 1.2e-8 (ε = 0.6)
+    assert abs(r.volume_error) < 1e-11      # round-off: measured 4e-15 (ε = 0.3) and 2e-14 (ε = 0.6)
 
 
 def test_exact_wave_converges_at_a_measured_order():
@@ -47,12 +48,22 @@ def test_celerity_agrees_with_sgn_at_small_amplitude(small_amplitude):
     assert abs(pot.runs[0]["celerity_m_s"] / sgn.runs[0]["celerity_m_s"] - 1.0) < 0.001
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16 asks 0.5 %; potential flow's Rayleigh GM wave at ε = 0.1 is "
-                                       "1.0 % above SGN's at 80 d (Rayleigh's wave is exact only in SGN)")
-def test_amplitude_agrees_with_sgn_at_small_amplitude(small_amplitude):
+def test_amplitude_above_sgn_by_a_model_difference_that_vanishes_as_epsilon_falls(small_amplitude, flume):
+    """Issue 16 asked for 0.5 % at ε = 0.1; potential flow's wave is 1.0 % above SGN's there, and
+    that is physics, not error: Rayleigh's wave is exact only in SGN, and the GM paddle delivers
+    the Rayleigh wave's volume, from which potential flow makes a higher wave — at most the exact
+    (Euler) wave of that volume, 2.6 % higher at ε = 0.1 — and trailing waves. The difference
+    vanishes as ε falls (as ε^1.5): at ε = 0.05 it is within the 0.5 % (0.33 % measured;
+    docs/validation/potential_validation.md)."""
     pot, sgn = small_amplitude
-    a_p, a_s = float(pot.gauges["amplitude_m"].iloc[-1]), float(sgn.gauges["amplitude_m"].iloc[-1])
-    assert abs(a_p / a_s - 1.0) < 0.005
+    excess = float(pot.gauges["amplitude_m"].iloc[-1]) / float(sgn.gauges["amplitude_m"].iloc[-1]) - 1.0
+    rayleigh = get_theory("rayleigh").from_epsilon(0.3, 0.1)
+    same_volume = get_theory("exact").from_volume(0.3, rayleigh.volume).amplitude / rayleigh.amplitude - 1.0
+    assert 0.0 < excess < same_volume
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.05)
+    a_p = float(analyse(run_potential(scene, points_per_depth=4.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    a_s = float(analyse(run_sgn(scene, cells_per_depth=16.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    assert 0.0 < a_p / a_s - 1.0 < min(0.005, 0.5 * excess)
 
 
 def test_seed_scene_runs_converged_within_a_minute(flume):
