@@ -1,6 +1,7 @@
 """The potential-flow twin's validation targets (slow: minutes; benchmarks/studies/potential_validation.py
 prints the same figures): the exact solitary wave over 80 d, Biesel's wavemaker theory, SGN where SGN is
-right (the celerity; the amplitude's difference is O(ε) physics), and the seed's scene converged."""
+right (the celerity; the amplitude differs by the two models' difference, which vanishes as ε falls), and the
+seed's scene converged."""
 
 import numpy as np
 import pytest
