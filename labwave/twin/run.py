@@ -49,6 +49,7 @@ from labwave.twin.sizing import (  # noqa: F401  (public names of the sizing, al
     DEFAULT_SPH_NY,
     MAX_SPH_NY,
     convergence_laws,
+    extrapolation_note,
     model_error,
     model_error_resolution,
     predicted_error,
@@ -265,13 +266,7 @@ def _sized(spec, scene, resolution):
     if resolution is not None:
         res, sizing = float(resolution), "resolution given by the user"
         predicted = predicted_error(spec.name, res, scene)
-        law = convergence_laws().get(spec.name, {})
-        if predicted is not None and "beta_dx_max" in law:
-            beta_dx = scene.wave.decay * scene.depth / res
-            finest, coarsest = float(law.get("beta_dx_min_fitted", 0.0)), float(law["beta_dx_max"])
-            if not finest * (1 - 1e-9) <= beta_dx <= coarsest * (1 + 1e-9):
-                sizing += (f"; βΔx = {beta_dx:.3g} is outside the {finest:.3g}-{coarsest:.3g} its law was "
-                           f"measured over: the predicted error is an extrapolation")
+        sizing += extrapolation_note(spec.name, res, scene)
     else:
         res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene)
     return res, sizing, predicted, spec.size(scene, res)

@@ -91,6 +91,37 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
 
 
+def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) -> str:
+    """What the sizing adds for a resolution outside the βΔx its model's law was measured over.
+
+    Parameters
+    ----------
+    model : str
+        A twin model's name.
+    resolution : float
+        Grid intervals per depth (SGN, potential) or particles over the depth (SPH) [-].
+    scene : Scene, optional
+        Gives β d (default: the law's own scene's).
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    str
+        ``""`` inside the measured range or without a law; else a clause (starting ``"; "``)
+        saying that the predicted error is an extrapolation.
+    """
+    law = (convergence_laws() if laws is None else laws).get(model)
+    if law is None or "beta_dx_max" not in law:
+        return ""
+    beta_dx = _beta_d(scene, law) / float(resolution)
+    finest, coarsest = float(law.get("beta_dx_min_fitted", 0.0)), float(law["beta_dx_max"])
+    if finest * (1 - 1e-9) <= beta_dx <= coarsest * (1 + 1e-9):
+        return ""
+    return (f"; βΔx = {beta_dx:.3g} is outside the {finest:.3g}-{coarsest:.3g} its law was "
+            f"measured over: the predicted error is an extrapolation")
+
+
 def model_error(model: str, scene, *, resolution=None, laws=None) -> float | None:
     """The model's measured error against the reference model on ``scene`` [-], or None unmeasured.
 
