@@ -15,10 +15,8 @@
   tests/twin/test_potential.py runs it) stepped to the end of the stroke at 2 (the
   default for its tolerance), 4 and 8 grid intervals per depth, and at 4 with half the
   time step and with 12 levels: ∫η dx against d S (with the trapezoid rule, the model's
-  4th-order Gregory rule and an 8th-order one), the energy against the piston's work,
-  the two discrete parts of d/dt ∫η dx − d Ẋ_p integrated over the stroke (the
-  surface flux ℓ∫η_t dx − Ẋ_p (d + η_p) and the grid-motion term), all relative to d S,
-  and the largest face flux correction relative to the peak paddle speed.
+  4th-order Gregory rule and an 8th-order one) relative to d S, the energy against the
+  piston's work, and the largest face flux correction relative to the peak paddle speed.
 
 Prints one line per case and writes docs/validation/potential_validation.csv (one row
 per case: part, kind, parameters, measured, reference, error, wall time, date, machine;
@@ -122,28 +120,16 @@ STROKE = ((2.0, 0.5, 8), (4.0, 0.5, 8), (8.0, 0.5, 8), (4.0, 0.25, 8), (4.0, 0.5
 
 
 def through_the_stroke(points_per_depth: float, cfl: float, levels: int) -> dict:
-    """The seed's drive stepped to the end of its stroke: volume and energy closure, and the volume's budget."""
+    """The seed's drive stepped to the end of its stroke: volume and energy closure, and the face's correction."""
     scene = seed_scene(gauges=[("WG1", 3.0)])
     trajectory, depth = scene.trajectory, scene.depth
     size = size_potential(scene, points_per_depth, levels=levels, cfl=cfl)
     flume = PotentialFlume(size.length, depth, size.nodes, size.levels, trajectory, g=scene.wave.g)
     d_stroke = depth * (trajectory.x_end - trajectory.x_start)
-    one_minus_xi = 1.0 - flume.xi
-
-    def budget():
-        f = flume.current_rates()[3]
-        u, ell, eta = f["u_p"], f["ell"], flume.eta
-        surface = ell * float(flume.quad_x @ f["eta_t_x"]) - u * (depth + eta[0])
-        motion = u * (float(flume.quad_x @ (one_minus_xi * (flume.d1 @ eta))) - float(flume.quad_x @ eta) + eta[0])
-        return np.array([surface, motion])
-
     start = time.perf_counter()
-    booked, last, correction = np.zeros(2), budget(), 0.0
+    correction = 0.0
     while flume.t < trajectory.duration - 0.5 * size.dt:
         flume.step(size.dt)
-        now = budget()
-        booked += 0.5 * size.dt * (last + now)                  # trapezoid over the steps
-        last = now
         correction = max(correction, abs(float(flume.current_rates()[3]["face_correction"])))
     wall = time.perf_counter() - start
     ell = flume.length - float(trajectory.position(flume.t))
@@ -154,7 +140,6 @@ def through_the_stroke(points_per_depth: float, cfl: float, levels: int) -> dict
             "cfl": cfl, "levels": levels, "dt": size.dt, "time": flume.t,
             **{f"volume_error_{k}": v for k, v in volumes.items()},
             "energy_error": (flume.energy() - flume.work) / flume.work,
-            "surface_flux_defect": booked[0] / d_stroke, "grid_motion_defect": booked[1] / d_stroke,
             "face_flux_correction": correction / trajectory.peak_velocity, "wall_s": wall}
 
 
@@ -164,8 +149,7 @@ def stroke(rows) -> None:
         rows.append(r)
         print(f"stroke, {ppd:g} per depth, CFL {cfl:g}, {levels} levels (Δt {r['dt'] * 1e3:.1f} ms, t {r['time']:.3f} s): "
               f"volume − d S over d S {r['volume_error_gregory4']:+.3e} (trapezoid {r['volume_error_trapezoid']:+.3e}, "
-              f"8th-order {r['volume_error_gregory8']:+.3e}); surface flux {r['surface_flux_defect']:+.3e}, "
-              f"grid motion {r['grid_motion_defect']:+.3e}; energy − work over work {r['energy_error']:+.2e}; "
+              f"8th-order {r['volume_error_gregory8']:+.3e}); energy − work over work {r['energy_error']:+.2e}; "
               f"largest flux correction {r['face_flux_correction']:.2e} of the peak paddle speed; "
               f"{r['wall_s']:.1f} s", flush=True)
 
@@ -187,7 +171,8 @@ def main(argv=None) -> None:
             print(f"{RUNS.name} has no part column, so its other parts' rows cannot be kept: not written "
                   "(run every part to rewrite it)")
             return
-        frames.insert(0, stored[~stored["part"].isin(args.parts)])
+        # the kept rows bring only the columns they fill (a part's rerun may drop one)
+        frames.insert(0, stored[~stored["part"].isin(args.parts)].dropna(axis=1, how="all"))
     df = pd.concat(frames, ignore_index=True)
     position = df["part"].map({name: i for i, name in enumerate(parts)})
     df = df.iloc[np.argsort(position.to_numpy(), kind="stable")]
