@@ -100,9 +100,9 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
         raise ConfigError(f"unknown sweep job {job!r}; valid jobs: {', '.join(JOBS)}")
     check_unique(cases)
     from labwave.flume import load_flume
-    from labwave.twin.losses import resolve_losses
+    from labwave.twin.losses import LEAK_CHOICES, resolve_losses
 
-    if leak not in (None, True, False):
+    if leak not in LEAK_CHOICES.values():
         raise ConfigError(f"leak = {leak!r}: expected None (auto), True or False")
     # the workers get the losses as asked, or None where that is the profile's default (each
     # model's default: SPH cases still run, without layers); the hash and the summary hold them
@@ -110,7 +110,7 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
     profile = load_flume(flume)
     resolved = resolve_losses(losses, profile)
     settings = {"flume": str(flume), "tolerance": float(tolerance), "job": job,
-                "losses": None if losses is None or resolved == resolve_losses(None, profile) else resolved,
+                "losses": None if resolved == resolve_losses(None, profile) else resolved,
                 "leak": leak}
     if tail_lengths is not None:
         settings["tail_lengths"] = float(tail_lengths)

@@ -53,12 +53,6 @@ def clear_temporary(out: Path) -> None:
         stale.unlink()
 
 
-def _flume_text(flume) -> str:
-    """The text of the flume profile (bundled name or path) the hash covers."""
-    from labwave.flume import load_flume
-    return Path(load_flume(flume).source).read_text(encoding="utf-8")
-
-
 def case_hash(case: Case, settings: dict) -> str:
     """Content hash of a case: its fields, the sweep settings, the flume profile's text, labwave's version.
 
@@ -83,12 +77,13 @@ def case_hash(case: Case, settings: dict) -> str:
     from labwave.flume import load_flume
     from labwave.twin.losses import resolve_losses
 
+    profile = load_flume(settings["flume"])
     runs_a_twin = settings["job"] != "drive"          # the drive job alone never reads them
-    losses = resolve_losses(settings.get("losses"), load_flume(settings["flume"])) if runs_a_twin else None
+    losses = resolve_losses(settings.get("losses"), profile) if runs_a_twin else None
     blob = json.dumps({"case": case.as_dict(), "tolerance": float(settings["tolerance"]),
                        "job": settings["job"], "tail_lengths": settings.get("tail_lengths"),
                        "losses": losses, "leak": settings.get("leak") if runs_a_twin else None,
-                       "flume_profile": _flume_text(settings["flume"]),
+                       "flume_profile": Path(profile.source).read_text(encoding="utf-8"),
                        "labwave_version": __version__}, sort_keys=True)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()
 
