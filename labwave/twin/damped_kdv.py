@@ -40,6 +40,7 @@ from scipy.special import gamma, zeta
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError
+from labwave.theory.base import sech2
 
 HALF_DERIVATIVES = ("frame", "memory")
 """How :func:`damped_kdv_soliton` takes ∂ₜ^½: the Fourier multiplier in the moving frame, or the
@@ -113,7 +114,7 @@ def left_going_offset(epsilon: float, depth: float, width: float, nu: float, g: 
     length = 400.0 / kappa
     dx = length / n
     x = (np.arange(n) - n // 2) * dx
-    eta = amp / np.cosh(np.minimum(np.abs(kappa * x), 300.0)) ** 2
+    eta = amp * sech2(kappa * x)
     k = 2.0 * math.pi * np.fft.rfftfreq(n, dx)
     half = np.fft.irfft(np.sqrt(-1j * c0 * k + 0j) * np.fft.rfft(eta), n)
     ahead = float(np.sum(half[x >= 0.0]) * dx)
@@ -286,7 +287,7 @@ def damped_kdv_soliton(epsilon: float, depth: float = 0.3, width: float = 1.0, *
     # sponge at the left end: a smooth rate rising to 1/(2 d/c0) over its width
     s_ramp = np.clip((sponge_depths * d - x) / (sponge_depths * d), 0.0, 1.0)
     sponge = (c0 / (2.0 * d)) * np.sin(0.5 * math.pi * s_ramp) ** 2
-    eta0 = amp / np.cosh(kappa * (x - x0)) ** 2
+    eta0 = amp * sech2(kappa * (x - x0))
     eta_hat = np.fft.rfft(eta0)
 
     if half_derivative == "frame":
