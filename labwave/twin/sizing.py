@@ -94,16 +94,7 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
 def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) -> str:
     """What the sizing adds for a resolution outside the βΔx its model's law was measured over.
 
-    Parameters
-    ----------
-    model : str
-        A twin model's name.
-    resolution : float
-        Grid intervals per depth (SGN, potential) or particles over the depth (SPH) [-].
-    scene : Scene, optional
-        Gives β d (default: the law's own scene's).
-    laws : dict, optional
-        Convergence laws (default: the package's stored ones).
+    Parameters are those of :func:`predicted_error`.
 
     Returns
     -------
