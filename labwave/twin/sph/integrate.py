@@ -35,8 +35,8 @@ at the full steps of the chunk, so everything in between runs without Python.
 loops of :mod:`~labwave.twin.sph.forces`; ``pairs="cells"``); :func:`advance_list`
 (the default) is the same step over Verlet lists (:mod:`~labwave.twin.sph.pairlist`,
 :mod:`~labwave.twin.sph.pairforces`): step 2 happens only when a particle has moved
-half the skin since the last build, and the zeroing of the sums and their finish
-are fused into steps 3 and 6.
+half the skin since the last build, the zeroing of the sums and their finish
+are fused into steps 3 and 6, and the checks of step 7 into step 6.
 """
 
 from __future__ import annotations
@@ -175,17 +175,50 @@ def _predict_pack(S, kind, Wk, P, A, dt, rho0, b_coef, p_floor):
 
 
 @pjit
-def _finish_kick_drift(S, kind, A, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
+def _finish_kick_drift_check(S, kind, A, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces,
+                             rho_lo, rho_hi):
     """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finished_sums`, as
-    ``finish_fluid``) and step 6 (:func:`_kick_drift`), in one parallel region."""
-    for i in prange(S.shape[1]):
+    ``finish_fluid``), step 6 (:func:`_kick_drift`) and step 7 (:func:`_check`, same returns), in one
+    parallel region."""
+    n = S.shape[1]
+    bad = n
+    vmax2 = 0.0
+    amax2 = 0.0
+    for i in prange(n):
         k = kind[i]
+        v2 = 0.0
+        a2 = 0.0
+        first = n
         if k == FLUID:
             ax, ay, dr, gnx, gny = finished_sums(A, i, gx, gy)
             _kick_fluid(S, i, ax, ay, dr, gnx, gny, dt, xp_end, up_end, piston_y0, piston_thickness, faces)
+            status, v2, a2 = _fluid_status(S, i, rho_lo, rho_hi)
+            if status != OK:
+                first = i
         elif k == PISTON:
             S[X, i] = S[XREF, i] + xp_end
             S[VX, i] = up_end
+        bad = min(bad, first)
+        vmax2 = max(vmax2, v2)
+        amax2 = max(amax2, a2)
+    if bad < n:
+        return _fluid_status(S, bad, rho_lo, rho_hi)[0], bad, 0.0, 0.0
+    return OK, -1, math.sqrt(vmax2), math.sqrt(amax2)
+
+
+@ijit
+def _fluid_status(S, i, rho_lo, rho_hi):
+    """Step 7 for fluid particle i: (status, |v|² [m²/s²], |a|² [m²/s⁴]); (NAN or DENSITY, 0, 0)
+    when its state is not finite or its density is outside [rho_lo, rho_hi]."""
+    v2 = S[VX, i] * S[VX, i] + S[VY, i] * S[VY, i]
+    a2 = S[AX, i] * S[AX, i] + S[AY, i] * S[AY, i]
+    r = S[RHO, i]
+    if not (math.isfinite(v2) and math.isfinite(a2) and math.isfinite(r)
+            and math.isfinite(S[X, i]) and math.isfinite(S[Y, i])):
+        return NAN, 0.0, 0.0
+    if r < rho_lo or r > rho_hi:
+        return DENSITY, 0.0, 0.0
+    return OK, v2, a2
 
 
 @njit
@@ -196,14 +229,9 @@ def _check(S, kind, rho_lo, rho_hi):
     for i in range(S.shape[1]):
         if kind[i] != FLUID:
             continue
-        v2 = S[VX, i] * S[VX, i] + S[VY, i] * S[VY, i]
-        a2 = S[AX, i] * S[AX, i] + S[AY, i] * S[AY, i]
-        r = S[RHO, i]
-        if not (math.isfinite(v2) and math.isfinite(a2) and math.isfinite(r)
-                and math.isfinite(S[X, i]) and math.isfinite(S[Y, i])):
-            return NAN, i, 0.0, 0.0
-        if r < rho_lo or r > rho_hi:
-            return DENSITY, i, 0.0, 0.0
+        status, v2, a2 = _fluid_status(S, i, rho_lo, rho_hi)
+        if status != OK:
+            return status, i, 0.0, 0.0
         if v2 > vmax2:
             vmax2 = v2
         if a2 > amax2:
@@ -378,7 +406,7 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
     strips : int64[ns + 1]
         Output: first particle of each strip of two columns.
     start, split, nl :
-        The list (int64[N + 1], int64[N], int32[M]; a larger ``nl`` is returned when needed).
+        The list (int64[N + 1], int64[N], uint32[M]; a larger ``nl`` is returned when needed).
     ref : float64[2, N]
         Positions at the last build [m].
     grid : Grid
@@ -398,7 +426,7 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
     -------
     status, steps, bad, vmax, amax :
         As :func:`advance`.
-    nl : int32[M]
+    nl : uint32[M]
         The list entries (the array passed in, or a larger one).
     builds : int
         Lists built during the call.
@@ -446,10 +474,10 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
             gradient_pass_list(P, kind, start, split, nl, strips, phys, A, phys.c1 != 0.0)
         # the sums of the pair loops go to the zeroed A; finished with the kick (6.)
         fluid_pairs_list(P, kind, start, split, nl, strips, phys, A, up_half[k])
-        _finish_kick_drift(S, kind, A, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0,
-                           phys.piston_thickness, (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
-        # 7.
-        status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
+        # 6.-7.
+        status, bad, v, a = _finish_kick_drift_check(
+            S, kind, A, phys.gx, phys.gy, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
+            (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo), rho_lo, rho_hi)
         if status != OK:
             done = k
             break
@@ -469,7 +497,7 @@ def empty_list_work(n, ncell, nstrip):
                 cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
                 order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),
                 start=np.zeros(n + 1, dtype=np.int64), split=np.zeros(n, dtype=np.int64),
-                nl=np.zeros(0, dtype=np.int32), ref=np.zeros((2, n)))
+                nl=np.zeros(0, dtype=np.uint32), ref=np.zeros((2, n)))
 
 
 def time_step_limit(h, c_s, vmax, amax, nu, cfl=0.25, force=0.25, viscous=0.125):

@@ -86,7 +86,16 @@ def strip_starts(cell_start, ncx, ncy, reach, out):
 
 
 @pjit
-def _count(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, counts, fluid_counts):
+def _scan(x, y, kind, cell, cell_start, walls_below, ncx, ncy, reach, rc2, fill, counts, fluid_counts,
+          start, split, nl):
+    """Find every particle's list entries: count them (``fill`` false: ``counts``, ``fluid_counts``)
+    or write them (``fill`` true: into ``nl`` from ``start``/``split``), in the same order both ways.
+
+    A fluid particle a keeps the fluid j > a only. In the column-major order every particle of a
+    column left of a's, and of the cells below a's in its own column, comes before a, so there only
+    the walls are looked at, and only where ``walls_below`` (the count of wall particles before each
+    index) says the range holds any; a wall particle looks at every fluid particle of its 5 × 5
+    cells. The entries and their order are those of a full scan of the 5 × 5 cells."""
     for a in prange(x.size):
         cx = cell[a] // ncy
         cy = cell[a] % ncy
@@ -97,57 +106,44 @@ def _count(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, counts, fluid_cou
         ya = y[a]
         m = 0
         mf = 0
+        qf = start[a] if fill else 0       # fluid neighbours of a fluid particle first …
+        qw = split[a] if fill else 0       # … then its walls (a wall's list: all fluid, from split = start)
         for col in range(max(cx - reach, 0), min(cx + reach, ncx - 1) + 1):
             s = cell_start[col * ncy + lo_y]
             e = cell_start[col * ncy + hi_y + 1]
-            for j in range(s, e):
-                fj = kind[j] == FLUID
-                if fa:
-                    if fj and j <= a:
+            # [s, lo): only the walls are wanted (fluid a: j < a; wall a: none of them)
+            lo = min(max(s, a + 1), e) if fa else s
+            if fa and walls_below[lo] > walls_below[s]:
+                for j in range(s, lo):
+                    if kind[j] == FLUID:
                         continue
-                elif not fj:
-                    continue
-                dx = xa - x[j]
-                dy = ya - y[j]
-                if dx * dx + dy * dy < rc2:
-                    m += 1
-                    if fj and fa:
-                        mf += 1
-        counts[a] = m
-        fluid_counts[a] = mf
-
-
-@pjit
-def _fill(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, start, split, nl):
-    for a in prange(x.size):
-        cx = cell[a] // ncy
-        cy = cell[a] % ncy
-        lo_y = max(cy - reach, 0)
-        hi_y = min(cy + reach, ncy - 1)
-        fa = kind[a] == FLUID
-        xa = x[a]
-        ya = y[a]
-        qf = start[a]            # fluid neighbours of a fluid particle first …
-        qw = split[a]            # … then its walls (a wall's list: all fluid, from split = start)
-        for col in range(max(cx - reach, 0), min(cx + reach, ncx - 1) + 1):
-            s = cell_start[col * ncy + lo_y]
-            e = cell_start[col * ncy + hi_y + 1]
-            for j in range(s, e):
+                    dx = xa - x[j]
+                    dy = ya - y[j]
+                    if dx * dx + dy * dy < rc2:
+                        if fill:
+                            nl[qw] = j
+                        qw += 1
+                        m += 1
+            for j in range(lo, e):
                 fj = kind[j] == FLUID
-                if fa:
-                    if fj and j <= a:
-                        continue
-                elif not fj:
+                if not (fa or fj):
                     continue
                 dx = xa - x[j]
                 dy = ya - y[j]
                 if dx * dx + dy * dy < rc2:
                     if fa and fj:
-                        nl[qf] = j
+                        if fill:
+                            nl[qf] = j
                         qf += 1
+                        mf += 1
                     else:
-                        nl[qw] = j
+                        if fill:
+                            nl[qw] = j
                         qw += 1
+                    m += 1
+        if not fill:
+            counts[a] = m
+            fluid_counts[a] = mf
 
 
 @njit
@@ -169,27 +165,34 @@ def build_list(x, y, kind, cell, cell_start, ncx, ncy, reach, rc, start, split, 
         Output: particle a's entries are ``nl[start[a]:start[a+1]]``; for a fluid
         particle its fluid neighbours j > a are ``nl[start[a]:split[a]]`` and its walls
         the rest; for a wall particle ``split[a] = start[a]`` (all entries are fluid).
-    nl : int32[M]
-        The entries; a new, larger array is returned when M is too small.
+    nl : uint32[M]
+        The entries (unsigned: the pair loops index with them without the wrap-around test
+        of a signed index); a new, larger array is returned when M is too small.
 
     Returns
     -------
-    int32[M']
+    uint32[M']
         The list (``nl`` itself when it was large enough).
     """
     n = x.size
     rc2 = rc * rc
     counts = np.empty(n, dtype=np.int64)
     fcounts = np.empty(n, dtype=np.int64)
-    _count(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, counts, fcounts)
+    walls_below = np.empty(n + 1, dtype=np.int64)
+    walls_below[0] = 0
+    for i in range(n):
+        walls_below[i + 1] = walls_below[i] + (kind[i] != FLUID)
+    _scan(x, y, kind, cell, cell_start, walls_below, ncx, ncy, reach, rc2, False, counts, fcounts,
+          start, split, nl)
     start[0] = 0
     for a in range(n):
         start[a + 1] = start[a] + counts[a]
         split[a] = start[a] + fcounts[a]
     total = start[n]
     if total > nl.size:
-        nl = np.empty(int(total * 1.05) + 64, dtype=np.int32)
-    _fill(x, y, kind, cell, cell_start, ncx, ncy, reach, rc2, start, split, nl)
+        nl = np.empty(int(total * 1.05) + 64, dtype=np.uint32)
+    _scan(x, y, kind, cell, cell_start, walls_below, ncx, ncy, reach, rc2, True, counts, fcounts,
+          start, split, nl)
     return nl
 
 
