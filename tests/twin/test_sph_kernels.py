@@ -328,3 +328,35 @@ def test_verlet_list_is_rebuilt_before_a_pair_can_escape_it():
     close = (d < cover) & ~np.eye(x.size, dtype=bool) & (fl[:, None] | fl[None, :])
     pairs, _ = pl.list_pairs_np(x, y, kind, w["start"], w["split"], w["nl"])
     assert {(a, j) for a, j in zip(*np.nonzero(close)) if a < j} <= pairs
+
+
+@pytest.mark.parametrize("bad", [None, ("density", "nan"), ("nan", "density")])
+def test_checks_in_the_kick_region_report_what_the_serial_check_does(bad):
+    """Step 7 of the list path runs inside the kick's parallel region (reductions over the threads):
+    on the state it leaves, the serial ``_check`` gives the same status, first bad particle and
+    largest |v| and |a|. ``bad``: what is planted at a lower and a higher fluid index."""
+    from labwave.twin.sph import pairforces as pf
+
+    sim, *_ = _listed_tank()
+    S, kind = sim.S.copy(), sim.kind
+    fl = np.flatnonzero(kind == fo.FLUID)
+    rng = np.random.default_rng(3)
+    A = np.zeros((S.shape[1], pf.NACC))
+    A[fl, pf.A_AX] = rng.normal(0.0, 1.0, fl.size)
+    A[fl, pf.A_AY] = rng.normal(0.0, 1.0, fl.size)
+    if bad is not None:
+        for what, i in zip(bad, (fl[fl.size // 3], fl[2 * fl.size // 3])):
+            if what == "nan":
+                S[itg.VX, i] = np.nan
+            else:
+                S[itg.RHO, i] = 2.0 * sim.rho0
+    faces = (-math.inf, math.inf, -math.inf)
+    fused = itg._finish_kick_drift_check(S, kind, A, 0.0, -9.81, 1e-4, 0.0, 0.0, sim.phys.piston_y0,
+                                         sim.phys.piston_thickness, faces, sim.rho_lo, sim.rho_hi)
+    serial = itg._check(S, kind, sim.rho_lo, sim.rho_hi)
+    assert fused[:2] == serial[:2]
+    assert fused[2:] == pytest.approx(serial[2:], rel=0, abs=0)
+    if bad is None:
+        assert fused[0] == itg.OK and fused[2] > 0 and fused[3] > 9.0
+    else:
+        assert fused[0] == (itg.NAN if bad[0] == "nan" else itg.DENSITY) and fused[1] == fl[fl.size // 3]
