@@ -20,7 +20,7 @@ The list stays valid while no particle has moved more than skin/2 since it was
 built: two particles then approach by at most the skin, so a pair closer than 2h
 now was closer than r_c then. The time loop
 (:func:`labwave.twin.sph.integrate.advance_list`) rebuilds it when one has, and
-at the start of every call.
+when a run starts or resumes.
 """
 
 from __future__ import annotations
