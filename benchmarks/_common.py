@@ -36,7 +36,7 @@ DOCS = REPO / "docs"
 VALIDATION = DOCS / "validation"
 TIMINGS = DOCS / "benchmarks"
 CONVERGENCE = REPO / "labwave" / "twin" / "data" / "convergence.json"
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO / "tests" / "data" / "reference"
 
 SEED_FLUME = "iitb_hr_wallingford"
 SEED_DEPTH = 0.3

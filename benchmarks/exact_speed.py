@@ -4,7 +4,7 @@ For ε = 0.1, 0.3, 0.6, 0.79 (and 0.796, 0.81, 0.825 near the highest wave) at t
 default ("full precision") resolution: the wall time of a cold solve (best and
 median of several repeats), the time of a repeated (cached) call, the Newton
 iterations of the finest level, the spectral tail, and the deviation from the
-independent computation in ../shared/reference/exact_solitary_wave.csv where it
+independent computation in tests/data/reference/exact_solitary_wave.csv where it
 has the row. A cold solve is one the solver's caches hold nothing for: repeat k
 solves ε (1 − k·1e-12), a new wave to the caches and the same one to 1e-12.
 Writes docs/benchmarks/exact_speed.csv. ≈ 10 s.

@@ -1,7 +1,7 @@
 """Physical constants used throughout labwave (SI units)."""
 
 GRAVITY = 9.81
-"""Gravitational acceleration g [m/s²] (the value of the seed paper and of ../shared/reference)."""
+"""Gravitational acceleration g [m/s²] (the value of the seed paper and of its reference numbers)."""
 
 WATER_DENSITY = 1000.0
 """Reference density of fresh water ρ₀ [kg/m³] (seed §5)."""
@@ -14,4 +14,4 @@ HIGHEST_WAVE_EPSILON = 0.8332
 
 FASTEST_FROUDE = 1.294211
 """Largest c/√(gd) of any solitary wave of the Euler equations, reached near ε ≈ 0.796
-(Longuet-Higgins & Fenton 1974; ../shared/reference/exact_solitary_wave.csv)."""
+(Longuet-Higgins & Fenton 1974; the exact wave of tests/data/reference/exact_solitary_wave.csv)."""

@@ -1,4 +1,4 @@
-"""Shared fixtures: the bundled flume and the reference files beside the project."""
+"""Shared fixtures: the bundled flume and the reference numbers in tests/data/reference."""
 
 from pathlib import Path
 
@@ -7,14 +7,14 @@ import pytest
 from labwave.flume import load_flume
 
 REPO = Path(__file__).resolve().parents[1]
-REFERENCE = REPO.parent / "shared" / "reference"
+REFERENCE = REPO / "tests" / "data" / "reference"
 
 
 @pytest.fixture(scope="session")
 def reference_dir() -> Path:
-    """../shared/reference (numbers the seed only cites, checked independently)."""
+    """tests/data/reference: numbers the seed only cites, checked independently (sources in its README.md)."""
     if not REFERENCE.is_dir():
-        pytest.fail(f"reference folder {REFERENCE} is missing: CI must run with ../shared beside the project")
+        pytest.fail(f"reference folder {REFERENCE} is missing from the checkout")
     return REFERENCE
 
 

@@ -1,5 +1,7 @@
 """labwave's own imports: no cycle between files or packages, the chain runs one way, imports stay light.
 
+These are the rules docs/architecture.md states; that page and ``CHAIN`` below list the same layers.
+
 The graph is read from the source (every ``import`` statement, at module level
 or inside a function: a late import hides a cycle, it does not remove it).
 ``from package import name`` is an edge to ``package.name`` when that is a
@@ -10,6 +12,7 @@ which Python imports first anyway, are not edges.
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -22,9 +25,12 @@ ROOT = Path(labwave.__file__).resolve().parent
 
 CHAIN = ("errors", "constants", "_io", "_registry", "flume", "theory", "labwave", "wavemaker", "gauges", "analysis",
          "twin", "tuning", "sweep", "plots", "report", "cli")
-"""labwave's layers, lowest first (DESIGN.md: theory → wavemaker → gauges → analysis → twin → tuning →
-sweep → plots → report → cli); ``labwave`` is the top-level ``__init__`` (version and public names). A layer may
-import only layers before it, or modules of its own layer."""
+"""labwave's layers, lowest first, as docs/architecture.md states them (theory → wavemaker → gauges → analysis →
+twin → tuning → sweep → plots → report → cli); ``labwave`` is the top-level ``__init__`` (version and public names).
+A layer may import only layers before it, or modules of its own layer."""
+
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+"""The page that states the layers and the rules these tests enforce."""
 
 
 def module_name(path: Path) -> str:
@@ -94,6 +100,16 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def layer(module: str) -> str:
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else "labwave"
+
+
+def test_the_architecture_page_states_this_chain():
+    """docs/architecture.md lists the same layers in the same order, and a row for each."""
+    text = ARCHITECTURE.read_text(encoding="utf-8")
+    match = re.search(r"<!-- chain: ([^>]*) -->", text)
+    assert match, f"{ARCHITECTURE}: no '<!-- chain: ... -->' line"
+    assert tuple(match.group(1).split()) == CHAIN
+    rows = re.findall(r"^\| `([\w]+)` \|", text, flags=re.MULTILINE)
+    assert tuple(rows) == CHAIN, f"{ARCHITECTURE}: the layer table's rows {rows} are not CHAIN"
 
 
 def test_cycle_finder_finds_a_cycle():

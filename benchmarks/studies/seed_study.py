@@ -12,7 +12,7 @@ It writes, in docs/validation/:
 
 * ``seed_study_table1.csv`` — a′/A at 80 d: seed experiment, seed SPH, labwave SGN;
 * ``seed_study_table2.csv`` — δ % (10 d → 80 d celerity against the exact
-  solitary wave's, from ../shared/reference/exact_solitary_wave.csv): seed
+  solitary wave's, from tests/data/reference/exact_solitary_wave.csv): seed
   experiment, seed SPH, labwave SGN (at the target ε, as the seed, and at the
   measured ε);
 * ``seed_study_summary.csv`` — every measure of every case (the sweep's summary);
@@ -354,7 +354,7 @@ Written by `benchmarks/studies/seed_study.py` (labwave {__version__}); the discu
 on the IITB profile (gauges at 10, 30, 50, 80 d, d = {DEPTH} m); drive: labwave's own GM/MMTM
 programmes. Seed: experiment and 2-D SPH (ny = 64), from [seed_tables.csv](seed_tables.csv).
 δ %: 10 d → 80 d crest celerity against the exact solitary wave's
-(`shared/reference/exact_solitary_wave.csv`, spline in ε) at the target ε, as the seed does; the
+(`tests/data/reference/exact_solitary_wave.csv`, spline in ε) at the target ε, as the seed does; the
 last columns give it at the ε the twin's wave actually has (mean of 10 d and 80 d).
 
 Wall time of this run of the study: {wall:.0f} s on {platform.machine()} ({platform.python_implementation()}

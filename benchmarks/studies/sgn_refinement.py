@@ -179,7 +179,7 @@ def seed_table(scene, ds):
           f"{tail_bound(ds, scene.wave):.2e} A")
     a_target = EPS * DEPTH
     # seed values: Table 1 (a'/A, SPH, R GM ε=0.3), Table 2 (δ %, SPH), §6.1 (SPH amplitude at 80 d
-    # "only 4 % lower" than the target); the peer DualSPHysics run of ../shared/reference/README.md
+    # "only 4 % lower" than the target); the peer DualSPHysics run of tests/data/reference/README.md
     rows = [
         dict(source="labwave SGN (16 cells/d)", A_10d_over_target=tab.A_first_m / a_target,
              A_80d_over_target=tab.A_last_m / a_target, celerity_m_s=tab.celerity_m_s,

@@ -11,7 +11,7 @@ columns. Writes docs/validation/sgn_seed_tables.csv.
 
 The seed's values below are Francis et al. (2020), Table 1 (a′/A_est, SPH
 simulations) and Table 2 (δ %, SPH simulations), transcribed from
-../shared/seed/000_317c7de11ee8bf99.txt (Table 2 repeats an "F GM" row under
+the paper's text (Table 2 repeats an "F GM" row under
 each ε: the first F row is taken as GM, the second as MMTM).
 """
 

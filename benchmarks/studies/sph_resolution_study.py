@@ -9,7 +9,7 @@ gauge as a fraction of the target A, the crest celerity between the first and
 last gauge, particles, steps and wall time.
 
 Seed (ny = 64 production, Fig. 10): amplitude lost by 80d: 26.7 %, 25 %, 9.7 %,
-7.1 % at ny = 25, 32, 50, 64. Peer DualSPHysics (../shared/reference/README.md):
+7.1 % at ny = 25, 32, 50, 64. Peer DualSPHysics (tests/data/reference/README.md):
 d/16 kept 93 %, 77 %, 65 % at 10d, 20d, 30d in 213 s; d/32 103 %, 95 %, 86 % in 1709 s.
 Seed Fig. 16: a 0.5 cm gap under the paddle cost about 14 % of the amplitude.
 

@@ -1,7 +1,7 @@
 """The seed's standing-wave benchmark (§5, Figs. 7–9) on the WCSPH twin.
 
 Tank L_s = 2 m, still depth d_s = 1 m (k = π 1/m, one wavelength across the
-tank, antinode at the centre), A_s = 0.1 m (../shared/reference/README.md).
+tank, antinode at the centre), A_s = 0.1 m (tests/data/reference/README.md).
 Start: flat surface, hydrostatic pressure, the velocity of the linear
 potential φ = (A g/ω) cosh(k y_b)/cosh(kd) cos(kx) cos(ωt) at t = 0 (y_b from
 the bed), so that η = A sin(ωt) cos(kx) to first order and the centre reads

@@ -53,7 +53,7 @@ def markdown(df: pd.DataFrame) -> str:
     parts = [f"# Every theory against the exact solitary wave\n\n"
              f"Written by `benchmarks/studies/theory_table.py` (d = {DEPTH} m for the dimensional column; "
              f"GM = Goring's method). The exact wave is labwave's own solver "
-             f"(`labwave.theory.exact`, checked against `../shared/reference/exact_solitary_wave.csv` "
+             f"(`labwave.theory.exact`, checked against `tests/data/reference/exact_solitary_wave.csv` "
              f"to 1e-9). An asterisk marks an ε the theory refuses (it outruns the fastest solitary "
              f"wave, c/√(gd) > 1.294211): the number is shown for comparison only.\n"]
     for col, title, fmt in (

@@ -48,7 +48,7 @@ returned. Resolution is a separate question: the size of the last 10 % of the co
 coefficients (``spectral_tail``, relative to ε) says how well M modes resolve the
 wave; a :class:`~labwave.errors.LabwaveWarning` is issued above 1e-9.
 
-Derived quantities (ρ = g = d = 1, exactly as in ``../shared/reference/exact_solitary_wave.csv``):
+Derived quantities (ρ = g = d = 1, exactly as in ``tests/data/reference/exact_solitary_wave.csv``):
 
 * mass M = ∫η dx = ∫ Y X_α dα,
 * potential energy PE = ½ ∫η² dx = ½ ∫ Y² X_α dα,

@@ -2,7 +2,7 @@
 
 The coefficients are Fenton's (1972) Table 1, shipped as package data
 (``labwave/theory/data/fenton1972_table1.json``) and read on first use. The
-seed misprints two of the series (see ``../shared/reference/README.md``):
+seed misprints two of the series (see ``tests/data/reference/README.md``):
 
 * Table 1 gives the series of c²/(gd), not of c/√(gd); we sum it and take
   the root (eq. 21 corrected).

@@ -34,7 +34,7 @@ def test_registered_as_exact():
     assert THEORIES["exact"] is Exact and get_theory("EXACT") is Exact
 
 
-# ---- the independent computation in ../shared/reference -------------------------------
+# ---- the independent computation in tests/data/reference -------------------------------
 @pytest.mark.parametrize("row", range(6))
 def test_matches_reference_table(table, row):
     r = table.iloc[row]

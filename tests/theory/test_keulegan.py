@@ -1,10 +1,10 @@
-"""Keulegan's eq. 32 against an independent evaluation (its ODE in x) and the reference README."""
+"""Keulegan's eq. 32 against an independent evaluation (its ODE in x) and the reference table
+(tests/data/reference/keulegan_losses.csv)."""
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.integrate import solve_ivp
 
@@ -25,15 +25,10 @@ def ode_loss_pct(eps, x_over_d, depth=D, width=B, nu=NU, g=GRAVITY):
 
 
 def reference_losses(reference_dir):
-    """The README's '3.28 %, 4.28 %, 5.07 % over 80d and 4.07 %, 5.32 %, 6.28 % over 100d'."""
-    text = (reference_dir / "README.md").read_text()
-    section = text[text.index("**Keulegan**"):]
-    section = " ".join(section.split())
-    m = re.search(r"losses are ([\d.]+) %, ([\d.]+) %, ([\d.]+) % over 80d and ([\d.]+) %, ([\d.]+) %, "
-                  r"([\d.]+) % over 100d", section)
-    assert m, "Keulegan numbers not found in the reference README"
-    values = [float(v) for v in m.groups()]
-    return {80: values[:3], 100: values[3:]}
+    """keulegan_losses.csv: {distance/d: [loss % at EPSILONS]} (3.28, 4.28, 5.07 % over 80d; 4.07, 5.32, 6.28 % over 100d)."""
+    table = pd.read_csv(reference_dir / "keulegan_losses.csv", comment="#")
+    return {int(dist): rows.set_index("epsilon").loc[list(EPSILONS), "loss_pct"].tolist()
+            for dist, rows in table.groupby("distance_over_depth")}
 
 
 @pytest.mark.parametrize("x_over_d", [10, 80, 100, 300])
@@ -42,11 +37,11 @@ def test_closed_form_matches_the_ode(eps, x_over_d):
     assert keulegan_loss_pct(eps, x_over_d, D, B, NU) == pytest.approx(ode_loss_pct(eps, x_over_d), rel=1e-7)
 
 
-def test_matches_the_reference_readme(reference_dir):
+def test_matches_the_reference_table(reference_dir):
     ref = reference_losses(reference_dir)
     for distance, values in ref.items():
         ours = keulegan_loss_pct(np.array(EPSILONS), distance, D, B, NU)
-        np.testing.assert_allclose(ours, values, atol=0.005)  # the README rounds to 0.01 %
+        np.testing.assert_allclose(ours, values, atol=0.005)  # the table rounds to 0.01 %
 
 
 def test_the_seeds_numbers_are_the_100d_ones():
