@@ -266,6 +266,8 @@ _OPTIONAL = {
 }
 # keys that may be zero (a programme with no hold, a linear move with sharp corners)
 _MAY_BE_ZERO = {"programme.hold_before", "programme.hold_after", "programme.ramp_blend", "wavemaker.side_gap"}
+#: the top level's tables besides :data:`_SCHEMA`'s sections
+_OTHER_SECTIONS = ("gauges", "readers")
 _GAUGE_KEYS = {"name": None, "position": "length", "range": "length", "resolution": "length",
                "gain": "gain", "offset": "offset"}
 
@@ -293,9 +295,9 @@ READER_NAMES = {
 _READER_TABLES = {"tdms": ("channels", "properties"), "mat": ("channels", "variables")}
 
 
-def _reader_maps(data, where: str) -> tuple:
-    """The ``[readers]`` section checked (known readers and keys, string values; ConfigError otherwise),
-    frozen as :attr:`Flume.readers` holds it."""
+def _reader_maps(data, where: str, gauge_names=()) -> tuple:
+    """The ``[readers]`` section checked (known readers and keys, string values, ``channels`` mapping to
+    the profile's ``gauge_names``; ConfigError otherwise), frozen as :attr:`Flume.readers` holds it."""
     if data is None:
         return ()
     if not isinstance(data, dict):
@@ -322,10 +324,19 @@ def _reader_maps(data, where: str) -> tuple:
                 if key != "channels":
                     unknown = [k for k in value if k not in READER_NAMES[reader]]
                     if unknown:
-                        raise ConfigError(f"{where}: key '{full}' maps {', '.join(map(repr, unknown))}; it maps "
-                                          f"the names labwave reads: {', '.join(READER_NAMES[reader])}")
+                        close = difflib.get_close_matches(unknown[0], READER_NAMES[reader], n=1)
+                        hint = f" (did you mean '{full}.{close[0]}'?)" if close else ""
+                        raise ConfigError(f"{where}: key '{full}' maps {', '.join(map(repr, unknown))}{hint}; it "
+                                          f"maps the names labwave reads: {', '.join(READER_NAMES[reader])}")
                 elif len(set(value.values())) != len(value):
                     raise ConfigError(f"{where}: key '{full}' maps two file channels to one gauge")
+                else:
+                    for channel, gauge in value.items():
+                        if gauge not in gauge_names:
+                            close = difflib.get_close_matches(gauge, list(gauge_names), n=1)
+                            hint = f"did you mean {close[0]!r}? " if close else ""
+                            raise ConfigError(f"{where}: key '{full}.{channel}' = {gauge!r} is not a gauge of "
+                                              f"the profile ({hint}gauges: {', '.join(gauge_names)})")
                 checked.append((key, tuple(value.items())))
             elif not isinstance(value, str) or not value.strip():
                 raise ConfigError(f"{where}: key '{full}' must be a non-empty string, got {value!r}")
@@ -380,13 +391,29 @@ def available_flumes() -> list[str]:
     return sorted(p.stem for p in profiles_dir().glob("*.toml"))
 
 
+def _kind(value) -> str:
+    """What a TOML value is, for an error message."""
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array of tables" if value and all(isinstance(v, dict) for v in value) else "a list"
+    return "a value"
+
+
 def _check_keys(table: dict, expected: dict, where: str, section: str, optional=()) -> None:
+    """ConfigError for the first key of ``table`` (of any type: value, list, table, array of tables) that is
+    neither in ``expected`` nor in ``optional``, naming its dotted path and the closest known key; then for
+    the first key of ``expected`` that ``table`` lacks."""
     prefix = f"{section}." if section else ""
-    for key in table:
-        if key not in expected and key not in optional and not isinstance(table[key], (dict, list)):
-            close = difflib.get_close_matches(key, list(expected) + list(optional), n=1)
-            hint = f" (did you mean '{prefix}{close[0]}'?)" if close else ""
-            raise ConfigError(f"{where}: unknown key '{prefix}{key}'{hint}")
+    known = list(expected) + list(optional)
+    for key, value in table.items():
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = (f"did you mean '{prefix}{close[0]}'?" if close else
+                    f"the known keys {'of [' + section + ']' if section else 'at the top level'} are "
+                    f"{', '.join(known)}")
+            kind = "" if _kind(value) == "a value" else f"{_kind(value)}; "
+            raise ConfigError(f"{where}: unknown key '{prefix}{key}' ({kind}{hint})")
     for key in expected:
         if key not in table:
             raise ConfigError(f"{where}: missing key '{prefix}{key}'")
@@ -428,9 +455,12 @@ def load_flume(name_or_path) -> Flume:
     values: dict = {}
     for section, keys in _SCHEMA.items():
         table = data if section == "" else data.get(section)
-        if not isinstance(table, dict):
+        if table is None:
             raise ConfigError(f"{where}: missing section [{section}]")
-        _check_keys(table, keys, where, section, _OPTIONAL.get(section, {}))
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where}: key '{section}' is {_kind(table)}; it must be the table [{section}]")
+        _check_keys(table, keys, where, section,
+                    _OPTIONAL.get(section, {}) if section else [*_SCHEMA][1:] + [*_OTHER_SECTIONS])
         for key, dim in _OPTIONAL.get(section, {}).items():
             if key in table:
                 full = f"{section}.{key}"
@@ -447,22 +477,21 @@ def load_flume(name_or_path) -> Flume:
             else:
                 values[full] = parse_quantity(raw, dim, where=where, key=full,
                                               allow_zero=full in _MAY_BE_ZERO)
-    for section, content in data.items():
-        if isinstance(content, (dict, list)) and section not in _SCHEMA and section not in ("gauges", "readers"):
-            close = difflib.get_close_matches(section, list(_SCHEMA) + ["gauges", "readers"], n=1)
-            hint = f" (did you mean [{close[0]}]?)" if close else ""
-            raise ConfigError(f"{where}: unknown section [{section}]{hint}")
 
     daq_units = values["daq.units"]
     if daq_units not in DAQ_UNITS:
         raise ConfigError(f"{where}: key 'daq.units' = {daq_units!r}; expected one of {', '.join(DAQ_UNITS)}")
     gauge_tables = data.get("gauges")
-    if not isinstance(gauge_tables, list) or not gauge_tables:
+    if gauge_tables is None or gauge_tables == []:
         raise ConfigError(f"{where}: missing [[gauges]] (at least one gauge)")
+    if _kind(gauge_tables) != "an array of tables":
+        raise ConfigError(f"{where}: key 'gauges' is {_kind(gauge_tables)}; write each gauge as a [[gauges]] table")
     gauges = []
     for i, table in enumerate(gauge_tables):
         sec = f"gauges[{i}]"
         _check_keys(table, _GAUGE_KEYS, where, sec)
+        if not isinstance(table["name"], str) or not table["name"].strip():
+            raise ConfigError(f"{where}: key '{sec}.name' must be a non-empty string, got {table['name']!r}")
         gain, den = _parse_gain(table["gain"], where=where, key=f"{sec}.gain")
         if den != daq_units:
             raise ConfigError(f"{where}: key '{sec}.gain' = {table['gain']!r} is per {den}, "
@@ -502,7 +531,7 @@ def load_flume(name_or_path) -> Flume:
         hold_after=values["programme.hold_after"], retract=values["programme.retract"],
         ramp_blend=values["programme.ramp_blend"],
         sample_rate=values["daq.sample_rate"], daq_units=daq_units, gauges=tuple(gauges),
-        readers=_reader_maps(data.get("readers"), where),
+        readers=_reader_maps(data.get("readers"), where, names),
         water_temperature=values.get("tank.water_temperature"),
         kinematic_viscosity=values.get("tank.kinematic_viscosity"),
         side_gap=values.get("wavemaker.side_gap", 0.0), back_length=values.get("wavemaker.back_length"))

@@ -65,3 +65,63 @@ def test_unknown_name_lists_profiles():
 def test_units_convert_to_si(tmp_path):
     path = _variant(tmp_path, 'total_stroke = "800 mm"', 'total_stroke = "0.8 m"')
     assert load_flume(path).total_stroke == pytest.approx(load_flume(PROFILE).total_stroke)
+
+
+# An unknown key is refused whatever its value: a scalar, a list, a table, a nested table or an array of
+# tables, at the top level, in a section and in a gauge; the message names the file, the key's dotted path
+# and the closest known key.
+@pytest.mark.parametrize("old,new,key,closest", [
+    ('name = ', 'nmae = "x"\nname = ', "nmae", "name"),                                   # top level: scalar
+    ('name = ', 'nmae = ["x", "y"]\nname = ', "nmae", "name"),                            # top level: list
+    ('[tank]\n', '[tnak]\nlength = "50 m"\n\n[tank]\n', "tnak", "tank"),                  # top level: table
+    ('[tank]\n', '[tnak.bed]\nslope = "0 m"\n\n[tank]\n', "tnak", "tank"),                # top level: nested table
+    ('[[gauges]]\n', '[[gauge]]\nname = "WG0"\n\n[[gauges]]\n', "gauge", "gauges"),       # top level: array of tables
+    ('[tank]\n', '[tank]\nlenght = "50 m"\n', "tank.lenght", "tank.length"),              # section: scalar
+    ('[tank]\n', '[tank]\nwidths = ["1 m", "1 m"]\n', "tank.widths", "tank.width"),       # section: list
+    ('[daq]\n', '[tank.heights]\nfront = "1 m"\n\n[daq]\n', "tank.heights", "tank.height"),            # section: table
+    ('[daq]\n', '[tank.heights.front]\nleft = "1 m"\n\n[daq]\n', "tank.heights", "tank.height"),      # section: nested
+    ('[daq]\n', '[[programme.ramps]]\nramp = "60 s"\n\n[daq]\n', "programme.ramps", "programme.ramp"),  # section: array
+    ('offset = "0 mm"\n', 'offset = "0 mm"\noffsets = { a = "0 mm" }\n', "gauges[0].offsets", "gauges[0].offset"),
+    ('offset = "0 mm"\n', 'offset = "0 mm"\nranges = ["1 mm"]\n', "gauges[0].ranges", "gauges[0].range"),
+])
+def test_unknown_key_of_any_kind_is_refused(tmp_path, old, new, key, closest):
+    path = _variant(tmp_path, old, new)
+    with pytest.raises(ConfigError) as err:
+        load_flume(path)
+    message = str(err.value)
+    assert str(path) in message and f"unknown key '{key}'" in message and f"did you mean '{closest}'?" in message
+
+
+def test_unknown_key_with_no_close_match_lists_the_known_keys(tmp_path):
+    path = _variant(tmp_path, '[daq]\n', '[daq]\nbed = [1, 2]\n')
+    with pytest.raises(ConfigError, match=r"unknown key 'daq.bed' \(a list; the known keys of \[daq\] are "
+                                          r"sample_rate, units\)"):
+        load_flume(path)
+
+
+def test_gauges_must_be_tables_with_a_name(tmp_path):
+    path = _variant(tmp_path, 'name = ', 'gauges = ["WG1", "WG2"]\nname = ')
+    text = path.read_text()
+    path.write_text(text[:text.index("[[gauges]]")])
+    with pytest.raises(ConfigError, match=r"key 'gauges' is a list; write each gauge as a \[\[gauges\]\] table"):
+        load_flume(path)
+    path = _variant(tmp_path, 'name = "WG1"', 'name = 1')
+    with pytest.raises(ConfigError, match=r"key 'gauges\[0\].name' must be a non-empty string, got 1"):
+        load_flume(path)
+
+
+def test_reader_tables_keep_their_free_form_names_and_are_checked(tmp_path):
+    # [readers.*] channels takes the lab's own channel names (any key) mapped to the profile's gauges
+    path = tmp_path / "lab.toml"
+    path.write_text(PROFILE.read_text() + '\n[readers.tdms]\nchannels = { "Dev1/ai0" = "WG1", "any name" = "WG2" }\n')
+    assert load_flume(path).reader_map("tdms") == {"channels": {"Dev1/ai0": "WG1", "any name": "WG2"}}
+    path.write_text(PROFILE.read_text() + '\n[readers.tdms]\nchannels = { "Dev1/ai0" = "WG5" }\n')
+    with pytest.raises(ConfigError, match=r"key 'readers.tdms.channels.Dev1/ai0' = 'WG5' is not a gauge of the "
+                                          r"profile \(did you mean 'WG4'\? gauges: WG1, WG2, WG3, WG4\)"):
+        load_flume(path)
+    path.write_text(PROFILE.read_text() + '\n[readers.mat]\nvariables = { tim = "t" }\n')
+    with pytest.raises(ConfigError, match=r"maps 'tim' \(did you mean 'readers.mat.variables.time'\?\)"):
+        load_flume(path)
+    path.write_text(PROFILE.read_text() + '\n[readers.mat]\n[readers.mat.channel]\na = "WG1"\n')
+    with pytest.raises(ConfigError, match=r"unknown key 'readers.mat.channel' \(did you mean 'channels'\?\)"):
+        load_flume(path)
