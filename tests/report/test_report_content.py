@@ -234,7 +234,7 @@ def test_cli_report_json_force_and_atomic(report_case, tmp_path, capsys, tools):
                  "--theory", "rayleigh", "--output", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["output"] == str(out) and summary["size_bytes"] == out.stat().st_size
-    assert 0 < summary["wall_s"] < 60 and summary["figures"] == 3
+    assert summary["wall_s"] > 0 and summary["figures"] == 3  # the time is recorded; benchmarks time it
     before = out.read_bytes()
     assert main(["report", str(report_case.lab), "--output", str(out)]) == 2      # exists, no --force
     assert "pass --force" in capsys.readouterr().err and out.read_bytes() == before

@@ -1,4 +1,4 @@
-"""The damped KdV equation (labwave.twin.damped_kdv): an independent check of Keulegan's law (issue 17).
+"""The damped KdV equation (labwave.twin.damped_kdv): an independent check of Keulegan's law.
 
 Three checks that could fail: the adiabatic coefficient in closed form against a numerical
 quadrature and against Keulegan's 1/12; the wall stress's work on a sech² evaluated by FFT
@@ -84,6 +84,21 @@ def test_damped_soliton_energy_loses_at_the_adiabatic_rate(half, distance):
     assert 0.7 * keulegan < r.loss(distance) < keulegan
 
 
+def _left_going_offset_closed_form(eps):
+    """L/A = (1 + 2d/B) √ν/(4c₀d) ∫₀^∞ (−c₀∂ₓ)^½ η dx / A on η = A sech²(κx), the integral by Parseval with
+    the transform πk/(κ² sinh(πk/2κ)) of sech²: √c₀ A (2κ/π)^(3/2) I/(√2 κ²), I = ∫₀^∞ √q/sinh q dq
+    = 2(1 − 2^(−3/2)) Γ(3/2) ζ(3/2)."""
+    from scipy.special import gamma, zeta
+
+    c0 = math.sqrt(GRAVITY * D)
+    amp = eps * D
+    kappa = math.sqrt(3.0 * amp / (4.0 * D ** 3))
+    integral = 2.0 * (1.0 - 2.0 ** -1.5) * gamma(1.5) * zeta(1.5)
+    assert integral == pytest.approx(quad(lambda q: math.sqrt(q) / math.sinh(q), 0.0, 200.0)[0], rel=1e-9)
+    ahead = math.sqrt(c0) * amp * (2.0 * kappa / math.pi) ** 1.5 * integral / (math.sqrt(2.0) * kappa ** 2)
+    return (1.0 + 2.0 * D / B) * math.sqrt(NU) / (4.0 * c0 * D) * ahead / amp
+
+
 def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     """ε = 0.025 over 10 d: SGN (the stress on the momentum, two-way) loses less than the damped KdV
     (one-way) by the left-going wave the stress sheds under the crest (:func:`left_going_offset`,
@@ -95,6 +110,9 @@ def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     kdv = damped_kdv_soliton(eps, D, B, nu=NU, distance_depths=10.0, records=3, ahead_depths=80.0,
                              behind_depths=120.0, cells_per_depth=4.0)
     offset = left_going_offset(eps, D, B, NU)
-    # regression pin (the formula's own value); the independent check is the SGN run against the damped KdV below
+    # regression pin: the function's own value
     assert offset == pytest.approx(1.55e-3, rel=0.02)
+    # independent: the same L in closed form (the Fourier transform of sech², no FFT); left_going_offset's FFT
+    # window (400/κ, periodic) cuts the half-derivative's |x|^(-3/2) tail and reads 4.5 % low
+    assert offset == pytest.approx(_left_going_offset_closed_form(eps), rel=0.05)
     assert kdv.loss(sgn.distance / D) - sgn.loss == pytest.approx(offset, rel=0.1)    # measured 1.56e-3

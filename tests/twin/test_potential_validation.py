@@ -50,8 +50,8 @@ def test_celerity_agrees_with_sgn_at_small_amplitude(small_amplitude):
 
 
 def test_amplitude_above_sgn_by_a_model_difference_that_vanishes_as_epsilon_falls(small_amplitude, flume):
-    """Issue 16 asked for 0.5 % at ε = 0.1; potential flow's wave is 1.0 % above SGN's there, and
-    that is physics, not error: Rayleigh's wave is exact only in SGN, and the GM paddle delivers
+    """Potential flow's wave is 1.0 % above SGN's at ε = 0.1, more than 0.5 %, and that is physics,
+    not error: Rayleigh's wave is exact only in SGN, and the GM paddle delivers
     the Rayleigh wave's volume, from which potential flow makes a higher wave — at most the exact
     (Euler) wave of that volume, 2.6 % higher at ε = 0.1 — and trailing waves. The difference
     vanishes as ε falls (as ε^1.5): at ε = 0.05 it is within the 0.5 % (0.33 % measured;
@@ -67,10 +67,11 @@ def test_amplitude_above_sgn_by_a_model_difference_that_vanishes_as_epsilon_fall
     assert 0.0 < a_p / a_s - 1.0 < min(0.005, 0.5 * excess)
 
 
-def test_seed_scene_runs_converged_within_a_minute(flume):
+def test_seed_scene_converged_at_the_sized_resolution(flume):
     """At the resolution its stored law sizes for 1e-3 the 80 d amplitude is within 0.1 % of the finest
-    run's (potential_refinement.csv)."""
-    import time
+    run's (potential_refinement.csv); the volume is the piston's to round-off, and the amplitude lies
+    between the target's and that of the exact wave holding the Rayleigh wave's whole volume. How long
+    the run takes is the benchmark's figure (benchmarks/studies/potential_refinement.py), not a test's."""
     from pathlib import Path
 
     import pandas as pd
@@ -82,9 +83,12 @@ def test_seed_scene_runs_converged_within_a_minute(flume):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
     ppd = size_for_tolerance("potential", 1e-3, scene)
     assert ppd < finest["points_per_depth"]
-    start = time.perf_counter()
     ds = run_potential(scene, points_per_depth=ppd, progress=False)
-    wall = time.perf_counter() - start
     a80 = float(analyse(ds).gauges["amplitude_m"].iloc[-1]) / scene.wave.amplitude
+    # regression pin: the finest stored run (8 points per depth) is the code's own earlier output
     assert abs(a80 / finest["A_80d_over_target"] - 1.0) < 1e-3
-    assert wall < 120.0      # the benchmark's figure is the one quoted (≤ 60 s); this guards against a collapse
+    # independent: ∫η dx = d ΔX_p exactly, and the GM paddle's Rayleigh volume makes a wave above the
+    # target (Rayleigh's is no solitary wave in potential flow) but below the exact wave of all that volume
+    assert abs(ds.attrs["displaced_volume_error"]) < 1e-10
+    same_volume = get_theory("exact").from_volume(0.3, scene.wave.volume).amplitude / scene.wave.amplitude
+    assert 1.0 < a80 < same_volume

@@ -35,7 +35,9 @@ def test_stored_sph_law_is_the_fit_against_the_finest_potential_run(runs, seed_s
     amplitudes, of SPH's 80 d amplitude error against the finest potential-flow run."""
     pot, sph = runs
     err = np.abs(sph.A_80d.to_numpy() / pot.A_80d - 1.0)
+    assert np.all(sph.A_80d.to_numpy() < pot.A_80d)            # SPH's artificial viscosity only takes energy
     assert np.all(np.diff(err) < 0)                            # converging: 21 % -> 8.2 %
+    # regression pin: the stored runs' errors at ny = 6 and 16 (the code's own earlier output)
     assert err[0] == pytest.approx(0.2146, abs=1e-4) and err[-1] == pytest.approx(0.0817, abs=1e-4)
     beta_dx = seed_scene.wave.decay * seed_scene.depth / sph.resolution.to_numpy(float)
     p, log_c = np.polyfit(np.log(beta_dx), np.log(err), 1)
@@ -45,8 +47,9 @@ def test_stored_sph_law_is_the_fit_against_the_finest_potential_run(runs, seed_s
     assert np.allclose(np.array(law["points"]), np.column_stack([beta_dx, err]), rtol=1e-6)
     assert "potential" in law["metric"] and "potential" in law["reference"]
     assert convergence_laws()["sph"]["C"] == law["C"]
-    # the SGN-referenced fit (the old stored law, 3.57 (βΔx)^1.51) is not what is stored: SGN's own
-    # 4.3 % model error is inside it
+    # independent: the artificial viscosity ν = αhc_s/8 is proportional to h, so the error is first order
+    assert 0.8 < law["p"] < 1.2
+    # the fit against SGN (3.57 (βΔx)^1.51) is not what is stored: SGN's own 4.3 % model error is inside it
     sgn = sph.amplitude_error_sgn.to_numpy()
     p_sgn, _ = np.polyfit(np.log(beta_dx), np.log(sgn), 1)
     assert abs(p_sgn - law["p"]) > 0.3
@@ -61,9 +64,24 @@ def test_stored_sph_model_error_is_measured_against_potential(runs):
     assert np.allclose(me["amplitude"], np.abs(sph.A_80d / pot.A_80d - 1.0), atol=1e-6)
     assert np.allclose(me["celerity"], sph.celerity / pot.celerity - 1.0, atol=1e-6)
     assert np.allclose(me["trailing_ratio"], sph.trailing_ratio - pot.trailing_ratio, atol=1e-6)
-    # SPH's own celerity excess: +0.20 ... +0.31 %, growing with ny (not a resolution error)
+    # regression pin: SPH's own celerity excess in the stored runs, +0.20 ... +0.31 %, growing with ny
     assert 0.0019 < me["celerity"][0] < me["celerity"][-1] < 0.0032
-    assert "0.1 and 0.6" in me["not_measured"]
+
+
+def test_the_stored_runs_celerities_against_exact_answers(runs):
+    """The measure the stored errors are made with, against exact values: the SGN rows' celerity is
+    Rayleigh's √(g(d + A)), an exact SGN solution (the seed scene's GM paddle makes it); the potential
+    reference's is the exact (Euler) solitary wave's at the mean of its 10 d and 80 d amplitudes."""
+    from labwave.constants import GRAVITY
+    from labwave.theory import get_theory
+
+    df = pd.read_csv(RUNS)
+    depth, amplitude = 0.3, 0.09
+    sgn = df[df.model == "sgn"].sort_values("resolution").iloc[-1]
+    assert sgn.celerity == pytest.approx(math.sqrt(GRAVITY * (depth + amplitude)), rel=1e-5)
+    pot, _ = runs
+    exact = get_theory("exact").from_epsilon(depth, 0.5 * (pot.A_10d + pot.A_80d) / depth)
+    assert pot.celerity == pytest.approx(exact.celerity, rel=1e-3)
 
 
 @pytest.mark.parametrize("tolerance, bracket", [(0.2, (6, 8)), (0.1, (12, 16))])

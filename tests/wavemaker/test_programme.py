@@ -53,10 +53,19 @@ def test_no_jumps_at_the_joins(programme, flume):
 
 
 def test_seed_cases_accepted_at_0_3_m(flume):
-    # the seed ran all four theories by both methods at ε = 0.6, d = 0.3 m on this flume
+    # the seed ran all four theories by both methods at ε = 0.6, d = 0.3 m on this flume: every programme is
+    # accepted, and its position, velocity and acceleration lie within the profile's limits
     for name in ("boussinesq", "rayleigh", "grimshaw", "fenton"):
         for method in ("gm", "mmtm"):
-            check_limits(build_programme(flume, get_theory(name).from_epsilon(0.3, 0.6), method))
+            p = build_programme(flume, get_theory(name).from_epsilon(0.3, 0.6), method)
+            assert check_limits(p) is p
+            assert np.max(np.abs(p.x)) <= flume.half_stroke
+            assert np.max(np.abs(p.velocity)) <= flume.max_velocity
+            assert np.max(np.abs(p.acceleration)) <= flume.max_acceleration
+            assert 0.0 < p.trajectory.stroke <= flume.total_stroke
+    # and the stroke is the wave's: Goring's S = 4√(A(A + d)/3) for Rayleigh's wave (A = 0.18 m, d = 0.3 m)
+    rayleigh = build_programme(flume, get_theory("rayleigh").from_epsilon(0.3, 0.6), "gm")
+    assert rayleigh.trajectory.stroke == pytest.approx(4 * np.sqrt(0.18 * 0.48 / 3), rel=1e-6)
 
 
 def test_epsilon_0_6_at_half_metre_refused_on_stroke(flume):
