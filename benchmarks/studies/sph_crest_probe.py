@@ -29,7 +29,7 @@ from benchmarks._common import add_sph_options, parser, seed_scene
 from labwave.errors import SimulationError
 from labwave.twin.scene import Scene
 from labwave.twin.sph import integrate as itg
-from labwave.twin.sph.forces import FLUID
+from labwave.twin.sph.pairforces import FLUID
 from labwave.twin.sph.solver import SPHOptions, build_flume
 
 

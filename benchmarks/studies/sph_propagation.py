@@ -27,8 +27,8 @@ from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.theory import get_theory
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph import integrate as itg
-from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.geometry import tank_layout, wall_layers
+from labwave.twin.sph.pairforces import FLUID
 
 
 def run(ny, depth=0.3, epsilon=0.3, length=8.0, x0=2.0, gauges=(3.0, 4.0, 5.0, 6.0), **options):

@@ -30,8 +30,8 @@ from benchmarks._common import VALIDATION as OUT, add_sph_options, options_suffi
 from labwave.constants import GRAVITY
 from labwave.twin.sph import SPHOptions, Simulation
 from labwave.twin.sph import integrate as itg
-from labwave.twin.sph.forces import FLUID
 from labwave.twin.sph.geometry import tank_layout, wall_layers
+from labwave.twin.sph.pairforces import FLUID
 
 
 def second_order_centre(t, A, k, omega):

@@ -5,7 +5,7 @@ import pytest
 
 from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.theory import get_theory
-from labwave.twin.sph.forces import FLUID, WALL
+from labwave.twin.sph.pairforces import FLUID, WALL
 from labwave.twin.sph.geometry import tank_layout, wall_layers
 from labwave.twin.sph.integrate import MASS, RHO, X, Y
 from labwave.twin.sph.kernels import hydrostatic_density

@@ -156,28 +156,60 @@ def test_pressure_probe_reads_a_linear_field_where_the_surface_cuts_its_support(
     assert shepard > 1.1 * p_hydro[0]
 
 
-#: the pair loops that the default run does not use (both must give the same answers)
-OTHER_PAIRS = "cells" if SPHOptions.pairs == "list" else "list"
+class _Sine:
+    """Piston motion X_p = a sin(ω t) [m]."""
+
+    def __init__(self, a, omega):
+        self.a, self.omega = a, omega
+
+    def position(self, t):
+        return self.a * np.sin(self.omega * np.asarray(t))
+
+    def velocity(self, t):
+        return self.a * self.omega * np.cos(self.omega * np.asarray(t))
+
+    def acceleration(self, t):
+        return -self.a * self.omega ** 2 * np.sin(self.omega * np.asarray(t))
 
 
-def test_both_pair_loops_give_the_same_gauges(tiny_scene, tiny_run):
-    """Verlet lists (each pair once) and the cell-list gather sum in another order: over the first
-    1.7 s (the crest passes 5d at 1.56 s) the gauges, stored as float32, agree to 1e-6 of A (a few
-    float32 steps of 1.9e-9 m; the particle states differ by round-off only)."""
-    ds, _ = tiny_run
-    other = run_sph(tiny_scene, progress=False, ny=8, until=1.7, pairs=OTHER_PAIRS)
-    n = other.sizes["time"]
-    diff = np.abs(other["eta"].values.astype(float) - ds["eta"].values[:, :n])
-    assert np.nanmax(diff) < 1e-6 * tiny_scene.wave.amplitude
-    assert np.nanmax(np.abs(ds["eta"].values[:, :n])) > 0.5 * tiny_scene.wave.amplitude   # the crest is in it
+def test_time_loop_matches_the_numpy_reference_steps():
+    """A short flume (0.3 m, d = 0.1 m, ny = 8) with a moving piston and the water stirred
+    (0.3 m/s): 30 steps of the time loop (Verlet lists, rebuilt on the way; the first step's own
+    gradient, then the lagged one) against 30 steps of the dense numpy reference, particles
+    matched by position (the loop reorders them): every state row agrees to 1e-10 of its largest
+    change over the run (round-off: about 1e-14 measured), and the gauges read on the two states
+    to 1e-12 m."""
+    from labwave.twin.sph import integrate as itg
+    from labwave.twin.sph import reference as ref
+    from labwave.twin.sph.geometry import flume_layout
+    from labwave.twin.sph.pairforces import FLUID
 
-
-def test_resume_is_exact_with_the_other_pair_loops(tiny_scene, tmp_path):
-    """Resume on the path the default run does not take (the Verlet list is rebuilt from the
-    checkpoint's positions at its last build, so the resumed run keeps the same list)."""
-    ck = tmp_path / "other.npz"
-    full = run_sph(tiny_scene, progress=False, ny=8, until=0.8, pairs=OTHER_PAIRS)
-    run_sph(tiny_scene, progress=False, ny=8, until=0.4, checkpoint_path=ck, pairs=OTHER_PAIRS)
-    resumed = run_sph(tiny_scene, progress=False, ny=8, until=0.8, checkpoint_path=ck, resume=True,
-                      pairs=OTHER_PAIRS)
-    assert np.array_equal(resumed["eta"].values, full["eta"].values)
+    c_s, dt, n = 10.0, 2e-4, 30
+    lay = flume_layout(0.0, 0.3, 0.1, 8, stroke=0.06, c_s=c_s)
+    tr = _Sine(0.02, 2 * np.pi / 0.4)
+    opts = SPHOptions(dt=dt, skin=0.3)
+    sim = Simulation(lay, opts, c_s, trajectory=tr)
+    rng = np.random.default_rng(5)
+    fl = sim.kind == FLUID
+    sim.S[itg.VX, fl] = rng.normal(0.0, 0.3, fl.sum())
+    sim.S[itg.VY, fl] = rng.normal(0.0, 0.3, fl.sum())
+    S0, kind = sim.S.copy(), sim.kind.copy()
+    sim.advance_to(n * dt)
+    assert sim.steps == n and sim.list_builds >= 2
+    R = S0
+    for k in range(n):
+        th, te = (k + 0.5) * dt, (k + 1.0) * dt
+        R = ref.step_np(R, kind, sim.phys, dt, (tr.position(th), tr.velocity(th), tr.acceleration(th)),
+                        (tr.position(te), tr.velocity(te)), gradient=None if k == 0 else (R[itg.GX], R[itg.GY]))
+    S = sim.S
+    d = np.hypot(S[itg.X][:, None] - R[itg.X][None, :], S[itg.Y][:, None] - R[itg.Y][None, :])
+    m = np.argmin(d, axis=1)                       # reference particle m[i] is the loop's particle i
+    assert np.array_equal(np.sort(m), np.arange(m.size)) and np.array_equal(sim.kind, kind[m])
+    for row in (itg.X, itg.Y, itg.VX, itg.VY, itg.RHO, itg.AX, itg.AY, itg.DRHO, itg.GX, itg.GY):
+        change = np.max(np.abs(R[row] - S0[row]))
+        assert change > 0
+        assert np.max(np.abs(S[row] - R[row, m])) <= 1e-10 * change, row
+    other = Simulation(lay, opts, c_s, trajectory=tr)
+    other.S[:], other.kind[:] = R, kind
+    gx = np.array([0.1, 0.2])
+    assert np.max(np.abs(sim.surface(gx) - other.surface(gx))) < 1e-12

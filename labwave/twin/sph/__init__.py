@@ -2,10 +2,9 @@
 
 ``run_sph(scene)`` → GaugeDataset (``source = "sph"``). The numba kernels are in
 :mod:`.kernels` (Wendland C2, Tait), :mod:`.pairlist` (Verlet lists, each fluid
-pair once) and :mod:`.pairforces` (the pair loops over them, eqs. 23–30: the
-default), :mod:`.neighbours` and :mod:`.forces` (cell lists and the gather pair
-loops: ``pairs="cells"``), :mod:`.integrate` (symplectic time loop, failure
-checks) and :mod:`.surface` (gauges); the
+pair once), :mod:`.pairforces` (the pair loops over them, eqs. 23–30),
+:mod:`.integrate` (symplectic time loop, failure checks) and :mod:`.surface`
+(gauges); the
 Python orchestration is :mod:`.solver`; particle layouts are :mod:`.geometry`.
 """
 

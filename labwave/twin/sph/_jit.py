@@ -39,7 +39,7 @@ def purge_stale_cache(folder: Path) -> bool:
     """Drop the numba cache in ``folder/__pycache__`` when a source in ``folder`` changed.
 
     numba keys a cached function on its own file only, so a cached kernel that calls
-    kernels of other modules (``integrate.advance`` calls the pair loops of ``forces``)
+    kernels of other modules (``integrate.advance_list`` calls the pair loops of ``pairforces``)
     keeps their old machine code after they change. This compares a hash of every
     ``*.py`` in ``folder`` with the one stored beside the cache and, when they differ,
     removes the cache files (``*.nbi``, ``*.nbc``) so that everything recompiles once.

@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from labwave.twin.sph.forces import FLUID, PISTON, WALL
 from labwave.twin.sph.integrate import MASS, NVAR, RHO, XREF, X, Y
 from labwave.twin.sph.kernels import hydrostatic_density
+from labwave.twin.sph.pairforces import FLUID, PISTON, WALL
 
 LAYERS = 3
 """Wall thickness in particle layers (seed §5: three; enough for h ≤ 2 λ, see :func:`wall_layers`)."""

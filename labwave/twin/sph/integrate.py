@@ -12,31 +12,31 @@ Lagged gradient (``lagged_gradient=True``, the default): the fluid pass
 computes the renormalised density gradient from the same pairs it visits for
 eqs. 23–27 and the *next* step's diffusion term uses it, so C1 = 1 costs no
 extra pair loop; the gradient is one step (Δt ≈ 2·10⁻⁴ s) old. With
-``lagged_gradient=False`` it is computed in the wall pass of the same step.
+``lagged_gradient=False`` it is computed in a pass of its own in the same step.
 
 One step (Monaghan 2005, symplectic "drift–kick–drift", one force evaluation
 per step) from tⁿ to tⁿ⁺¹ = tⁿ + Δt:
 
 1. drift: r^{n+½} = rⁿ + ½Δt vⁿ (fluid); the piston particles are *placed*
    at x_ref + X_p(t^{n+½}) from the drive trajectory (never integrated);
-2. bin and sort the particles by cell (counting sort), reorder all arrays;
+2. when a particle has moved half the skin since the last build (and when a
+   run starts or resumes): bin the particles by cell, sort them (counting
+   sort, every array reordered) and build the Verlet list
+   (:mod:`~labwave.twin.sph.pairlist`);
 3. predictor for the velocity/density-dependent terms:
    ρ^{n+½} = ρⁿ + ½Δt (dρ/dt)^{n−½}, v^{n+½} = vⁿ + ½Δt a^{n−½}; p = eq. 22;
-4. walls (eqs. 29–30) and, for C1 = 1, the density gradient;
-5. fluid derivatives a^{n+½}, (dρ/dt)^{n+½} (eqs. 23–27);
+   the pair loops' sums zeroed;
+4. walls (eqs. 29–30) and, when the gradient is not lagged, the density gradient;
+5. fluid derivatives a^{n+½}, (dρ/dt)^{n+½} (eqs. 23–27), each fluid pair once
+   (:mod:`~labwave.twin.sph.pairforces`);
 6. kick and drift: vⁿ⁺¹ = vⁿ + Δt a^{n+½}, ρⁿ⁺¹ = ρⁿ + Δt (dρ/dt)^{n+½},
    rⁿ⁺¹ = r^{n+½} + ½Δt vⁿ⁺¹; piston at X_p(tⁿ⁺¹);
-7. checks: NaN/inf, density outside [ρ_lo, ρ_hi], a particle outside the grid.
+7. checks: NaN/inf, density outside [ρ_lo, ρ_hi] (in step 6's parallel region),
+   a particle outside the grid (when the list is rebuilt).
 
 The caller gives Δt and the piston's X_p, U_p, A_p at the half steps and X_p
-at the full steps of the chunk, so everything in between runs without Python.
-
-:func:`advance` is this loop over cell lists (sorted every step, the gather pair
-loops of :mod:`~labwave.twin.sph.forces`; ``pairs="cells"``); :func:`advance_list`
-(the default) is the same step over Verlet lists (:mod:`~labwave.twin.sph.pairlist`,
-:mod:`~labwave.twin.sph.pairforces`): step 2 happens only when a particle has moved
-half the skin since the last build, the zeroing of the sums and their finish
-are fused into steps 3 and 6, and the checks of step 7 into step 6.
+at the full steps of the chunk, so everything in between runs without Python
+(:func:`advance_list`).
 """
 
 from __future__ import annotations
@@ -46,50 +46,39 @@ import math
 import numpy as np
 
 from labwave.twin.sph._jit import ijit, njit, pjit, prange
-from labwave.twin.sph.forces import FLUID, PISTON, fluid_pass, wall_and_gradient_pass
 from labwave.twin.sph.kernels import tait_pressure
-from labwave.twin.sph.neighbours import bin_particles, counting_sort, permute_int, permute_rows
-from labwave.twin.sph.pairforces import (NACC, NPACK, P_GX, P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y,
-                                         finished_sums, fluid_pairs_list, gradient_pass_list, wall_pass_list)
+from labwave.twin.sph.pairforces import (FLUID, NACC, NPACK, P_GX, P_GY, P_PR, P_RH, P_UX, P_UY, P_V, P_X, P_Y,
+                                         PISTON, finished_sums, fluid_pairs_list, gradient_pass_list,
+                                         wall_pass_list)
 from labwave.twin.sph.pairlist import bin_columns, build_list, sort_in_place, strip_starts
 
 X, Y, VX, VY, RHO, AX, AY, DRHO, XREF, MASS, GX, GY = range(12)
 NVAR = 12
-#: work rows: pressure, new derivatives and gradient, interaction density, velocity, gradient
-W_P, W_AX, W_AY, W_DR, W_GNX, W_GNY, W_RH, W_UX, W_UY, W_GX, W_GY, W_PR, W_V = range(13)
-NWORK = 13
-#: work rows of the Verlet-list path (the pressure: the rest live in its packed arrays ``P`` and ``A``)
-NWORK_LIST = 1
+#: work rows: the pressure (the rest of what a step computes lives in the packed arrays ``P`` and ``A``)
+W_P = 0
+NWORK = 1
 
-#: status codes returned by :func:`advance`
+#: status codes returned by :func:`advance_list`
 OK, NAN, DENSITY, LEFT = 0, 1, 2, 3
 CAUSES = {NAN: "NaN or infinite value in the particle state",
           DENSITY: "density out of range",
           LEFT: "a particle left the tank"}
 
 
-@pjit
-def _predict(S, kind, Wk, dt, rho0, b_coef, p_floor):
-    """Step 3: half-step density and velocity of the fluid, its pressure (eq. 22), p/ρ² and V = m/ρ."""
-    half = 0.5 * dt
-    for i in prange(S.shape[1]):
-        if kind[i] == FLUID:
-            r = S[RHO, i] + half * S[DRHO, i]
-            Wk[W_RH, i] = r
-            Wk[W_UX, i] = S[VX, i] + half * S[AX, i]
-            Wk[W_UY, i] = S[VY, i] + half * S[AY, i]
-            pr = max(tait_pressure(r, rho0, b_coef), p_floor)
-            Wk[W_P, i] = pr
-            Wk[W_PR, i] = pr / (r * r)
-            Wk[W_V, i] = S[MASS, i] / r
-        Wk[W_GX, i] = 0.0
-        Wk[W_GY, i] = 0.0
-
-
 @ijit
 def _kick_fluid(S, i, ax, ay, drho, gnx, gny, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
-    """Step 6 for fluid particle i (see :func:`_kick_drift`) with its new derivatives ``ax``, ``ay``,
-    ``drho`` and gradient ``gnx``, ``gny``."""
+    """Step 6 for fluid particle i: velocity, density and position updated with its new derivatives
+    ``ax``, ``ay``, ``drho``, which are stored with its new gradient ``gnx``, ``gny``.
+
+    No-penetration guard of the moving wall: the interpolated wall pressure of
+    eqs. 29–30 is not stiff enough to stop a slow particle at the bed corner
+    that the piston (at ``xp_end``, moving at ``up_end``) runs into, so a fluid
+    particle found inside the piston's layers (above its lower edge) is put back
+    on the nearer face with at least (front) or at most (back) the piston's
+    velocity. With ``faces`` = (x_lo, x_hi, y_lo) of the fixed walls (option
+    ``wall_guard``; ±inf: none), a fluid particle carried through a face is
+    mirrored back with its normal velocity turned away from the wall.
+    """
     half = 0.5 * dt
     vx = S[VX, i] + dt * ax
     vy = S[VY, i] + dt * ay
@@ -126,35 +115,12 @@ def _kick_fluid(S, i, ax, ay, drho, gnx, gny, dt, xp_end, up_end, piston_y0, pis
 
 
 @pjit
-def _kick_drift(S, kind, Wk, dt, xp_end, up_end, piston_y0, piston_thickness, faces):
-    """Step 6: update fluid velocity, density, position; place the piston at the step's end.
-
-    No-penetration guard of the moving wall: the interpolated wall pressure of
-    eqs. 29–30 is not stiff enough to stop a slow particle at the bed corner
-    that the piston runs into, so a fluid particle found inside the piston's
-    layers (above its lower edge) is put back on the nearer face with at least
-    (front) or at most (back) the piston's velocity. With ``faces`` = (x_lo,
-    x_hi, y_lo) of the fixed walls (option ``wall_guard``; ±inf: none), a fluid
-    particle carried through a face is mirrored back with its normal velocity
-    turned away from the wall.
-    """
-    for i in prange(S.shape[1]):
-        k = kind[i]
-        if k == FLUID:
-            _kick_fluid(S, i, Wk[W_AX, i], Wk[W_AY, i], Wk[W_DR, i], Wk[W_GNX, i], Wk[W_GNY, i], dt, xp_end,
-                        up_end, piston_y0, piston_thickness, faces)
-        elif k == PISTON:
-            S[X, i] = S[XREF, i] + xp_end
-            S[VX, i] = up_end
-
-
-@pjit
 def _predict_pack(S, kind, Wk, P, A, dt, rho0, b_coef, p_floor):
-    """:func:`_predict` into the packed array ``P`` of the list pair loops (row i: position,
-    velocity, density, p/ρ², V and the lagged gradient of particle i, its columns ``P_*`` of
-    :mod:`~labwave.twin.sph.pairforces`; the pressure to ``Wk``), and the accumulators of the
-    pair loops ``A`` zeroed (one parallel region). Wall entries of velocity, density, p/ρ², V
-    are left to the wall pass."""
+    """Step 3: half-step density and velocity of the fluid, its pressure (eq. 22), p/ρ² and V = m/ρ,
+    into the packed array ``P`` of the pair loops (row i: position, velocity, density, p/ρ², V and
+    the lagged gradient of particle i, its columns ``P_*`` of :mod:`~labwave.twin.sph.pairforces`;
+    the pressure to ``Wk``), and the accumulators of the pair loops ``A`` zeroed (one parallel
+    region). Wall entries of velocity, density, p/ρ², V are left to the wall pass."""
     half = 0.5 * dt
     for i in prange(S.shape[1]):
         P[i, P_X] = S[X, i]
@@ -177,9 +143,20 @@ def _predict_pack(S, kind, Wk, P, A, dt, rho0, b_coef, p_floor):
 @pjit
 def _finish_kick_drift_check(S, kind, A, gx, gy, dt, xp_end, up_end, piston_y0, piston_thickness, faces,
                              rho_lo, rho_hi):
-    """The list pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finished_sums`, as
-    ``finish_fluid``), step 6 (:func:`_kick_drift`) and step 7 (:func:`_check`, same returns), in one
-    parallel region."""
+    """The pair loops' sums finished (:func:`~labwave.twin.sph.pairforces.finished_sums`, as
+    ``finish_fluid``), step 6 (:func:`_kick_fluid`; the piston placed at ``xp_end``, ``up_end``) and
+    step 7, in one parallel region.
+
+    Returns
+    -------
+    status : int
+        :data:`OK`, or :data:`NAN` / :data:`DENSITY` for the first fluid particle (lowest index)
+        whose state is not finite or whose density is outside [rho_lo, rho_hi].
+    bad : int
+        That particle (−1 if none).
+    vmax, amax : float
+        Largest fluid speed [m/s] and acceleration [m/s²] (0 when a particle is bad).
+    """
     n = S.shape[1]
     bad = n
     vmax2 = 0.0
@@ -222,141 +199,6 @@ def _fluid_status(S, i, rho_lo, rho_hi):
 
 
 @njit
-def _check(S, kind, rho_lo, rho_hi):
-    """Step 7: (status, first bad particle, max |v| [m/s], max |a| [m/s²]) over the fluid."""
-    vmax2 = 0.0
-    amax2 = 0.0
-    for i in range(S.shape[1]):
-        if kind[i] != FLUID:
-            continue
-        status, v2, a2 = _fluid_status(S, i, rho_lo, rho_hi)
-        if status != OK:
-            return status, i, 0.0, 0.0
-        if v2 > vmax2:
-            vmax2 = v2
-        if a2 > amax2:
-            amax2 = a2
-    return OK, -1, math.sqrt(vmax2), math.sqrt(amax2)
-
-
-@njit
-def sort_by_cell(S, kind, buf, kbuf, cell, cell_start, order, grid):
-    """Step 2: bin and counting-sort; the reordered state goes to ``buf`` (the caller swaps).
-
-    Returns the first particle outside the grid (nothing reordered then) or −1.
-    ``kind`` and ``cell`` are reordered in place.
-    """
-    bad = bin_particles(S[X], S[Y], grid.x0, grid.y0, grid.inv_cell, grid.ncx, grid.ncy, cell)
-    if bad >= 0:
-        return bad
-    counting_sort(cell, grid.ncx * grid.ncy, cell_start, order)
-    permute_rows(S, order, buf)
-    permute_int(kind, order, kbuf)
-    kind[:] = kbuf
-    permute_int(cell, order, order)  # order is free now: reuse it as the sorted cells
-    cell[:] = order
-    return -1
-
-
-@njit
-def advance(S, kind, Wk, buf, kbuf, cell, cell_start, order, grid, phys, dt,
-            xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh):
-    """Run ``xp_half.size`` steps of Δt = ``dt``.
-
-    Parameters
-    ----------
-    S : float64[NVAR, N]
-        Particle state (updated in place, reordered by cell).
-    kind : int8[N]
-    Wk : float64[NWORK, N]
-        Work space.
-    buf, kbuf, cell, cell_start, order :
-        Work space of the sort (float64[NVAR, N], int8[N], int64[N], int64[ncell+1], int64[N]).
-    grid : Grid
-    phys : Physics
-    dt : float
-        Time step [s].
-    xp_half, up_half, ap_half : float64[n]
-        Piston position [m], velocity [m/s], acceleration [m/s²] at the half steps.
-    xp_end, up_end : float64[n]
-        Piston position and velocity at the end of each step.
-    rho_lo, rho_hi : float
-        Allowed density range [kg/m³].
-    lagged : bool
-        Use the previous step's density gradient (rows GX, GY) in eq. 24.
-    fresh : bool
-        No previous gradient exists (first step of a run): compute it in the
-        wall pass for the first step of this chunk.
-
-    Returns
-    -------
-    status : int
-        :data:`OK` or the failure code.
-    steps : int
-        Steps completed (the failing step not counted).
-    bad : int
-        Index of a failing particle (−1 if none).
-    vmax, amax : float
-        Largest fluid speed [m/s] and acceleration [m/s²] seen in the chunk.
-    """
-    n_steps = xp_half.size
-    half = 0.5 * dt
-    vmax = 0.0
-    amax = 0.0
-    nswap = 0  # the loop swaps S and buf after each sort
-    status = OK
-    done = n_steps
-    bad = -1
-    for k in range(n_steps):
-        # 1. drift
-        for i in range(S.shape[1]):
-            if kind[i] == FLUID:
-                S[X, i] += half * S[VX, i]
-                S[Y, i] += half * S[VY, i]
-            elif kind[i] == PISTON:
-                S[X, i] = S[XREF, i] + xp_half[k]
-        # 2. sort
-        bad = sort_by_cell(S, kind, buf, kbuf, cell, cell_start, order, grid)
-        if bad >= 0:
-            status = LEFT
-            done = k
-            break
-        S, buf = buf, S
-        nswap += 1
-        # 3.-5.
-        _predict(S, kind, Wk, dt, phys.rho0, phys.b_coef, phys.p_floor)
-        use_lag = lagged and not (fresh and k == 0)
-        grad_here = phys.c1 != 0.0 and not use_lag
-        wall_and_gradient_pass(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_P], Wk[W_PR], Wk[W_V],
-                               S[MASS], kind, cell, cell_start, grid, phys, up_half[k], ap_half[k],
-                               grad_here, Wk[W_GX], Wk[W_GY])
-        if use_lag:
-            gxs = S[GX]
-            gys = S[GY]
-        else:
-            gxs = Wk[W_GX]
-            gys = Wk[W_GY]
-        fluid_pass(S[X], S[Y], Wk[W_UX], Wk[W_UY], Wk[W_RH], Wk[W_PR], Wk[W_V], kind, cell,
-                   cell_start, grid, phys, gxs, gys, Wk[W_AX], Wk[W_AY], Wk[W_DR], Wk[W_GNX], Wk[W_GNY], up_half[k])
-        # 6.
-        _kick_drift(S, kind, Wk, dt, xp_end[k], up_end[k], phys.piston_y0, phys.piston_thickness,
-                    (phys.face_x_lo, phys.face_x_hi, phys.face_y_lo))
-        # 7.
-        status, bad, v, a = _check(S, kind, rho_lo, rho_hi)
-        if status != OK:
-            done = k
-            break
-        if v > vmax:
-            vmax = v
-        if a > amax:
-            amax = a
-    if nswap % 2 == 1:
-        buf[:, :] = S  # local buf is the caller's S
-
-    return status, done, bad, vmax, amax
-
-
-@njit
 def _drift(S, kind, half, xp, ref):
     """Step 1 (drift of the fluid, piston placed at ``xp``); returns the largest squared
     displacement of a moving particle from ``ref`` (its position when the list was built) [m²]."""
@@ -381,7 +223,7 @@ def _drift(S, kind, half, xp, ref):
 def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, start, split, nl, ref,
                  grid, phys, skin, dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh,
                  rebuild):
-    """Run ``xp_half.size`` steps of Δt = ``dt`` over Verlet lists (same scheme as :func:`advance`).
+    """Run ``xp_half.size`` steps of Δt = ``dt`` (the step of the module docstring).
 
     The particles are sorted and the list (:mod:`~labwave.twin.sph.pairlist`, radius
     2h + ``skin``) built whenever a particle has moved more than ``skin``/2 since the last
@@ -391,10 +233,12 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
 
     Parameters
     ----------
-    S, kind :
-        As :func:`advance`.
-    Wk : float64[NWORK_LIST, N]
-        Work space: the row :data:`W_P` (pressure) of :func:`advance`'s.
+    S : float64[NVAR, N]
+        Particle state (updated in place, reordered by cell at each build).
+    kind : int8[N]
+        0 fluid, 1 fixed wall, 2 piston (reordered with ``S``).
+    Wk : float64[NWORK, N]
+        Work space: the row :data:`W_P` (pressure).
     P : float64[N, NPACK]
         The packed per-particle values the pair loops read (row i: position, velocity, density,
         p/ρ², V, gradient of particle i; :mod:`~labwave.twin.sph.pairforces`), written each step.
@@ -410,12 +254,23 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
     ref : float64[2, N]
         Positions at the last build [m].
     grid : Grid
-        Cells of side (2h + skin)/reach.
+        Cells of side (2h + skin)/reach (:data:`~labwave.twin.sph.pairlist.Grid`).
     phys : Physics
     skin : float
         List radius less the kernel radius 2h [m].
-    dt, xp_half, up_half, ap_half, xp_end, up_end, rho_lo, rho_hi, lagged, fresh :
-        As :func:`advance`.
+    dt : float
+        Time step [s].
+    xp_half, up_half, ap_half : float64[n]
+        Piston position [m], velocity [m/s], acceleration [m/s²] at the half steps.
+    xp_end, up_end : float64[n]
+        Piston position and velocity at the end of each step.
+    rho_lo, rho_hi : float
+        Allowed density range [kg/m³].
+    lagged : bool
+        Use the previous step's density gradient (rows GX, GY) in eq. 24.
+    fresh : bool
+        No previous gradient exists (first step of a run): compute it in a pass of its
+        own for the first step of this chunk.
     rebuild : int
         0: the list passed in is valid for ``ref``; 1: build it at the first step from the
         positions; 2: rebuild the list of the last build at the first step from ``ref``
@@ -424,8 +279,14 @@ def advance_list(S, kind, Wk, P, A, row, kbuf, cell, cell_start, order, strips, 
 
     Returns
     -------
-    status, steps, bad, vmax, amax :
-        As :func:`advance`.
+    status : int
+        :data:`OK` or the failure code.
+    steps : int
+        Steps completed (the failing step not counted).
+    bad : int
+        Index of a failing particle (−1 if none).
+    vmax, amax : float
+        Largest fluid speed [m/s] and acceleration [m/s²] seen in the chunk.
     nl : uint32[M]
         The list entries (the array passed in, or a larger one).
     builds : int
@@ -492,7 +353,7 @@ def empty_list_work(n, ncell, nstrip):
     """Work arrays of :func:`advance_list` for ``n`` particles, ``ncell`` cells, ``nstrip`` strips
     (``row``, the sort's scratch, is a view of ``P``'s memory)."""
     P = np.zeros((n, NPACK))
-    return dict(Wk=np.zeros((NWORK_LIST, n)), P=P, A=np.zeros((n, NACC)), row=P.reshape(-1)[:n],
+    return dict(Wk=np.zeros((NWORK, n)), P=P, A=np.zeros((n, NACC)), row=P.reshape(-1)[:n],
                 kbuf=np.empty(n, dtype=np.int8),
                 cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
                 order=np.zeros(n, dtype=np.int64), strips=np.zeros(nstrip + 1, dtype=np.int64),
@@ -512,10 +373,3 @@ def time_step_limit(h, c_s, vmax, amax, nu, cfl=0.25, force=0.25, viscous=0.125)
     if nu > 0:
         dt = min(dt, viscous * h * h / nu)
     return dt
-
-
-def empty_work(n, ncell):
-    """Work arrays of :func:`advance` for ``n`` particles and ``ncell`` cells."""
-    return dict(Wk=np.zeros((NWORK, n)), buf=np.empty((NVAR, n)), kbuf=np.empty(n, dtype=np.int8),
-                cell=np.zeros(n, dtype=np.int64), cell_start=np.zeros(ncell + 1, dtype=np.int64),
-                order=np.zeros(n, dtype=np.int64))

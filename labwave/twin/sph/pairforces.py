@@ -1,8 +1,44 @@
-"""The pair loops of :mod:`labwave.twin.sph.forces` over Verlet lists, each fluid pair once.
+"""The pair loops of the WCSPH scheme over Verlet lists (numba), each fluid pair once.
 
-Same equations as :mod:`~labwave.twin.sph.forces` (its docstring has them; the pair
-terms are its inlined functions, shared with its gather loops), over the lists of
-:mod:`labwave.twin.sph.pairlist`:
+The equations (PySPH naming: ``d_`` the particle updated (a), ``s_`` its neighbour (j)):
+
+* walls, :func:`wall_pass_list`: wall particles b (fixed walls and the piston) get the
+  pressure of seed eq. 29, p_b = Σ_a p_a W_ba / Σ_a W_ba, plus (option ``wall_hydrostatic``)
+  the hydrostatic term of Adami, Hu & Adams (2012, eq. 27),
+  + (g − a_b)·Σ_a ρ_a r_ba W_ba / Σ_a W_ba, that makes the three layers carry the pressure
+  the fluid would have there; p_b is clamped at ≥ 0 (no wall suction); density from the
+  inverted eq. 22; velocity, seed eq. 30, v_w = 2 v_b − Σ_a v_a W_ba / Σ_a W_ba, where v_b
+  is the wall's own velocity (0 for the fixed walls, the piston's for the paddle); with
+  ``wall_slip`` (free slip) only the normal component is mirrored and the tangential one
+  copied (bed: the wall particles below y = 0, normal y; side walls and piston: normal x).
+* the density gradient used by eq. 24 (C1 = 1), renormalised after Randles & Libersky (1996),
+  ⟨∇ρ⟩ᴸ_a = L_a Σ_j (ρ_j − ρ_a) ∇_a W_aj V_j, L_a = [Σ_j (r_j − r_a) ⊗ ∇_a W_aj V_j]⁻¹
+  (fluid neighbours only): from the same pairs as the fluid derivatives, for the next step
+  (the lagged gradient), or alone in :func:`gradient_pass_list`.
+* fluid particles a, :func:`fluid_pass_list`, over all neighbours j:
+
+  - continuity with δ-SPH density diffusion, seed eqs. 23–24 in the form of Antuono et al.
+    (2012) (eq. 23 as printed lacks ψ):
+    dρ_a/dt = ρ_a Σ_j V_j v_aj·∇_a W_aj + ζ Σ_j ψ_ja (r_ja·∇_a W_aj)/|r_ja|² V_j,
+    ψ_ja = (ρ_j − ρ_a) − ½ C1 (⟨∇ρ⟩ᴸ_j + ⟨∇ρ⟩ᴸ_a)·r_ja, ζ = 2δ h c_s (δ = 0.1 gives the
+    seed's ζ = 0.2 c_s h). The diffusion sum runs over fluid neighbours only (a wall's
+    density is an extrapolation, not a state).
+  - momentum, seed eq. 25 with the viscous term of eq. 26,
+    dv_a/dt = −Σ_j m_j (p_a/ρ_a² + p_j/ρ_j² + Π_aj) ∇_a W_aj + g,
+    Π_aj = −α (c̄/ρ̄_aj) (v_aj·r_aj)/√(|r_aj|² + η²), η² = 0.01 h², c̄ = c_s (the reference
+    sound speed; the Tait c(ρ) differs from it by < 1 % at the densities allowed), α from
+    ν = α h c̄ / 8 (eq. 27). In a fluid–wall pair p_a is replaced by max(p_a, 0): a wall
+    pushes but never pulls, so slightly tensile free-surface particles are not sucked into
+    the wall layers (p_b ≥ 0 already).
+
+``V_j = m_j / ρ_j``; v of a wall particle is its v_w in the viscous term, and (option
+``wall_own_velocity``, the default) its own velocity — 0, or the piston's — in the continuity
+equation: with v_w there the water column's quarter-wave acoustic mode grows at h = 2 λ.
+All in float64. The pair terms are inlined scalar functions (:func:`wall_weights` …
+:func:`renormalised`); what stays in each loop is which particle a term is added to, and the
+kernel factor F(r) (:mod:`~labwave.twin.sph.kernels`).
+
+The loops, over the lists of :mod:`labwave.twin.sph.pairlist`:
 
 * :func:`wall_pass_list`: every wall particle gathers its fluid neighbours (eqs. 29–30),
   in parallel over the walls;
@@ -15,8 +51,8 @@ terms are its inlined functions, shared with its gather loops), over the lists o
 * :func:`gradient_pass_list`: the renormalised density gradient alone (the first step of
   a run, or ``lagged_gradient=False``), the same way.
 
-The sums come out in another order than the gather loops': results agree with them to
-round-off (tests/twin/test_sph_kernels.py compares both with the numpy reference).
+Their results agree with the dense numpy reference (:mod:`~labwave.twin.sph.reference`) to
+round-off (tests/twin/test_sph_kernels.py).
 
 Inputs: one packed array ``P`` (float64[N, :data:`NPACK`]) whose row i holds what a pair
 reads of particle i — position, velocity, density, p/ρ², V = m/ρ and the density gradient
@@ -34,11 +70,35 @@ gradient sums into the next step's gradient. The strip loops may fuse multiply�
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from labwave.twin.sph._jit import ijit, njit, pjit, pjit_fma, prange
-from labwave.twin.sph.forces import (FLUID, PISTON, diffusion_psi, momentum_weight, pair_normal_velocity,
-                                     renormalised, wall_continuity_velocity, wall_push, wall_state, wall_weights)
-from labwave.twin.sph.kernels import w_grad_factor, w_grad_factor_inside
+from labwave.twin.sph.kernels import tait_density, w_grad_factor, w_grad_factor_inside, w_value
+
+#: particle kinds (``kind``, int8)
+FLUID, WALL, PISTON = 0, 1, 2
+
+#: the physical constants of a run (all float; passed as one value to the kernels)
+Physics = namedtuple("Physics", [
+    "h",                 # smoothing length h [m]
+    "alpha_d",           # Wendland C2 normalisation 7/(4π h²) [1/m²]
+    "rho0",              # reference density ρ₀ [kg/m³]
+    "b_coef",            # ρ₀ c_s²/γ [Pa]
+    "c_s",               # reference sound speed [m/s]
+    "zeta",              # δ-SPH diffusion coefficient ζ = 2 δ h c_s [m²/s]
+    "c1",                # C1 of eq. 24 (0 or 1) [-]
+    "alpha",             # viscosity constant α of eq. 26 [-]
+    "eta2",              # regularisation η² = 0.01 h² [m²]
+    "gx", "gy",          # gravity [m/s²]
+    "wall_hydrostatic",  # 1.0: Adami's hydrostatic term in eq. 29; 0.0: eq. 29 as printed
+    "p_floor",           # lowest fluid pressure used in the pair loops [Pa] (−inf: none)
+    "piston_y0",         # height of the piston's lower edge (the gap) [m]
+    "piston_thickness",  # thickness of the piston's particle layers [m] (NaN: no piston)
+    "wall_slip",         # 1.0: free-slip walls (v_w keeps the fluid's tangential velocity); 0.0: no-slip, eq. 30
+    "wall_own_velocity",  # 1.0: continuity sees a wall particle's own velocity; 0.0: its v_w of eq. 30
+    "face_x_lo", "face_x_hi", "face_y_lo",  # faces of the fixed walls that the guard keeps fluid out of
+                                            # [m] (±inf: no such wall, or option wall_guard off)
+])
 
 #: columns of the packed array ``P``: position [m], velocity [m/s], density [kg/m³],
 #: p/ρ² [m⁵/(kg s²)], V = m/ρ [m²], renormalised density gradient [kg/m⁴]
@@ -48,6 +108,95 @@ NPACK = 9
 #: (xx, xy, yy) [-] and the raw density gradient Σ (ρ_j − ρ_a) ∇_a W V_j [kg/m⁴]
 A_AX, A_AY, A_DR, A_MXX, A_MXY, A_MYY, A_GX, A_GY = range(8)
 NACC = 8
+
+
+# ---- the pair terms -------------------------------------------------------------
+# Inlined scalar functions (numba inlines them into each loop, which keeps its own
+# compilation flags); the pair loops below call them.
+
+@ijit
+def wall_weights(dx, dy, r2, h, alpha_d, pj, rhj, uxj, uyj, gx_rel, gy):
+    """One fluid neighbour j's terms in the wall interpolation of eqs. 29–30 (Adami et al. 2012, eq. 27).
+
+    Returns W_bj, p_j W, ρ_j ((g − a_b)·r_bj) W, u_j W, v_j W; ``gx_rel`` = g_x − a_b [m/s²].
+    """
+    w = w_value(math.sqrt(r2), h, alpha_d)
+    return w, pj * w, rhj * (gx_rel * dx + gy * dy) * w, uxj * w, uyj * w
+
+
+@ijit
+def wall_state(sw, sp, shyd, svx, svy, yb, vbx, mass_b, phys):
+    """A wall particle's pressure, density, velocity (eqs. 29–30) and p/ρ², V from the sums of
+    :func:`wall_weights` over its fluid neighbours; ``yb`` its height [m], ``vbx`` its own velocity
+    [m/s], ``mass_b`` its mass [kg/m]. Returns (p, ρ, u, v, p/ρ², V)."""
+    if sw > 0.0:
+        pb = (sp + phys.wall_hydrostatic * shyd) / sw
+        if pb < 0.0:
+            pb = 0.0
+        rb = tait_density(pb, phys.rho0, phys.b_coef)
+        if phys.wall_slip != 0.0:
+            # free slip: only the normal component is mirrored (bed: y < 0, normal y;
+            # side walls and piston: normal x)
+            if yb < 0.0:
+                ub = svx / sw
+                vb = -svy / sw
+            else:
+                ub = 2.0 * vbx - svx / sw
+                vb = svy / sw
+        else:
+            ub = 2.0 * vbx - svx / sw
+            vb = -svy / sw
+    else:
+        pb = 0.0
+        rb = phys.rho0
+        ub = vbx
+        vb = 0.0
+    return pb, rb, ub, vb, pb / (rb * rb), mass_b / rb
+
+
+@ijit
+def pair_normal_velocity(uxa, uya, uxj, uyj, dx, dy):
+    """v_aj·r_aj [m²/s]."""
+    return (uxa - uxj) * dx + (uya - uyj) * dy
+
+
+@ijit
+def diffusion_psi(rha, rhj, gxa, gya, gxj, gyj, dx, dy, c1h):
+    """ρ_j − ρ_a and ψ_ja = (ρ_j − ρ_a) + ½ C1 (⟨∇ρ⟩_j + ⟨∇ρ⟩_a)·r_aj of eq. 24 (``c1h`` = ½ C1)."""
+    drj = rhj - rha
+    return drj, drj + c1h * ((gxj + gxa) * dx + (gyj + gya) * dy)
+
+
+@ijit
+def momentum_weight(pra, prj, rha, rhj, vr, r2, visc, eta2):
+    """p_a/ρ_a² + p_j/ρ_j² + Π_aj of eqs. 25–26 (``visc`` = α c̄, ``vr`` = v_aj·r_aj)."""
+    pi_aj = -visc * vr / (0.5 * (rha + rhj) * math.sqrt(r2 + eta2))
+    return pra + prj + pi_aj
+
+
+@ijit
+def wall_push(pra):
+    """p_a/ρ_a² in a fluid–wall pair: max(p_a, 0)/ρ_a² (a wall pushes, never pulls)."""
+    return pra if pra > 0.0 else 0.0
+
+
+@ijit
+def wall_continuity_velocity(uxa, uya, uxj, uyj, dx, dy, own, ubx):
+    """The velocity term (·r_aj) of eq. 23 against a wall particle: v_aj·r_aj, or with
+    ``wall_own_velocity`` (``own``) the wall's own velocity (ubx, 0) instead of its v_w."""
+    if own:
+        return (uxa - ubx) * dx + uya * dy
+    return pair_normal_velocity(uxa, uya, uxj, uyj, dx, dy)
+
+
+@ijit
+def renormalised(mxx, mxy, myy, bx, by):
+    """M⁻¹-corrected gradient from the matrix (xx, xy, yy) and the raw sum (bx, by); (0, 0) where
+    det M ≤ 0.25 (free surface, a lone particle: ill-conditioned, no correction)."""
+    det = mxx * myy - mxy * mxy
+    if det > 0.25:
+        return (myy * bx - mxy * by) / det, (mxx * by - mxy * bx) / det
+    return 0.0, 0.0
 
 
 @pjit
@@ -247,8 +396,8 @@ def fluid_pass_list(P, kind, start, split, nl, strips, phys, A, piston_u):
     A : float64[N, NACC]
         Output, fluid rows (zeroed, then accumulated): acceleration with gravity [m/s²],
         dρ/dt [kg/m³/s] and, in the gradient columns, the renormalised gradient of this state
-        [kg/m⁴] (for the next step when the gradient is lagged), as
-        :func:`labwave.twin.sph.forces.fluid_pass`; the matrix columns are left as scratch.
+        [kg/m⁴] (for the next step when the gradient is lagged, from the same pairs); the matrix
+        columns are left as scratch.
     piston_u : float
         The piston's velocity [m/s].
     """

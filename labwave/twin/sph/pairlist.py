@@ -25,19 +25,48 @@ when a run starts or resumes.
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
 from labwave.twin.sph._jit import njit, pjit, prange
-from labwave.twin.sph.neighbours import bin_cells
+from labwave.twin.sph.pairforces import FLUID
 
-FLUID = 0
+#: the grid of square cells the list is built on: lower-left corner ``x0``, ``y0`` [m],
+#: 1 / cell side ``inv_cell`` [1/m], cells along x and y ``ncx``, ``ncy``, cells per list
+#: radius ``reach`` (2: cells of r_c/2)
+Grid = namedtuple("Grid", ["x0", "y0", "inv_cell", "ncx", "ncy", "reach"])
 
 
 @njit
 def bin_columns(x, y, x0, y0, inv_cell, ncx, ncy, cell):
-    """Column-major cell (``cy + ncy·cx``) of every particle: :func:`~labwave.twin.sph.neighbours.bin_cells`
-    (same parameters)."""
-    return bin_cells(x, y, x0, y0, inv_cell, ncx, ncy, ncy, 1, cell)
+    """Column-major cell (``cy + ncy·cx``) of every particle; returns the first particle outside the
+    grid or −1.
+
+    Parameters
+    ----------
+    x, y : float64[N]
+        Positions [m].
+    x0, y0 : float
+        Lower-left corner of the grid [m].
+    inv_cell : float
+        1 / cell size [1/m].
+    ncx, ncy : int
+        Cells along x and y.
+    cell : int64[N]
+        Output: cell index (0 for a particle outside the grid).
+    """
+    bad = -1
+    for i in range(x.size):
+        fx = (x[i] - x0) * inv_cell
+        fy = (y[i] - y0) * inv_cell
+        if not (fx >= 0.0 and fy >= 0.0 and fx < ncx and fy < ncy):  # also catches NaN
+            if bad < 0:
+                bad = i
+            cell[i] = 0
+        else:
+            cell[i] = ncy * int(fx) + int(fy)
+    return bad
 
 
 @pjit

@@ -1,6 +1,7 @@
-"""Plain-numpy reference of the pair loops (all pairs, O(N²)): the tests compare the numba kernels with it.
+"""Plain-numpy reference of the pair loops (all pairs, O(N²)) and of a time step: the tests compare the
+numba kernels with it.
 
-It implements the same equations as :mod:`labwave.twin.sph.forces`, written
+It implements the same equations as :mod:`labwave.twin.sph.pairforces`, written
 independently with dense pair matrices, for a few hundred particles.
 """
 
@@ -8,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from labwave.twin.sph.forces import FLUID, PISTON
-from labwave.twin.sph.kernels import tait_density_np, w_grad_factor_np, w_value_np
+from labwave.twin.sph.kernels import tait_density_np, tait_pressure_np, w_grad_factor_np, w_value_np
+from labwave.twin.sph.pairforces import FLUID, PISTON
 
 
 def _pairs(x, y, h):
@@ -103,3 +104,73 @@ def fluid_derivatives_np(x, y, ux, uy, rh, p, mass, kind, phys, gradx, grady, pi
     ay = -(coef * gWy).sum(1) + phys.gy
     drho = div + dif
     return (np.where(fluid, ax, 0.0), np.where(fluid, ay, 0.0), np.where(fluid, drho, 0.0))
+
+
+def step_np(S, kind, phys, dt, piston_half, piston_end, gradient=None):
+    """One time step of :mod:`labwave.twin.sph.integrate` (its steps 1 and 3–6) on a copy of ``S``.
+
+    Parameters
+    ----------
+    S : float64[NVAR, N]
+        Particle state (rows of :mod:`~labwave.twin.sph.integrate`); not changed.
+    kind : int8[N]
+    phys : Physics
+    dt : float
+        Time step [s].
+    piston_half : tuple of float
+        Piston position [m], velocity [m/s] and acceleration [m/s²] at the half step.
+    piston_end : tuple of float
+        Piston position [m] and velocity [m/s] at the end of the step.
+    gradient : tuple of float64[N], optional
+        The density gradient used by eq. 24 [kg/m⁴] (the lagged one: rows GX, GY); None: this
+        step's own.
+
+    Returns
+    -------
+    float64[NVAR, N]
+        The state after the step; rows GX, GY hold this step's gradient (the next step's lagged one;
+        zero for C1 = 0, where eq. 24 does not use it).
+    """
+    from labwave.twin.sph.integrate import AX, AY, DRHO, GX, GY, MASS, RHO, VX, VY, XREF, X, Y
+
+    S = np.array(S, dtype=float)
+    fluid, piston = kind == FLUID, kind == PISTON
+    half = 0.5 * dt
+    xh, uh, ah = piston_half
+    xe, ue = piston_end
+    # 1. drift; the piston placed
+    S[X] = np.where(fluid, S[X] + half * S[VX], np.where(piston, S[XREF] + xh, S[X]))
+    S[Y] = np.where(fluid, S[Y] + half * S[VY], S[Y])
+    # 3. predictor (the wall entries are the wall pass's)
+    rh = np.where(fluid, S[RHO] + half * S[DRHO], S[RHO])
+    ux = np.where(fluid, S[VX] + half * S[AX], 0.0)
+    uy = np.where(fluid, S[VY] + half * S[AY], 0.0)
+    p = np.maximum(tait_pressure_np(rh, phys.rho0, phys.c_s), phys.p_floor)
+    # 4.-5.
+    ux, uy, rh, p, gnx, gny = wall_and_gradient_np(S[X], S[Y], ux, uy, rh, p, S[MASS], kind, phys, uh, ah)
+    gx, gy = (gnx, gny) if gradient is None else gradient
+    ax, ay, drho = fluid_derivatives_np(S[X], S[Y], ux, uy, rh, p, S[MASS], kind, phys, gx, gy, uh)
+    # 6. kick and drift, the guards of the piston and the fixed walls
+    vx = S[VX] + dt * ax
+    vy = S[VY] + dt * ay
+    xn = S[X] + half * vx
+    yn = S[Y] + half * vy
+    inside = xe - xn
+    if phys.piston_thickness > 0.0:
+        hit = (yn > phys.piston_y0) & (inside > 0.0) & (inside < phys.piston_thickness)
+        front = hit & (inside < 0.5 * phys.piston_thickness)
+        back = hit & ~front
+        xn = np.where(front, xe, np.where(back, xe - phys.piston_thickness, xn))
+        vx = np.where(front, np.maximum(vx, ue), np.where(back, np.minimum(vx, ue), vx))
+    below = yn < phys.face_y_lo
+    yn = np.where(below, 2.0 * phys.face_y_lo - yn, yn)
+    vy = np.where(below, np.abs(vy), vy)
+    right, left = xn > phys.face_x_hi, xn < phys.face_x_lo
+    xn = np.where(right, 2.0 * phys.face_x_hi - xn, np.where(left, 2.0 * phys.face_x_lo - xn, xn))
+    vx = np.where(right, -np.abs(vx), np.where(left, np.abs(vx), vx))
+    for row, value in ((VX, vx), (VY, vy), (RHO, S[RHO] + dt * drho), (X, xn), (Y, yn), (AX, ax), (AY, ay),
+                       (DRHO, drho), (GX, gnx), (GY, gny)):
+        S[row] = np.where(fluid, value, S[row])
+    S[X] = np.where(piston, S[XREF] + xe, S[X])
+    S[VX] = np.where(piston, ue, S[VX])
+    return S

@@ -1,10 +1,10 @@
 """Python orchestration of the WCSPH twin: options, the running simulation, run_sph(scene).
 
 The numba kernels live in :mod:`~labwave.twin.sph.kernels`,
-:mod:`~labwave.twin.sph.neighbours`, :mod:`~labwave.twin.sph.forces`,
+:mod:`~labwave.twin.sph.pairlist`, :mod:`~labwave.twin.sph.pairforces`,
 :mod:`~labwave.twin.sph.integrate` and :mod:`~labwave.twin.sph.surface`; this
 module only sizes the run, calls :func:`~labwave.twin.sph.integrate.advance_list`
-(or :func:`~labwave.twin.sph.integrate.advance` with ``pairs="cells"``) once per gauge sample (tens to hundreds of steps per call), samples the
+once per gauge sample (tens to hundreds of steps per call), samples the
 gauges, shows progress, writes checkpoints and builds the GaugeDataset.
 """
 
@@ -25,9 +25,10 @@ from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.sph import integrate as itg
 from labwave.twin.sph._jit import prepare_runtime
-from labwave.twin.sph.forces import FLUID, PISTON, Grid, Physics
 from labwave.twin.sph.geometry import Layout, flume_layout, wall_layers
 from labwave.twin.sph.kernels import GAMMA, wendland_alpha
+from labwave.twin.sph.pairforces import FLUID, PISTON, Physics
+from labwave.twin.sph.pairlist import Grid
 from labwave.twin.sph.surface import surface_heights
 
 DEFAULT_NY = 16
@@ -81,19 +82,12 @@ class SPHOptions:
     lagged_gradient : bool
         Use the previous step's density gradient in eq. 24 (computed in the same pair
         loop as the forces: no extra pass); False computes it in a pass of its own.
-    cells_per_support : int
-        Cells per kernel radius 2h of the neighbour grid (1 or 2) of ``pairs = "cells"``.
-    pairs : str
-        The pair loops: ``"list"`` (default) — Verlet lists with a skin, each fluid pair
-        evaluated once and applied to both particles (:mod:`~labwave.twin.sph.pairlist`,
-        :mod:`~labwave.twin.sph.pairforces`), 1.7–2 times as fast per step; ``"cells"`` —
-        every fluid particle gathers its neighbours from the cell grid, sorted every step
-        (:mod:`~labwave.twin.sph.forces`). The two give the same answers to round-off;
-        ``python -m benchmarks.sph_throughput`` times both side by side.
     skin : float
-        Skin of the Verlet lists in particle spacings λ [-]: the list holds the pairs
-        closer than 2h + skin·λ and is rebuilt when a particle has moved skin·λ/2 since
-        it was built (and at every gauge sample).
+        Skin of the Verlet lists in particle spacings λ [-] (the pair loops run over Verlet
+        lists, each fluid pair evaluated once and applied to both particles:
+        :mod:`~labwave.twin.sph.pairlist`, :mod:`~labwave.twin.sph.pairforces`): the list
+        holds the pairs closer than 2h + skin·λ and is rebuilt when a particle has moved
+        skin·λ/2 since it was built (and when a run starts or resumes).
     wall_hydrostatic : bool
         Add Adami's hydrostatic term to the wall pressure (eq. 29).
     wall_slip : bool
@@ -144,8 +138,6 @@ class SPHOptions:
     force_cfl: float = 0.25
     dt: float | None = None
     lagged_gradient: bool = True
-    cells_per_support: int = 2
-    pairs: str = "list"
     skin: float = 0.5
     wall_hydrostatic: bool = True
     wall_slip: bool = True
@@ -161,12 +153,8 @@ class SPHOptions:
     def __post_init__(self):
         if self.c1 not in (0, 1):
             raise ConfigError(f"SPH option c1 = {self.c1!r}: must be 0 or 1")
-        if self.pairs not in ("list", "cells"):
-            raise ConfigError(f"SPH option pairs = {self.pairs!r}: must be 'list' or 'cells'")
         if not self.skin > 0:
             raise ConfigError(f"SPH option skin = {self.skin!r}: must be positive")
-        if self.cells_per_support not in (1, 2):
-            raise ConfigError(f"SPH option cells_per_support = {self.cells_per_support!r}: must be 1 or 2")
         for key in ("h_factor", "cs_factor", "cs_floor", "cfl", "force_cfl", "density_limit"):
             if not getattr(self, key) > 0:
                 raise ConfigError(f"SPH option {key} = {getattr(self, key)!r}: must be positive")
@@ -217,23 +205,14 @@ class Simulation:
                             face_x_hi=float(layout.faces[1]) if options.wall_guard else math.inf,
                             face_y_lo=float(layout.faces[2]) if options.wall_guard else -math.inf)
         x0, x1, y0, y1 = layout.bounds
-        cell = 2.0 * self.h / options.cells_per_support
-        ncx = int(math.ceil((x1 - x0) / cell))
-        ncy = int(math.ceil((y1 - y0) / cell))
-        self.grid = Grid(x0=float(x0), y0=float(y0), inv_cell=1.0 / cell, ncx=ncx, ncy=ncy,
-                         reach=int(options.cells_per_support))
         self.S = layout.S.copy()
         self.kind = layout.kind.copy()
         self.skin = float(options.skin) * layout.dp
-        if options.pairs == "list":
-            lcell = (2.0 * self.h + self.skin) / 2.0           # cells of r_c/2, strips of two columns
-            lx = int(math.ceil((x1 - x0) / lcell))
-            ly = int(math.ceil((y1 - y0) / lcell))
-            self.list_grid = Grid(x0=float(x0), y0=float(y0), inv_cell=1.0 / lcell, ncx=lx, ncy=ly, reach=2)
-            self.work = itg.empty_list_work(self.S.shape[1], lx * ly, (lx + 1) // 2)
-        else:
-            self.list_grid = None
-            self.work = itg.empty_work(self.S.shape[1], ncx * ncy)
+        lcell = (2.0 * self.h + self.skin) / 2.0           # cells of r_c/2, strips of two columns
+        lx = int(math.ceil((x1 - x0) / lcell))
+        ly = int(math.ceil((y1 - y0) / lcell))
+        self.list_grid = Grid(x0=float(x0), y0=float(y0), inv_cell=1.0 / lcell, ncx=lx, ncy=ly, reach=2)
+        self.work = itg.empty_list_work(self.S.shape[1], lx * ly, (lx + 1) // 2)
         self.list_builds = 0
         self._rebuild = 1       # advance_list's ``rebuild``: no list yet
         self.t = 0.0
@@ -307,19 +286,13 @@ class Simulation:
         xe, ue, _ = self._piston(self.t + (k + 1.0) * dt)
         w = self.work
         t0 = _time.perf_counter()
-        if self.list_grid is not None:
-            status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
-                self.S, self.kind, w["Wk"], w["P"], w["A"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
-                w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
-                self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
-                bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
-            self.list_builds += builds
-            self._rebuild = 0
-        else:
-            status, done, bad, vmax, amax = itg.advance(
-                self.S, self.kind, w["Wk"], w["buf"], w["kbuf"], w["cell"], w["cell_start"], w["order"],
-                self.grid, self.phys, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
-                bool(self.options.lagged_gradient), self.steps == 0)
+        status, done, bad, vmax, amax, w["nl"], builds = itg.advance_list(
+            self.S, self.kind, w["Wk"], w["P"], w["A"], w["row"], w["kbuf"], w["cell"], w["cell_start"],
+            w["order"], w["strips"], w["start"], w["split"], w["nl"], w["ref"], self.list_grid,
+            self.phys, self.skin, dt, xh, uh, ah, xe, ue, self.rho_lo, self.rho_hi,
+            bool(self.options.lagged_gradient), self.steps == 0, self._rebuild)
+        self.list_builds += builds
+        self._rebuild = 0
         self.wall_s += _time.perf_counter() - t0
         t_fail = self.t + (done + 1) * dt
         self.steps += done
@@ -404,11 +377,11 @@ class Simulation:
 
     # ---- checkpoints --------------------------------------------------------------
     def state(self) -> dict:
-        """Everything needed to continue the run exactly (with Verlet lists: ``ref``, the
-        positions at the list's last build, from which a resumed run rebuilds the same list)."""
+        """Everything needed to continue the run exactly (and ``ref``, the positions at the Verlet
+        list's last build, from which a resumed run rebuilds the same list)."""
         st = dict(S=self.S.copy(), kind=self.kind.copy(), t=self.t, steps=self.steps,
                   vmax=self.vmax, amax=self.amax, wall_s=self.wall_s)
-        if self.list_grid is not None and self._rebuild == 0:
+        if self._rebuild == 0:
             st["ref"] = self.work["ref"].copy()
         return st
 
@@ -427,12 +400,11 @@ class Simulation:
         self.vmax = float(st["vmax"])
         self.amax = float(st["amax"])
         self.wall_s = float(st["wall_s"])
-        if self.list_grid is not None:
-            if "ref" in st and np.shape(st["ref"]) == self.work["ref"].shape:
-                self.work["ref"][:] = st["ref"]
-                self._rebuild = 2
-            else:
-                self._rebuild = 1
+        if "ref" in st and np.shape(st["ref"]) == self.work["ref"].shape:
+            self.work["ref"][:] = st["ref"]
+            self._rebuild = 2
+        else:
+            self._rebuild = 1
 
 
 # ---- the flume run ----------------------------------------------------------------------
@@ -471,9 +443,9 @@ def build_flume(scene, options: SPHOptions):
 def _fingerprint(scene, options: SPHOptions, n_particles: int) -> str:
     opts = dataclasses.asdict(options)
     opts.pop("until"), opts.pop("checkpoint_every")
-    for key in ("pairs", "skin"):       # kept out of the key at their defaults (older checkpoints match)
-        if opts[key] == SPHOptions.__dataclass_fields__[key].default:
-            opts.pop(key)
+    if opts["skin"] == SPHOptions.__dataclass_fields__["skin"].default:
+        opts.pop("skin")                # kept out of the key at its default (older checkpoints match)
+    opts["cells_per_support"] = 2       # no longer an option; kept in the key so that older checkpoints match
     key = dict(opts=opts, depth=scene.depth, eps=scene.wave.epsilon, theory=scene.wave.name,
                method=scene.method, gauge_x=[float(v) for v in scene.gauge_x], gap=scene.gap,
                n=n_particles)
