@@ -176,8 +176,8 @@ def test_time_loop_matches_the_numpy_reference_steps():
     """A short flume (0.3 m, d = 0.1 m, ny = 8) with a moving piston and the water stirred
     (0.3 m/s): 30 steps of the time loop (Verlet lists, rebuilt on the way; the first step's own
     gradient, then the lagged one) against 30 steps of the dense numpy reference, particles
-    matched by position (the loop reorders them): every state row agrees to 1e-10 of its largest
-    change over the run (round-off: about 1e-14 measured), and the gauges read on the two states
+    matched by position (the loop reorders them): every state row agrees to 1e-12 of its largest
+    change over the run (round-off: at most 9e-15 measured), and the gauges read on the two states
     to 1e-12 m."""
     from labwave.twin.sph import integrate as itg
     from labwave.twin.sph import reference as ref
@@ -208,7 +208,7 @@ def test_time_loop_matches_the_numpy_reference_steps():
     for row in (itg.X, itg.Y, itg.VX, itg.VY, itg.RHO, itg.AX, itg.AY, itg.DRHO, itg.GX, itg.GY):
         change = np.max(np.abs(R[row] - S0[row]))
         assert change > 0
-        assert np.max(np.abs(S[row] - R[row, m])) <= 1e-10 * change, row
+        assert np.max(np.abs(S[row] - R[row, m])) <= 1e-12 * change, row
     other = Simulation(lay, opts, c_s, trajectory=tr)
     other.S[:], other.kind[:] = R, kind
     gx = np.array([0.1, 0.2])
