@@ -91,7 +91,7 @@ def parse_quantity(text, dimension: str, *, where: str, key: str, allow_zero: bo
     return value * factor
 
 
-def _parse_gain(text, *, where: str, key: str) -> tuple[float, str]:
+def parse_gain(text, *, where: str, key: str) -> tuple[float, str]:
     """``"50 mm/V"`` -> (0.05 m per V, "V"): metres of η per SI unit of the raw channel."""
     m = _QUANTITY.match(text) if isinstance(text, str) else None
     if not m or "/" not in m.group(2):
@@ -463,7 +463,7 @@ def load_flume(name_or_path) -> Flume:
     for i, table in enumerate(gauge_tables):
         sec = f"gauges[{i}]"
         _check_keys(table, _GAUGE_KEYS, where, sec)
-        gain, den = _parse_gain(table["gain"], where=where, key=f"{sec}.gain")
+        gain, den = parse_gain(table["gain"], where=where, key=f"{sec}.gain")
         if den != daq_units:
             raise ConfigError(f"{where}: key '{sec}.gain' = {table['gain']!r} is per {den}, "
                               f"but daq.units is {daq_units!r}")

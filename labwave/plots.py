@@ -206,14 +206,14 @@ def plot_profiles(ds, *, theory=None, run=0, result=None) -> Figure:
 
     from labwave.analysis import analyse
     from labwave.analysis.profile import theory_at_gauge
-    from labwave.analysis.report import _masked_eta
+    from labwave.analysis.measures import masked_eta
     from labwave.gauges.stacking import run_attribute
 
     theory = theory or str(ds.attrs.get("theory", "")) or "rayleigh"
     result = result if result is not None else analyse(ds, theory=theory)
     depth = float(run_attribute(ds, "depth"))
     eps_t = float(run_attribute(ds, "epsilon", default=np.nan))
-    eta = _masked_eta(ds)
+    eta = masked_eta(ds)
     if "run" in eta.dims:
         eta = eta.isel(run=run)
     run_name = result.runs[run]["run"]

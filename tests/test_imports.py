@@ -145,12 +145,3 @@ def test_importing_the_sph_package_has_no_side_effect():
     env = {k: v for k, v in __import__("os").environ.items() if k != "OMP_WAIT_POLICY"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
     assert out.stdout.split() == ["None", "False"]
-
-
-def test_old_import_paths_of_moved_modules_still_work():
-    from labwave.analysis.damping import keulegan_amplitude as old_keulegan
-    from labwave.theory.damping import keulegan_amplitude
-    from labwave.twin.compare import compare_table as old_compare
-    from labwave.analysis.compare import compare_table
-
-    assert old_keulegan is keulegan_amplitude and old_compare is compare_table

@@ -4,21 +4,19 @@ Pulse metrics (:mod:`~labwave.analysis.pulse`), celerity
 (:mod:`~labwave.analysis.celerity`), profile against theory
 (:mod:`~labwave.analysis.profile`), repeatability of runs
 (:mod:`~labwave.analysis.repeatability`), the whole report
-(:mod:`~labwave.analysis.report`) and lab, twin and theory side by side
+(:mod:`~labwave.analysis.measures`) and lab, twin and theory side by side
 (:mod:`~labwave.analysis.compare`). Keulegan's damping law is physics and lives
-with the theories (:mod:`labwave.theory.damping`); it is re-exported here.
+with the theories (:mod:`labwave.theory.damping`).
 """
 
 from labwave.analysis.celerity import celerity_from_crests, celerity_from_xcorr, xcorr_lag
 from labwave.analysis.profile import profile_rms, theory_at_gauge
 from labwave.analysis.pulse import MainPulse, TrailingWave, main_pulse, noise_level, trailing_wave
 from labwave.analysis.repeatability import repeatability, with_repeatability
-from labwave.analysis.report import AnalysisResult, analyse, exact_celerity, format_report, write_table
-from labwave.theory.damping import keulegan_amplitude, keulegan_loss_pct, keulegan_rate
+from labwave.analysis.measures import AnalysisResult, analyse, exact_celerity, format_report, write_table
 
 __all__ = [
     "AnalysisResult", "MainPulse", "TrailingWave", "analyse", "celerity_from_crests",
-    "celerity_from_xcorr", "exact_celerity", "format_report", "keulegan_amplitude", "keulegan_loss_pct",
-    "keulegan_rate", "main_pulse", "noise_level", "profile_rms", "repeatability", "theory_at_gauge",
+    "celerity_from_xcorr", "exact_celerity", "format_report", "main_pulse", "noise_level", "profile_rms", "repeatability", "theory_at_gauge",
     "trailing_wave", "with_repeatability", "write_table", "xcorr_lag",
 ]

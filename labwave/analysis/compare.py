@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from labwave.analysis import report
+from labwave.analysis.measures import analyse
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import validate_gauge_dataset
@@ -84,11 +84,6 @@ def first_run(ds):
     return ds.isel({d: 0 for d in extra}) if extra else ds
 
 
-def exact_celerity(depth: float, epsilon: float) -> float:
-    """Celerity of the exact solitary wave at ε [m/s] (as :func:`labwave.analysis.exact_celerity`)."""
-    return report.exact_celerity(depth, epsilon)[0]
-
-
 def gauge_pulses(ds):
     """Main pulse and trailing wave at every gauge of ``ds`` (first run): list of (MainPulse, TrailingWave)."""
     ds = first_run(ds)
@@ -110,7 +105,7 @@ def source_metrics(ds, *, label: str | None = None) -> SourceMetrics:
     validate_gauge_dataset(ds)
     if ds.sizes["gauge"] < 2:
         raise ConfigError("compare: a recording needs at least two gauges for a celerity")
-    result = report.analyse(ds)
+    result = analyse(ds)
     g = result.gauges
     per_run = []
     for info in result.runs:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from labwave.errors import ConfigError, IngestError
-from labwave.flume import Flume, _parse_gain, parse_quantity
+from labwave.flume import Flume, parse_gain, parse_quantity
 from labwave.gauges.readers.recording import RawRecording
 
 
@@ -119,7 +119,7 @@ def calibrate(rec: RawRecording, flume: Flume | None, path: Path) -> Calibration
         if "gain" in header:
             line = rec.header_lines.get("gain")
             try:
-                gain, den = _parse_gain(header["gain"][j], where=where, key="gain")
+                gain, den = parse_gain(header["gain"][j], where=where, key="gain")
             except ConfigError as exc:
                 raise IngestError(str(exc).split(": ", 1)[-1], path=path, line=line) from None
             if not _same_units(den, rec.units):

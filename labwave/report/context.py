@@ -183,7 +183,7 @@ def _same_condition(a: tuple, b: tuple) -> bool:
 
 
 def _describe(cond: tuple) -> str:
-    from labwave.analysis.report import THEORY_LETTERS
+    from labwave.analysis.measures import THEORY_LETTERS
 
     _, theory, method, depth, eps = cond
     parts = [THEORY_LETTERS.get(theory, theory), method.upper(), f"d = {depth:g} m"]

@@ -34,7 +34,7 @@ import numpy as np
 import xarray as xr
 
 from labwave.analysis.pulse import main_pulse
-from labwave.analysis.report import EXCLUDED_FLAGS
+from labwave.analysis.measures import EXCLUDED_FLAGS
 from labwave.constants import HIGHEST_WAVE_EPSILON
 from labwave.errors import ConfigError, IngestError, LimitError
 from labwave.flume import load_flume

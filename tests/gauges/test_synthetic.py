@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from labwave.analysis import analyse, keulegan_amplitude
+from labwave.analysis import analyse
+from labwave.theory.damping import keulegan_amplitude
 from labwave.analysis.repeatability import with_repeatability
 from labwave.errors import ConfigError
 from labwave.gauges.ingest import ingest_files, read_gauge_file

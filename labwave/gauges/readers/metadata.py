@@ -16,7 +16,7 @@ from datetime import datetime
 import numpy as np
 
 from labwave.errors import ConfigError, IngestError
-from labwave.flume import _parse_gain, parse_quantity
+from labwave.flume import parse_gain, parse_quantity
 from labwave.gauges.readers.recording import FILE_UNITS, RawRecording
 from labwave.gauges.readers.table import MAX_LISTED_CELLS
 
@@ -116,7 +116,7 @@ def checked_gain(value, units: str, path, where: str) -> str:
     """A calibration gain with units (``'50 mm/V'``), checked against the values' ``units``."""
     text = to_text(value, path, where, "a calibration gain with units, such as '50 mm/V' or '1 mm/mm'")
     try:
-        _, per = _parse_gain(text, where="", key="gain")
+        _, per = parse_gain(text, where="", key="gain")
     except ConfigError as exc:
         raise refuse(path, where, str(exc).removeprefix(": ")) from None
     if not (per == units or (per in ("mm", "cm", "m") and units == "mm")):

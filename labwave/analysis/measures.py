@@ -130,14 +130,13 @@ def exact_reference(depth: float, epsilon: float) -> tuple[float, str, str]:
     return float(wave.celerity), name, ""
 
 
-def exact_celerity(depth: float, epsilon: float) -> tuple[float, str]:
-    """The exact solitary wave's celerity [m/s] at ε, and which solution gave it.
+def exact_celerity(depth: float, epsilon: float) -> float:
+    """The exact solitary wave's celerity [m/s] at ε.
 
-    As :func:`exact_reference` without the note: NaN (not an error) where ε is
-    outside the solution's range.
+    As :func:`exact_reference` without the solution's name and the note: NaN
+    (not an error) where ε is outside the solution's range.
     """
-    c, name, _ = exact_reference(depth, epsilon)
-    return c, name
+    return exact_reference(depth, epsilon)[0]
 
 
 def _xcorr(t, eta, x, pulses, a: int, b: int) -> float:
@@ -163,7 +162,8 @@ def _stretch_gauges(x: np.ndarray, depth: float, live: np.ndarray):
     return tuple(out)
 
 
-def _masked_eta(ds: xr.Dataset) -> xr.DataArray:
+def masked_eta(ds: xr.Dataset) -> xr.DataArray:
+    """The dataset's η [m] with the samples that ``EXCLUDED_FLAGS`` take out of the analysis set to NaN."""
     eta = ds["eta"]
     if "quality" in ds:
         eta = eta.where((ds["quality"] & EXCLUDED_FLAGS) == 0)
@@ -222,7 +222,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
     if theory is not None:
         get_theory(theory)  # refuse an unknown name early, listing the valid ones
     depth = float(ds.attrs["depth"])
-    eta_all = _masked_eta(ds)
+    eta_all = masked_eta(ds)
     runs = list(ds["run"].values) if "run" in eta_all.dims else [str(ds.attrs.get("run", "run"))]
     t = ds["time"].values
     x = ds["x"].values

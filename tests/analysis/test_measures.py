@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from labwave.analysis import analyse, exact_celerity, format_report
+from labwave.analysis.measures import exact_reference
 from labwave.cli import main
 from labwave.errors import LabwaveWarning
 from labwave.gauges.ingest import ingest_files, read_gauge_file, write_gauge_dataset
@@ -58,7 +59,7 @@ def test_keulegan_prediction_from_the_reference_gauge(tmp_path, flume):
     the flume width to keulegan_amplitude, and the generator decayed its pulse with the same function,
     so agreement here says the wiring is right, not that eq. 32 is. Eq. 32 itself is checked against
     an independent ODE integration and the reference numbers in tests/theory/test_keulegan.py."""
-    from labwave.analysis import keulegan_amplitude
+    from labwave.theory.damping import keulegan_amplitude
 
     path = tmp_path / "k.txt"
     truth = write_synthetic_recording(path, epsilon=0.3, noise=0.0, dropout=0.0)  # decays as Keulegan
@@ -76,7 +77,8 @@ def test_celerity_deviation_from_the_exact_wave(run_nc):
     single, _, truths = run_nc
     result = analyse(open_gauge_dataset(single), theory="rayleigh")
     run = result.runs[0]
-    c_ref, name = exact_celerity(0.3, 0.3)
+    c_ref, name, _ = exact_reference(0.3, 0.3)
+    assert exact_celerity(0.3, 0.3) == c_ref
     assert run["celerity_reference"] == name == ("exact" if "exact" in THEORIES else "fenton")
     assert run["celerity_exact_m_s"] == pytest.approx(c_ref)
     assert run["celerity_deviation_pct"] == pytest.approx(100 * (run["celerity_m_s"] / c_ref - 1))
@@ -91,7 +93,7 @@ def test_exact_celerity_against_the_reference_table(reference_dir):
     table = pd.read_csv(reference_dir / "exact_solitary_wave.csv", comment="#")
     for eps in (0.1, 0.3, 0.5):
         froude = float(np.interp(eps, table["epsilon"], table["froude"]))
-        c, _ = exact_celerity(1.0, eps)
+        c = exact_celerity(1.0, eps)
         assert c / math.sqrt(9.81) == pytest.approx(froude, rel=5e-4)
 
 
@@ -176,7 +178,7 @@ def test_celerity_over_the_seeds_10d_to_80d_stretch():
     assert run["celerity_m_s"] == pytest.approx(c, rel=1e-4)
     assert run["celerity_10d_80d_m_s"] == pytest.approx(c, rel=1e-4)
     assert run["celerity_first_last_m_s"] == pytest.approx((30.0 - 1.5) / (28.5 / c), rel=1e-4)
-    c_ex, _ = exact_celerity(0.3, 0.3)
+    c_ex = exact_celerity(0.3, 0.3)
     assert run["celerity_deviation_pct"] == pytest.approx(100 * (c / c_ex - 1), abs=0.01)
     # without a gauge near 80 d (here at 70 d and 100 d): first -> last, and it says so
     x2 = np.array([3.0, 15.0, 21.0, 30.0])
