@@ -207,15 +207,13 @@ def plot_profiles(ds, *, theory=None, run=0, result=None) -> Figure:
     from labwave.analysis import analyse
     from labwave.analysis.profile import theory_at_gauge
     from labwave.analysis.measures import masked_eta
-    from labwave.gauges.stacking import run_attribute
+    from labwave.gauges.stacking import run_attribute, select_run
 
     theory = theory or str(ds.attrs.get("theory", "")) or "rayleigh"
     result = result if result is not None else analyse(ds, theory=theory)
     depth = float(run_attribute(ds, "depth"))
     eps_t = float(run_attribute(ds, "epsilon", default=np.nan))
-    eta = masked_eta(ds)
-    if "run" in eta.dims:
-        eta = eta.isel(run=run)
+    eta = masked_eta(select_run(ds, run))
     run_name = result.runs[run]["run"]
     rows = result.gauges[result.gauges["run"] == run_name]
     n = len(rows)

@@ -30,7 +30,7 @@ from labwave.analysis.measures import analyse
 from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import validate_gauge_dataset
-from labwave.gauges.stacking import run_attribute
+from labwave.gauges.stacking import run_attribute, select_run
 
 
 @dataclass(frozen=True)
@@ -77,16 +77,9 @@ class SourceMetrics:
         return asdict(self)
 
 
-def first_run(ds):
-    """``ds`` reduced to its first run where it stacks several (a leading ``run`` dimension)."""
-    validate_gauge_dataset(ds)
-    extra = list(ds["eta"].dims[:-2])
-    return ds.isel({d: 0 for d in extra}) if extra else ds
-
-
 def gauge_pulses(ds):
     """Main pulse and trailing wave at every gauge of ``ds`` (first run): list of (MainPulse, TrailingWave)."""
-    ds = first_run(ds)
+    ds = select_run(validate_gauge_dataset(ds), 0)
     t = np.asarray(ds["time"].values, dtype=float)
     out = []
     for g in range(ds.sizes["gauge"]):
@@ -198,7 +191,7 @@ def plot_compare(datasets, *, theory: str | None = None, names=None, window_leng
 
     from labwave.theory import solitary_wave
 
-    datasets = [first_run(ds) for ds in datasets]
+    datasets = [select_run(validate_gauge_dataset(ds), 0) for ds in datasets]
     ref = datasets[0]
     depth = float(ref.attrs["depth"])
     eps = float(ref.attrs.get("epsilon", math.nan))

@@ -30,7 +30,7 @@ from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
-from labwave.gauges.stacking import run_attribute
+from labwave.gauges.stacking import run_attribute, select_run
 from labwave.theory import THEORIES, get_theory
 
 #: quality bits that take a sample out of the analysis (missing is NaN already)
@@ -222,8 +222,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
     if theory is not None:
         get_theory(theory)  # refuse an unknown name early, listing the valid ones
     depth = float(ds.attrs["depth"])
-    eta_all = masked_eta(ds)
-    runs = list(ds["run"].values) if "run" in eta_all.dims else [str(ds.attrs.get("run", "run"))]
+    runs = list(ds["run"].values) if "run" in ds["eta"].dims else [str(ds.attrs.get("run", "run"))]
     t = ds["time"].values
     x = ds["x"].values
     names = [str(g) for g in ds["gauge"].values]
@@ -237,7 +236,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
         target = str(run_attribute(ds, "theory", r, ""))
         letter = THEORY_LETTERS.get(target.lower(), target)
         case = " ".join(p for p in (letter, str(run_attribute(ds, "method", r, "")).upper()) if p)
-        eta = eta_all.isel(run=r).values if "run" in eta_all.dims else eta_all.values
+        eta = masked_eta(select_run(ds, r)).values
         pulses = [main_pulse(t, eta[g]) for g in range(len(names))]
         live = np.array([math.isfinite(p.amplitude) for p in pulses])
         ref = _reference_gauge(x, depth, live)

@@ -108,6 +108,41 @@ def run_attribute(ds: xr.Dataset, key: str, run: int = 0, default=None):
     return ds.attrs.get(key, default)
 
 
+def select_run(ds: xr.Dataset, run: int = 0) -> xr.Dataset:
+    """Run ``run`` of a stacked GaugeDataset as a GaugeDataset of one run.
+
+    What differed between the runs (variables and coordinates over ``run``
+    alone: ``file``, ``start``, a per-run ``epsilon`` ...) becomes attributes
+    again, and the ``run`` attribute is the run's name. A dataset without a
+    ``run`` dimension is one run already: it is returned as it is.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A GaugeDataset, stacked along ``run`` or not.
+    run : int
+        Index along ``run``.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    if "run" not in ds["eta"].dims:
+        return ds
+    name = str(ds["run"].values[run])
+    out = ds.isel(run=run)
+    attrs = dict(ds.attrs)
+    for var in list(out.variables):
+        if var != "run" and ds[var].dims == ("run",):
+            value = out[var].values
+            attrs[var] = value.item() if value.ndim == 0 else value
+            out = out.drop_vars(var)
+    out = out.drop_vars("run", errors="ignore")
+    attrs["run"] = name
+    out.attrs = attrs
+    return out
+
+
 def _check_one_condition(datasets) -> None:
     first = datasets[0]
     for ds in datasets[1:]:

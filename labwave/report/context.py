@@ -41,6 +41,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave.errors import LabwaveError, LabwaveWarning
+from labwave.gauges.stacking import select_run
 
 #: relative tolerance within which a twin's ε is the run's
 EPSILON_MATCH = 1e-6
@@ -148,25 +149,6 @@ def runs_of(ds: xr.Dataset) -> list[str]:
     if "run" in ds["eta"].dims:
         return [str(r) for r in ds["run"].values]
     return [str(ds.attrs.get("run", "run"))]
-
-
-def one_run(ds: xr.Dataset, r: int) -> xr.Dataset:
-    """Run ``r`` of a stacked GaugeDataset as a dataset of one run: what differed between the runs
-    (variables and coordinates over ``run`` alone) becomes attributes again."""
-    if "run" not in ds["eta"].dims:
-        return ds
-    name = str(ds["run"].values[r])
-    out = ds.isel(run=r)
-    attrs = dict(ds.attrs)
-    for var in list(out.variables):
-        if var != "run" and ds[var].dims == ("run",):
-            value = out[var].values
-            attrs[var] = value.item() if value.ndim == 0 else value
-            out = out.drop_vars(var)
-    out = out.drop_vars("run", errors="ignore")
-    attrs["run"] = name
-    out.attrs = attrs
-    return out
 
 
 def _condition(ds: xr.Dataset) -> tuple:
@@ -373,7 +355,7 @@ def quality_table(name: str, ds: xr.Dataset) -> Table | None:
     stacked = "run" in ds["eta"].dims
     rows = []
     for r, run in enumerate(runs):
-        sub = ds.isel(run=r) if stacked else ds
+        sub = select_run(ds, r)
         counts = sub["quality_count"].values
         n = sub.sizes["time"]
         if stacked and "quality" in sub:  # padding of a stacked run is not part of its recording
@@ -474,7 +456,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
         runs = runs_of(lab)
-        singles = [one_run(lab, r) for r in range(len(runs))]
+        singles = [select_run(lab, r) for r in range(len(runs))]
         conds = [_condition(s) for s in singles]
         distinct, members = [], []   # the run's conditions, and the indices of the runs of each
         for i, cond in enumerate(conds):
@@ -519,7 +501,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
         # gauges: the runs of each condition overlaid, with the twins of that condition
         placed = {k: [] for k in range(len(distinct))}
         for j, (ds, name) in enumerate(others):
-            cond = _condition(one_run(ds, 0))
+            cond = _condition(select_run(ds, 0))
             hits = [k for k, c in enumerate(distinct) if _same_condition(c, cond)]
             if not hits:
                 hits = [0]
@@ -529,7 +511,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                 placed[k].append(j)
         for k, cond in enumerate(distinct):
             mine = [runs[i] for i in members[k]]
-            datasets = [singles[i] for i in members[k]] + [one_run(others[j][0], 0) for j in placed[k]]
+            datasets = [singles[i] for i in members[k]] + [select_run(others[j][0], 0) for j in placed[k]]
             names = [f"{lab_name} {r}" for r in mine] + [others[j][1] for j in placed[k]]
             curve = theory or cond[1] or None
             if curve is not None and curve not in _theory_names():

@@ -10,7 +10,8 @@ import pytest
 from labwave.analysis import analyse
 from labwave.analysis.repeatability import repeatability, with_repeatability
 from labwave.gauges.ingest import open_gauge_dataset, read_gauge_file, stack_runs, write_gauge_dataset
-from labwave.gauges.stacking import run_attribute
+from labwave.gauges.schema import QUALITY_FLAGS
+from labwave.gauges.stacking import run_attribute, select_run
 
 from .test_netcdf import assert_same
 
@@ -65,6 +66,18 @@ def test_differing_attributes_are_variables_over_run(runs):
     # one sample later on the same grid: kept exactly, not interpolated
     assert ds.attrs["stack_notes"] == "" and ds.sizes["time"] == 61
     np.testing.assert_array_equal(ds["raw"].values[1, :, :60], runs[1]["raw"].values)
+
+
+def test_select_run_gives_back_each_run_as_it_was_read(runs):
+    ds = stack_runs(runs)
+    for r, one in enumerate(runs):
+        got = select_run(ds, r)
+        assert "run" not in got.dims and got.attrs["run"] == one.attrs["run"]
+        assert got.attrs["trigger_s"] == one.attrs["trigger_s"]
+        recorded = (got["quality"].values[0] & QUALITY_FLAGS["not_recorded"]) == 0  # not the stack's padding
+        np.testing.assert_array_equal(got["eta"].values[:, recorded], one["eta"].values)
+        np.testing.assert_array_equal(got["raw"].values[:, recorded], one["raw"].values)
+    assert select_run(runs[0], 0) is runs[0]  # one run already
 
 
 def test_stacked_runs_round_trip_through_netcdf(tmp_path, runs):
