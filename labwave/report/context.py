@@ -239,13 +239,6 @@ def programme_table(conditions: list, runs_by_condition: list, notes: list):
     return table, built
 
 
-def _header_float(header: dict, key: str) -> float:
-    try:
-        return float(header[key])
-    except (KeyError, ValueError):
-        return math.nan
-
-
 def drive_summary(path, run_conditions: list, notes: list):
     """The drive file's header and its samples' peaks against the limits it names.
 
@@ -257,9 +250,9 @@ def drive_summary(path, run_conditions: list, notes: list):
 
     drive = read_drive_file(path)
     h = drive.header
-    limits = {"half_stroke_m": _header_float(h, "limit_half_stroke_m"),
-              "velocity_m_s": _header_float(h, "limit_velocity_m_s"),
-              "acceleration_m_s2": _header_float(h, "limit_acceleration_m_s2")}
+    limits = {"half_stroke_m": drive.number("limit_half_stroke_m", math.nan),
+              "velocity_m_s": drive.number("limit_velocity_m_s", math.nan),
+              "acceleration_m_s2": drive.number("limit_acceleration_m_s2", math.nan)}
     source = "the drive file's header"
     if not all(math.isfinite(v) for v in limits.values()) and h.get("flume"):
         from labwave.flume import load_flume
@@ -279,15 +272,15 @@ def drive_summary(path, run_conditions: list, notes: list):
                                     "controller_rate_hz", "trigger_time_s", "labwave_version") if k in h]
     overview.insert(0, ("file", str(path)))
     overview.append(("samples", f"{t.size} over {t[-1] - t[0]:.2f} s"))
-    rows = [["stroke S [mm]", _header_float(h, "stroke_m") * 1e3, stroke * 1e3, math.nan, math.nan],
+    rows = [["stroke S [mm]", drive.number("stroke_m", math.nan) * 1e3, stroke * 1e3, math.nan, math.nan],
             ["largest |x| from mid-stroke [mm]", math.nan, float(np.max(np.abs(x))) * 1e3,
              limits["half_stroke_m"] * 1e3, 100 * float(np.max(np.abs(x))) / limits["half_stroke_m"]],
-            ["peak velocity [m/s]", _header_float(h, "peak_velocity_m_s"), float(np.max(np.abs(u))),
+            ["peak velocity [m/s]", drive.number("peak_velocity_m_s", math.nan), float(np.max(np.abs(u))),
              limits["velocity_m_s"], 100 * float(np.max(np.abs(u))) / limits["velocity_m_s"]],
-            ["peak acceleration [m/s²]", _header_float(h, "peak_acceleration_m_s2"), float(np.max(np.abs(a))),
+            ["peak acceleration [m/s²]", drive.number("peak_acceleration_m_s2", math.nan), float(np.max(np.abs(a))),
              limits["acceleration_m_s2"], 100 * float(np.max(np.abs(a))) / limits["acceleration_m_s2"]],
-            ["stroke duration τ [s]", _header_float(h, "tau_s"), drive.trajectory.duration, math.nan, math.nan],
-            ["largest feasible ε", _header_float(h, "max_feasible_epsilon"), math.nan, math.nan, math.nan]]
+            ["stroke duration τ [s]", drive.number("tau_s", math.nan), drive.trajectory.duration, math.nan, math.nan],
+            ["largest feasible ε", drive.number("max_feasible_epsilon", math.nan), math.nan, math.nan, math.nan]]
     for name, _, value, limit, _ in rows[1:4]:
         if math.isfinite(limit) and value > limit * (1 + 1e-9):
             notes.append(f"drive file {Path(path).name}: {name} {value:.4g} exceeds the limit {limit:.4g}")
@@ -296,7 +289,7 @@ def drive_summary(path, run_conditions: list, notes: list):
                    note=f"limits from {source}; the samples' velocity and acceleration are finite "
                         f"differences of the positions as written")
     drive_cond = (h.get("flume", ""), h.get("theory", "").lower(), h.get("method", "").lower(),
-                  _header_float(h, "depth_m"), _header_float(h, "epsilon"))
+                  drive.number("depth_m", math.nan), drive.number("epsilon", math.nan))
     if run_conditions and not any(_same_condition(drive_cond, c) for c in run_conditions if
                                   math.isfinite(c[4])):
         notes.append(f"drive file {Path(path).name} ({_describe(drive_cond)}) is not the condition of "

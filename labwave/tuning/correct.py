@@ -112,18 +112,6 @@ class TunedDrive:
         return tuned_trajectory(self.theory, self.method, self.depth, eps, self.coefficients)
 
 
-def _number(header: dict, key: str, path, default=None) -> float:
-    if key not in header:
-        if default is not None:
-            return default
-        raise IngestError(f"drive file header has no {key!r}: not a labwave drive file, so the drive "
-                          f"cannot be rebuilt at another ε", path=path)
-    try:
-        return float(header[key])
-    except ValueError:
-        raise IngestError(f"drive file header {key}: expected a number, got {header[key]!r}", path=path) from None
-
-
 def read_tuned_drive(path, flume=None) -> TunedDrive:
     """Read a labwave drive file (``labwave drive``, ``optimise`` or ``correct``) as a :class:`TunedDrive`.
 
@@ -140,7 +128,7 @@ def read_tuned_drive(path, flume=None) -> TunedDrive:
     """
     drive = read_drive_file(path)
     h = drive.header
-    for key in ("theory", "method", "flume"):
+    for key in ("theory", "method", "flume", "depth_m", "epsilon"):
         if not h.get(key):
             raise IngestError(f"drive file header has no {key!r}: not a labwave drive file, so the drive "
                               f"cannot be rebuilt at another ε", path=path)
@@ -148,15 +136,15 @@ def read_tuned_drive(path, flume=None) -> TunedDrive:
         flume = load_flume(h["flume"])
     elif isinstance(flume, (str, Path)):
         flume = load_flume(flume)
-    depth = _number(h, "depth_m", path)
-    eps = _number(h, "epsilon", path)
+    depth = drive.number("depth_m")
+    eps = drive.number("epsilon")
     return TunedDrive(
         flume=flume, theory=h["theory"], method=h["method"], depth=depth, epsilon_drive=eps,
         coefficients=parse_coefficients(h.get("shape_coefficients", "")),
-        target_amplitude=_number(h, "target_amplitude_m", path, eps * depth),
-        iteration=int(_number(h, "correction_iteration", path, 0.0)),
-        previous_epsilon=_number(h, "correction_previous_epsilon", path, math.nan),
-        previous_amplitude=_number(h, "correction_measured_amplitude_m", path, math.nan),
+        target_amplitude=drive.number("target_amplitude_m", eps * depth),
+        iteration=int(drive.number("correction_iteration", 0.0)),
+        previous_epsilon=drive.number("correction_previous_epsilon", math.nan),
+        previous_amplitude=drive.number("correction_measured_amplitude_m", math.nan),
         gauge=h.get("correction_gauge", ""), path=str(path))
 
 

@@ -149,7 +149,22 @@ class SampledTrajectory(StrokeTable):
 
 @dataclass(frozen=True, eq=False)
 class DriveFile:
-    """A drive file as read: header, samples and the stroke phase as a trajectory."""
+    """A drive file as read: header, samples and the stroke phase as a trajectory.
+
+    Attributes
+    ----------
+    path : str
+    header : dict
+        The ``# key: value`` header lines, values as written (text).
+    t, x : numpy.ndarray
+        Sample times [s] and paddle positions [m].
+    phase : numpy.ndarray
+        Each sample's phase name (``""`` where the file has no ``phase`` column).
+    trajectory : SampledTrajectory
+        The stroke phase.
+    header_lines : dict
+        The 1-based line of each header key.
+    """
 
     path: str
     header: dict
@@ -157,6 +172,37 @@ class DriveFile:
     x: np.ndarray = field(repr=False)
     phase: np.ndarray = field(repr=False)
     trajectory: SampledTrajectory
+    header_lines: dict = field(default_factory=dict, repr=False)
+
+    def number(self, key: str, default: float | None = None) -> float:
+        """The header's ``key`` as a number (in the units its name gives: ``depth_m`` [m], ...).
+
+        Parameters
+        ----------
+        key : str
+        default : float, optional
+            What a header without ``key`` gives.
+
+        Raises
+        ------
+        IngestError
+            The header has no ``key`` and there is no default, or its value is not a number
+            (naming the file, the line and the key).
+        """
+        return _header_number(self.header, self.header_lines, key, self.path, default)
+
+
+def _header_number(header: dict, lines: dict, key: str, path, default: float | None) -> float:
+    """:meth:`DriveFile.number` of a header and its keys' lines."""
+    if key not in header:
+        if default is not None:
+            return default
+        raise IngestError(f"drive file header has no {key!r}", path=path)
+    try:
+        return float(header[key])
+    except ValueError:
+        raise IngestError(f"drive file header {key}: expected a number, got {header[key]!r}",
+                          path=path, line=lines.get(key)) from None
 
 
 def read_drive_file(path) -> DriveFile:
@@ -175,7 +221,7 @@ def read_drive_file(path) -> DriveFile:
     except OSError as exc:
         raise IngestError(f"cannot read drive file: {exc.strerror}", path=path) from None
     lines = text.splitlines()
-    header, n_header = {}, 0
+    header, header_lines, n_header = {}, {}, 0
     for n_header, line in enumerate(lines):
         if not line.startswith("#"):
             break
@@ -183,6 +229,7 @@ def read_drive_file(path) -> DriveFile:
         if not sep:
             raise IngestError("expected a '# key: value' header line", path=path, line=n_header + 1)
         header[key.strip()] = value.strip()
+        header_lines[key.strip()] = n_header + 1
     columns = [c.strip() for c in lines[n_header].split(",")] if n_header < len(lines) else []
     for needed in ("time_s", "position_mm"):
         if needed not in columns:
@@ -213,6 +260,7 @@ def read_drive_file(path) -> DriveFile:
         raise IngestError("no 'stroke' phase samples", path=path)
     first, last = int(np.argmax(stroke)), int(len(stroke) - 1 - np.argmax(stroke[::-1]))
     ts, xs = t[first:last + 1], x[first:last + 1]
-    traj = SampledTrajectory(t=ts - ts[0], x=xs, tau=float(header.get("tau_s", "nan")),
+    traj = SampledTrajectory(t=ts - ts[0], x=xs, tau=_header_number(header, header_lines, "tau_s", path, math.nan),
                              method=header.get("method", ""))
-    return DriveFile(path=str(path), header=header, t=t, x=x, phase=phase, trajectory=traj)
+    return DriveFile(path=str(path), header=header, t=t, x=x, phase=phase, trajectory=traj,
+                     header_lines=header_lines)

@@ -126,6 +126,24 @@ def test_drive_file_round_trip(programme, tmp_path):
     assert header_row.startswith("time_s,position_mm")
 
 
+def test_drive_file_header_numbers(programme, tmp_path):
+    path = tmp_path / "drive.csv"
+    write_drive_file(programme, path)
+    drive = read_drive_file(path)
+    assert drive.number("depth_m") == 0.3 and drive.number("epsilon") == pytest.approx(0.3, rel=1e-6)
+    assert drive.trajectory.tau == pytest.approx(programme.trajectory.tau, rel=1e-5)  # written to 6 digits
+    assert drive.number("no_such_key", 1.5) == 1.5
+    with pytest.raises(IngestError, match="has no 'no_such_key'"):
+        drive.number("no_such_key")
+    lines = path.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("# epsilon:"))
+    lines[k] = "# epsilon: about 0.3"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(IngestError, match="epsilon: expected a number, got 'about 0.3'") as err:
+        read_drive_file(path).number("epsilon")
+    assert err.value.line == k + 1 and err.value.path == str(path)
+
+
 def test_drive_file_not_overwritten(programme, tmp_path):
     path = tmp_path / "drive.csv"
     path.write_text("precious")
