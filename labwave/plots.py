@@ -205,8 +205,8 @@ def plot_profiles(ds, *, theory=None, run=0, result=None) -> Figure:
     import math
 
     from labwave.analysis import analyse
-    from labwave.analysis.profile import theory_at_gauge
     from labwave.analysis.measures import masked_eta
+    from labwave.analysis.profile import theory_at_gauge
     from labwave.gauges.stacking import run_attribute, select_run
 
     theory = theory or str(ds.attrs.get("theory", "")) or "rayleigh"

@@ -10,13 +10,13 @@ with the theories (:mod:`labwave.theory.damping`).
 """
 
 from labwave.analysis.celerity import celerity_from_crests, celerity_from_xcorr, xcorr_lag
-from labwave.analysis.profile import profile_rms, theory_at_gauge
-from labwave.analysis.pulse import MainPulse, TrailingWave, main_pulse, noise_level, trailing_wave
-from labwave.analysis.repeatability import repeatability, with_repeatability
 from labwave.analysis.measures import AnalysisResult, analyse, exact_celerity, format_report, write_table
+from labwave.analysis.profile import profile_rms, theory_at_gauge
+from labwave.analysis.pulse import MainPulse, TrailingWave, crest, main_pulse, noise_level, tail_ratio, trailing_wave
+from labwave.analysis.repeatability import repeatability, with_repeatability
 
 __all__ = [
     "AnalysisResult", "MainPulse", "TrailingWave", "analyse", "celerity_from_crests",
-    "celerity_from_xcorr", "exact_celerity", "format_report", "main_pulse", "noise_level", "profile_rms", "repeatability", "theory_at_gauge",
-    "trailing_wave", "with_repeatability", "write_table", "xcorr_lag",
+    "celerity_from_xcorr", "crest", "exact_celerity", "format_report", "main_pulse", "noise_level",
+    "profile_rms", "repeatability", "tail_ratio", "theory_at_gauge", "trailing_wave", "with_repeatability", "write_table", "xcorr_lag",
 ]

@@ -11,6 +11,11 @@ GaugeDataset.
   (behind where it has fallen below half its crest), peak or trough (seed
   Table 1: a′/A), refined by a least-squares quartic through the samples near
   that extremum.
+* :func:`tail_ratio` — the largest |η| behind the main pulse over its crest: an
+  upper bound of a′/A where no trailing wave stands out.
+* :func:`crest` — the crest of a sampled pulse, in time or in space, by a local
+  quartic through the seven samples around the highest (the twin's crest, the
+  benchmarks' crest at a gauge).
 """
 
 from __future__ import annotations
@@ -313,3 +318,57 @@ def trailing_wave(time, eta, pulse: MainPulse, *, horizon=None) -> TrailingWave:
             elevation, when = float(smooth[i]), float(seg_t[i])
         return TrailingWave(elevation, when, kind, abs(elevation) / pulse.amplitude)
     return NAN_TRAILING
+
+
+def tail_ratio(time, eta, wave) -> float:
+    """max |η| behind the main pulse over its crest [-].
+
+    From one half-length of ``wave`` behind the crest (where its own profile is below
+    1e-4 A) to the end of the record: an upper bound of a′/A where :func:`trailing_wave`
+    finds none.
+
+    Parameters
+    ----------
+    time, eta : array_like, shape (n,)
+        Time [s] and elevation [m] of one gauge (NaN ignored).
+    wave : SolitaryWave
+        The target wave (its ``half_length`` [m] and ``celerity`` [m/s]).
+
+    Returns
+    -------
+    float
+        NaN when the record ends first, or has no pulse.
+    """
+    pulse = main_pulse(time, eta)
+    behind = np.asarray(time) >= pulse.arrival + wave.half_length / wave.celerity
+    if not behind.any() or not math.isfinite(pulse.amplitude):
+        return math.nan
+    return float(np.nanmax(np.abs(np.asarray(eta)[behind])) / pulse.amplitude)
+
+
+def crest(coord, eta) -> tuple[float, float]:
+    """Crest of a sampled pulse by a local quartic fit through the 7 samples around the highest.
+
+    Parameters
+    ----------
+    coord : array_like, shape (n,)
+        Where the samples are: positions [m] along a profile, or times [s] of a gauge record.
+    eta : array_like, shape (n,)
+        Elevation [m] (NaN samples are never the highest).
+
+    Returns
+    -------
+    (float, float)
+        The crest's coordinate (as ``coord``) and height [m]. Within 3 samples of either end
+        the fit is through the 7 end samples.
+    """
+    x = np.asarray(coord, dtype=float)
+    eta = np.asarray(eta, dtype=float)
+    i = int(np.clip(np.nanargmax(eta), 3, eta.size - 4))
+    xs, ys = x[i - 3:i + 4], eta[i - 3:i + 4]
+    scale = xs[-1] - xs[0]
+    p = np.polynomial.Polynomial.fit((xs - x[i]) / scale, ys, 4)
+    dp = p.deriv()
+    roots = [r.real for r in dp.roots() if abs(r.imag) < 1e-12 and abs(r.real) <= 0.5]
+    s = min(roots, key=abs) if roots else 0.0
+    return float(x[i] + s * scale), float(p(s))

@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from labwave.analysis.pulse import main_pulse
 from labwave.analysis.measures import masked_eta
+from labwave.analysis.pulse import main_pulse
 from labwave.constants import HIGHEST_WAVE_EPSILON
 from labwave.errors import ConfigError, IngestError, LimitError
 from labwave.flume import load_flume

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-from labwave.analysis.pulse import main_pulse, trailing_wave
+from labwave.analysis.pulse import main_pulse, tail_ratio, trailing_wave
 from labwave.errors import ConfigError, LabwaveError
 from labwave.theory import get_theory
 from labwave.tuning.correct import limit_margins
@@ -119,16 +119,6 @@ def _stations(flume, depth: float):
         raise ConfigError(f"the purity is judged at 80 d = {gauges[-1][1]:g} m, beyond the {flume.name} "
                           f"flume's {flume.length:g} m at d = {depth:g} m")
     return gauges
-
-
-def tail_ratio(time, eta, wave) -> float:
-    """max |η| behind the main pulse over its crest [-]: from one half-length of ``wave`` behind the crest
-    (where its own profile is below 1e-4 A) to the end of the record (NaN when the record ends first)."""
-    pulse = main_pulse(time, eta)
-    behind = np.asarray(time) >= pulse.arrival + wave.half_length / wave.celerity
-    if not behind.any() or not math.isfinite(pulse.amplitude):
-        return math.nan
-    return float(np.nanmax(np.abs(np.asarray(eta)[behind])) / pulse.amplitude)
 
 
 class _Forward:

@@ -2,8 +2,9 @@
 
 4th-order stencils (central 5-point inside, one-sided at the two nodes next to
 each wall) with weights by Fornberg's algorithm, their sparse matrices, and
-Lagrange interpolation at fractional node positions, the crest of a sampled pulse, and a wall that stands still
-(the paddle of a closed-tank test).
+Lagrange interpolation at fractional node positions, and a wall that stands still
+(the paddle of a closed-tank test). The crest of a sampled pulse is the analysis'
+(:func:`labwave.analysis.pulse.crest`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from functools import lru_cache
 
 import numpy as np
 from scipy import sparse
+
+from labwave.analysis.pulse import crest  # noqa: F401  (only for labwave/twin/keulegan.py's import, until it moves)
 
 
 def fd_weights(z: float, x, m: int) -> np.ndarray:
@@ -122,18 +125,6 @@ def lagrange_sample(values: np.ndarray, position: np.ndarray, points: int = 6) -
             if k != m:
                 weights[..., m] *= s[..., k] / (m - k)
     return np.sum(weights * values[nodes], axis=-1)
-
-
-def crest(x: np.ndarray, eta: np.ndarray) -> tuple[float, float]:
-    """Crest position [m] and height [m] of a sampled pulse by a local quartic fit (7 nodes)."""
-    i = int(np.clip(np.argmax(eta), 3, eta.size - 4))
-    xs, ys = x[i - 3:i + 4], eta[i - 3:i + 4]
-    scale = xs[-1] - xs[0]
-    p = np.polynomial.Polynomial.fit((xs - x[i]) / scale, ys, 4)
-    dp = p.deriv()
-    roots = [r.real for r in dp.roots() if abs(r.imag) < 1e-12 and abs(r.real) <= 0.5]
-    s = min(roots, key=abs) if roots else 0.0
-    return float(x[i] + s * scale), float(p(s))
 
 
 class FixedWall:

@@ -95,9 +95,10 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import lapack
 
+from labwave.analysis.pulse import crest
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
-from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
+from labwave.twin.fd import derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
 

@@ -56,9 +56,10 @@ import numpy as np
 from scipy import integrate, sparse
 from scipy.linalg import solve_banded
 
+from labwave.analysis.pulse import crest
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError, SimulationError
-from labwave.twin.fd import FixedWall, crest, derivative_matrix, lagrange_sample
+from labwave.twin.fd import FixedWall, derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
 

@@ -202,3 +202,20 @@ def test_profile_rms_zero_for_its_own_theory_and_larger_for_another():
     sel = bous.eta(bous.celerity * (t - p.arrival)) > 0.05 * wave.amplitude
     expected = np.sqrt(np.mean((eta[sel] - bous.eta(bous.celerity * (t[sel] - p.arrival))) ** 2))
     assert other == pytest.approx(expected, rel=0.02) and other > 0.01 * wave.amplitude
+
+
+def test_crest_of_a_sampled_pulse_in_time_and_in_space():
+    """The local quartic through 7 samples finds the analytic crest between samples: at 80 Hz in
+    time, and every 5 cm and 10 cm in space (a Rayleigh wave, d = 0.3 m, ε = 0.3)."""
+    from labwave.analysis import crest
+
+    t, eta, wave = sampled()
+    when, height = crest(t, eta)
+    assert when == pytest.approx(10.0 + 0.37 / RATE, abs=1e-6)
+    assert height == pytest.approx(wave.amplitude, rel=1e-6)
+    for dx, tol in ((0.05, 1e-5), (0.1, 1e-4)):
+        x = np.arange(-3.0, 3.0, dx) + 0.0123
+        xc, h = crest(x, wave.eta(x - 0.2))
+        assert xc == pytest.approx(0.2, abs=tol) and h == pytest.approx(wave.amplitude, rel=tol)
+    eta[50] = math.nan  # a missing sample far from the crest is never the highest, and changes nothing
+    assert crest(t, eta) == (when, height)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from labwave.analysis.pulse import tail_ratio
 from labwave.theory import get_theory
-from labwave.tuning.optimise import Candidate, judge, optimise_drive, tail_ratio
+from labwave.tuning.optimise import Candidate, judge, optimise_drive
 
 WAVE = get_theory("exact").from_epsilon(0.3, 0.3)
 
