@@ -12,8 +12,8 @@ or ``python -m benchmarks.studies.NAME`` — which puts the root on ``sys.path``
   (labwave's own writer: a temporary file renamed into place);
 * :func:`seed_scene`: the seed's scene (Rayleigh by GM, d = 0.3 m, ε = 0.3, gauges at
   10 d … 80 d of the bundled flume), the case most studies measure;
-* measures that labwave.analysis does not provide: :func:`tail_bound`, :func:`crest`,
-  :func:`fit_law`.
+* a measure that labwave.analysis does not provide: :func:`fit_law` (the tail behind the
+  pulse and the crest at a gauge are labwave.analysis.pulse's ``tail_ratio`` and ``crest``).
 """
 
 from __future__ import annotations
@@ -132,36 +132,6 @@ def scene_label(scene) -> str:
 
 
 # ---- measures --------------------------------------------------------------------------
-def tail_bound(ds, wave, gauge: int = -1) -> float:
-    """max |η| behind the main pulse at a gauge, over its crest [-].
-
-    From one half-length of the target ``wave`` behind the crest (where its profile
-    has fallen to 1e-4 A) to the end of the record: an upper bound of a′/A where
-    labwave.analysis detects no trailing wave. NaN when the record ends before that.
-    """
-    eta, t = ds.eta.values[gauge], ds.time.values
-    i = int(np.nanargmax(eta))
-    behind = t >= t[i] + wave.half_length / wave.celerity
-    return float(np.nanmax(np.abs(eta[behind])) / eta[i]) if behind.any() else math.nan
-
-
-def crest(time, eta) -> tuple[float, float]:
-    """The highest sample of a gauge record [m] and its time [s], refined by a parabola through the three around it.
-
-    The height is the sample's own (no sub-sample fit); the time moves by the
-    parabola's offset (none at either end of the record).
-    """
-    t = np.asarray(time, dtype=float)
-    e = np.asarray(eta, dtype=float)
-    i = int(np.nanargmax(e))
-    off = 0.0
-    if 0 < i < e.size - 1:
-        den = e[i - 1] - 2 * e[i] + e[i + 1]
-        off = 0.5 * (e[i - 1] - e[i + 1]) / den if den != 0 else 0.0
-    dt = t[i + 1] - t[i] if i + 1 < t.size else t[i] - t[i - 1]
-    return float(e[i]), float(t[i] + off * dt)
-
-
 def fit_law(x, err) -> tuple[float, float]:
     """Least-squares power law err = C x^p through the points, in log-log: (C, p)."""
     slope, icpt = np.polyfit(np.log(np.asarray(x, dtype=float)), np.log(np.asarray(err, dtype=float)), 1)

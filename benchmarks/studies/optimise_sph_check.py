@@ -22,10 +22,9 @@ import time
 import pandas as pd
 
 from benchmarks._common import SEED_FLUME, VALIDATION, machine, parser, today, write_csv
-from labwave.analysis.pulse import main_pulse, trailing_wave
+from labwave.analysis.pulse import main_pulse, tail_ratio, trailing_wave
 from labwave.flume import load_flume
 from labwave.theory import get_theory
-from labwave.tuning.optimise import tail_ratio
 from labwave.tuning.shape import parse_coefficients, tuned_trajectory
 from labwave.twin import make_scene, run_twin
 

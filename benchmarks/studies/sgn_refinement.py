@@ -32,9 +32,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDATION as OUT, fit_law, machine, \
-    parser, save_png, seed_scene, tail_bound, today, write_csv
+    parser, save_png, seed_scene, today, write_csv
 from benchmarks.studies.convergence_laws import SGN_FIT_FINEST, sgn_law
 from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare
+from labwave.analysis.pulse import tail_ratio
 from labwave.theory.rayleigh import Rayleigh
 from labwave.twin.fd import FixedWall
 from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
@@ -176,7 +177,7 @@ def seed_table(scene, ds):
     tab = compare_table([ds]).iloc[0]
     print(f"  SGN trailing wave at 80 d: a'/A (labwave.analysis) = {tab.trailing_ratio:.3g} "
           f"(NaN: none above its 0.2 % detection level); max |η| behind the pulse = "
-          f"{tail_bound(ds, scene.wave):.2e} A")
+          f"{tail_ratio(ds.time.values, ds.eta.values[-1], scene.wave):.2e} A")
     a_target = EPS * DEPTH
     # seed values: Table 1 (a'/A, SPH, R GM ε=0.3), Table 2 (δ %, SPH), §6.1 (SPH amplitude at 80 d
     # "only 4 % lower" than the target); the peer DualSPHysics run of ../shared/reference/README.md

@@ -38,9 +38,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from benchmarks._common import SEED_DEPTH as DEPTH, SEED_EPSILON as EPS, VALIDATION as OUT, machine, parser, \
-    save_png, seed_scene, tail_bound, today, write_csv
+    save_png, seed_scene, today, write_csv
 from benchmarks.studies.convergence_laws import sph_law
 from labwave.analysis.compare import compare_table
+from labwave.analysis.pulse import tail_ratio
 from labwave.errors import SimulationError
 from labwave.twin.potential import run_potential
 from labwave.twin.sgn import run_sgn
@@ -53,7 +54,7 @@ def measure(model, resolution, ds, wall, wave):
                 steps=int(ds.attrs.get("steps", -1)),
                 A_10d=row.A_first_m, A_80d=row.A_last_m, celerity=row.celerity_m_s,
                 delta_percent=row.delta_percent, trailing_ratio=row.trailing_ratio,
-                tail_bound=tail_bound(ds, wave))
+                tail_bound=tail_ratio(ds.time.values, ds.eta.values[-1], wave))
 
 
 def keep(folder, ds, name):

@@ -22,7 +22,8 @@ import time
 
 import numpy as np
 
-from benchmarks._common import add_sph_options, crest, parser
+from benchmarks._common import add_sph_options, parser
+from labwave.analysis.pulse import crest
 from labwave.constants import GRAVITY, WATER_DENSITY
 from labwave.theory import get_theory
 from labwave.twin.sph import SPHOptions, Simulation
@@ -65,7 +66,7 @@ def run(ny, depth=0.3, epsilon=0.3, length=8.0, x0=2.0, gauges=(3.0, 4.0, 5.0, 6
                wall_s=round(time.perf_counter() - t0, 1))
     crest_t = []
     for i in range(G.size):
-        height, when = crest(ts, eta[i])
+        when, height = crest(ts, eta[i])
         crest_t.append(when)
         out[f"A_{G[i]:g}m"] = round(100 * height / wave.amplitude, 2)
     out["celerity"] = round(float((G[-1] - G[0]) / (crest_t[-1] - crest_t[0])), 4)

@@ -30,7 +30,8 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from benchmarks._common import VALIDATION as OUT, crest, parser, save_png, seed_scene, write_csv
+from benchmarks._common import VALIDATION as OUT, parser, save_png, seed_scene, write_csv
+from labwave.analysis.pulse import crest
 from labwave.errors import SimulationError
 from labwave.twin.sph import run_sph
 
@@ -53,7 +54,7 @@ def measure(ds, wave, wall, failed=""):
     gauges = [float(v) for v in ds["x"].values]
     amps, tcs = [], []
     for g in ds["gauge"].values:
-        height, when = crest(ds["time"].values, ds["eta"].sel(gauge=g).values)
+        when, height = crest(ds["time"].values, ds["eta"].sel(gauge=g).values)
         amps.append(height / A)
         tcs.append(when)
     cel = (gauges[-1] - gauges[0]) / (tcs[-1] - tcs[0]) if len(gauges) > 1 else float("nan")
