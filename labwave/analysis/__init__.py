@@ -3,7 +3,7 @@
 Pulse metrics (:mod:`~labwave.analysis.pulse`), celerity
 (:mod:`~labwave.analysis.celerity`), profile against theory
 (:mod:`~labwave.analysis.profile`), repeatability of runs
-(:mod:`~labwave.analysis.repeatability`), the whole report
+(:mod:`~labwave.analysis.repeatability`), all of them on a whole dataset
 (:mod:`~labwave.analysis.measures`) and lab, twin and theory side by side
 (:mod:`~labwave.analysis.compare`). Keulegan's damping law is physics and lives
 with the theories (:mod:`labwave.theory.damping`).
