@@ -41,6 +41,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave.errors import LabwaveError, LabwaveWarning
+from labwave.gauges.stacking import select_run
 
 #: relative tolerance within which a twin's ε is the run's
 EPSILON_MATCH = 1e-6
@@ -150,25 +151,6 @@ def runs_of(ds: xr.Dataset) -> list[str]:
     return [str(ds.attrs.get("run", "run"))]
 
 
-def one_run(ds: xr.Dataset, r: int) -> xr.Dataset:
-    """Run ``r`` of a stacked GaugeDataset as a dataset of one run: what differed between the runs
-    (variables and coordinates over ``run`` alone) becomes attributes again."""
-    if "run" not in ds["eta"].dims:
-        return ds
-    name = str(ds["run"].values[r])
-    out = ds.isel(run=r)
-    attrs = dict(ds.attrs)
-    for var in list(out.variables):
-        if var != "run" and ds[var].dims == ("run",):
-            value = out[var].values
-            attrs[var] = value.item() if value.ndim == 0 else value
-            out = out.drop_vars(var)
-    out = out.drop_vars("run", errors="ignore")
-    attrs["run"] = name
-    out.attrs = attrs
-    return out
-
-
 def _condition(ds: xr.Dataset) -> tuple:
     """(flume, theory, method, depth, ε) of a dataset of one run."""
     return (str(ds.attrs.get("flume", "")), str(ds.attrs.get("theory", "")).lower(),
@@ -183,7 +165,7 @@ def _same_condition(a: tuple, b: tuple) -> bool:
 
 
 def _describe(cond: tuple) -> str:
-    from labwave.analysis.report import THEORY_LETTERS
+    from labwave.analysis.measures import THEORY_LETTERS
 
     _, theory, method, depth, eps = cond
     parts = [THEORY_LETTERS.get(theory, theory), method.upper(), f"d = {depth:g} m"]
@@ -257,13 +239,6 @@ def programme_table(conditions: list, runs_by_condition: list, notes: list):
     return table, built
 
 
-def _header_float(header: dict, key: str) -> float:
-    try:
-        return float(header[key])
-    except (KeyError, ValueError):
-        return math.nan
-
-
 def drive_summary(path, run_conditions: list, notes: list):
     """The drive file's header and its samples' peaks against the limits it names.
 
@@ -275,9 +250,9 @@ def drive_summary(path, run_conditions: list, notes: list):
 
     drive = read_drive_file(path)
     h = drive.header
-    limits = {"half_stroke_m": _header_float(h, "limit_half_stroke_m"),
-              "velocity_m_s": _header_float(h, "limit_velocity_m_s"),
-              "acceleration_m_s2": _header_float(h, "limit_acceleration_m_s2")}
+    limits = {"half_stroke_m": drive.number("limit_half_stroke_m", math.nan),
+              "velocity_m_s": drive.number("limit_velocity_m_s", math.nan),
+              "acceleration_m_s2": drive.number("limit_acceleration_m_s2", math.nan)}
     source = "the drive file's header"
     if not all(math.isfinite(v) for v in limits.values()) and h.get("flume"):
         from labwave.flume import load_flume
@@ -297,15 +272,15 @@ def drive_summary(path, run_conditions: list, notes: list):
                                     "controller_rate_hz", "trigger_time_s", "labwave_version") if k in h]
     overview.insert(0, ("file", str(path)))
     overview.append(("samples", f"{t.size} over {t[-1] - t[0]:.2f} s"))
-    rows = [["stroke S [mm]", _header_float(h, "stroke_m") * 1e3, stroke * 1e3, math.nan, math.nan],
+    rows = [["stroke S [mm]", drive.number("stroke_m", math.nan) * 1e3, stroke * 1e3, math.nan, math.nan],
             ["largest |x| from mid-stroke [mm]", math.nan, float(np.max(np.abs(x))) * 1e3,
              limits["half_stroke_m"] * 1e3, 100 * float(np.max(np.abs(x))) / limits["half_stroke_m"]],
-            ["peak velocity [m/s]", _header_float(h, "peak_velocity_m_s"), float(np.max(np.abs(u))),
+            ["peak velocity [m/s]", drive.number("peak_velocity_m_s", math.nan), float(np.max(np.abs(u))),
              limits["velocity_m_s"], 100 * float(np.max(np.abs(u))) / limits["velocity_m_s"]],
-            ["peak acceleration [m/s²]", _header_float(h, "peak_acceleration_m_s2"), float(np.max(np.abs(a))),
+            ["peak acceleration [m/s²]", drive.number("peak_acceleration_m_s2", math.nan), float(np.max(np.abs(a))),
              limits["acceleration_m_s2"], 100 * float(np.max(np.abs(a))) / limits["acceleration_m_s2"]],
-            ["stroke duration τ [s]", _header_float(h, "tau_s"), drive.trajectory.duration, math.nan, math.nan],
-            ["largest feasible ε", _header_float(h, "max_feasible_epsilon"), math.nan, math.nan, math.nan]]
+            ["stroke duration τ [s]", drive.number("tau_s", math.nan), drive.trajectory.duration, math.nan, math.nan],
+            ["largest feasible ε", drive.number("max_feasible_epsilon", math.nan), math.nan, math.nan, math.nan]]
     for name, _, value, limit, _ in rows[1:4]:
         if math.isfinite(limit) and value > limit * (1 + 1e-9):
             notes.append(f"drive file {Path(path).name}: {name} {value:.4g} exceeds the limit {limit:.4g}")
@@ -314,7 +289,7 @@ def drive_summary(path, run_conditions: list, notes: list):
                    note=f"limits from {source}; the samples' velocity and acceleration are finite "
                         f"differences of the positions as written")
     drive_cond = (h.get("flume", ""), h.get("theory", "").lower(), h.get("method", "").lower(),
-                  _header_float(h, "depth_m"), _header_float(h, "epsilon"))
+                  drive.number("depth_m", math.nan), drive.number("epsilon", math.nan))
     if run_conditions and not any(_same_condition(drive_cond, c) for c in run_conditions if
                                   math.isfinite(c[4])):
         notes.append(f"drive file {Path(path).name} ({_describe(drive_cond)}) is not the condition of "
@@ -373,7 +348,7 @@ def quality_table(name: str, ds: xr.Dataset) -> Table | None:
     stacked = "run" in ds["eta"].dims
     rows = []
     for r, run in enumerate(runs):
-        sub = ds.isel(run=r) if stacked else ds
+        sub = select_run(ds, r)
         counts = sub["quality_count"].values
         n = sub.sizes["time"]
         if stacked and "quality" in sub:  # padding of a stacked run is not part of its recording
@@ -474,7 +449,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
         runs = runs_of(lab)
-        singles = [one_run(lab, r) for r in range(len(runs))]
+        singles = [select_run(lab, r) for r in range(len(runs))]
         conds = [_condition(s) for s in singles]
         distinct, members = [], []   # the run's conditions, and the indices of the runs of each
         for i, cond in enumerate(conds):
@@ -519,7 +494,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
         # gauges: the runs of each condition overlaid, with the twins of that condition
         placed = {k: [] for k in range(len(distinct))}
         for j, (ds, name) in enumerate(others):
-            cond = _condition(one_run(ds, 0))
+            cond = _condition(select_run(ds, 0))
             hits = [k for k, c in enumerate(distinct) if _same_condition(c, cond)]
             if not hits:
                 hits = [0]
@@ -529,7 +504,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                 placed[k].append(j)
         for k, cond in enumerate(distinct):
             mine = [runs[i] for i in members[k]]
-            datasets = [singles[i] for i in members[k]] + [one_run(others[j][0], 0) for j in placed[k]]
+            datasets = [singles[i] for i in members[k]] + [select_run(others[j][0], 0) for j in placed[k]]
             names = [f"{lab_name} {r}" for r in mine] + [others[j][1] for j in placed[k]]
             curve = theory or cond[1] or None
             if curve is not None and curve not in _theory_names():

@@ -30,7 +30,7 @@ from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
-from labwave.gauges.stacking import run_attribute
+from labwave.gauges.stacking import run_attribute, select_run
 from labwave.theory import THEORIES, get_theory
 
 #: quality bits that take a sample out of the analysis (missing is NaN already)
@@ -130,14 +130,13 @@ def exact_reference(depth: float, epsilon: float) -> tuple[float, str, str]:
     return float(wave.celerity), name, ""
 
 
-def exact_celerity(depth: float, epsilon: float) -> tuple[float, str]:
-    """The exact solitary wave's celerity [m/s] at ε, and which solution gave it.
+def exact_celerity(depth: float, epsilon: float) -> float:
+    """The exact solitary wave's celerity [m/s] at ε.
 
-    As :func:`exact_reference` without the note: NaN (not an error) where ε is
-    outside the solution's range.
+    As :func:`exact_reference` without the solution's name and the note: NaN
+    (not an error) where ε is outside the solution's range.
     """
-    c, name, _ = exact_reference(depth, epsilon)
-    return c, name
+    return exact_reference(depth, epsilon)[0]
 
 
 def _xcorr(t, eta, x, pulses, a: int, b: int) -> float:
@@ -163,7 +162,8 @@ def _stretch_gauges(x: np.ndarray, depth: float, live: np.ndarray):
     return tuple(out)
 
 
-def _masked_eta(ds: xr.Dataset) -> xr.DataArray:
+def masked_eta(ds: xr.Dataset) -> xr.DataArray:
+    """The dataset's η [m] with the samples that ``EXCLUDED_FLAGS`` take out of the analysis set to NaN."""
     eta = ds["eta"]
     if "quality" in ds:
         eta = eta.where((ds["quality"] & EXCLUDED_FLAGS) == 0)
@@ -222,8 +222,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
     if theory is not None:
         get_theory(theory)  # refuse an unknown name early, listing the valid ones
     depth = float(ds.attrs["depth"])
-    eta_all = _masked_eta(ds)
-    runs = list(ds["run"].values) if "run" in eta_all.dims else [str(ds.attrs.get("run", "run"))]
+    runs = list(ds["run"].values) if "run" in ds["eta"].dims else [str(ds.attrs.get("run", "run"))]
     t = ds["time"].values
     x = ds["x"].values
     names = [str(g) for g in ds["gauge"].values]
@@ -237,7 +236,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
         target = str(run_attribute(ds, "theory", r, ""))
         letter = THEORY_LETTERS.get(target.lower(), target)
         case = " ".join(p for p in (letter, str(run_attribute(ds, "method", r, "")).upper()) if p)
-        eta = eta_all.isel(run=r).values if "run" in eta_all.dims else eta_all.values
+        eta = masked_eta(select_run(ds, r)).values
         pulses = [main_pulse(t, eta[g]) for g in range(len(names))]
         live = np.array([math.isfinite(p.amplitude) for p in pulses])
         ref = _reference_gauge(x, depth, live)
