@@ -20,8 +20,8 @@ import labwave
 
 ROOT = Path(labwave.__file__).resolve().parent
 
-CHAIN = ("errors", "constants", "_io", "_registry", "flume", "theory", "labwave", "wavemaker", "gauges", "analysis",
-         "twin", "tuning", "sweep", "plots", "report", "cli")
+CHAIN = ("errors", "constants", "_io", "_progress", "_registry", "flume", "theory", "labwave", "wavemaker", "gauges",
+         "analysis", "twin", "tuning", "sweep", "plots", "report", "cli")
 """labwave's layers, lowest first (DESIGN.md: theory → wavemaker → gauges → analysis → twin → tuning →
 sweep → plots → report → cli); ``labwave`` is the top-level ``__init__`` (version and public names). A layer may
 import only layers before it, or modules of its own layer."""

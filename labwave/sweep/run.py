@@ -79,8 +79,9 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
     force : bool
         Run every case again and replace its files, up to date or not (e.g.
         after changing labwave's code without changing its version).
-    progress : bool
-        A tqdm bar for the whole sweep: cases done, running, failed, time left.
+    progress : bool or None
+        A tqdm bar for the whole sweep: cases done, running, failed, time left; None: only when
+        stderr is a terminal.
     losses : {'walls', 'none'}, optional
         The twin's boundary layers of the bed and side walls (:func:`labwave.twin.run.run_twin`);
         default ``walls`` where the profile has a width. Resolved against the profile and part of
@@ -149,11 +150,10 @@ def run_sweep(cases, output, *, flume="iitb_hr_wallingford", tolerance: float = 
 
 def _run_pending(todo, digests, settings, out, scheduler, workers, progress, *, n_total, n_skipped):
     """Run the cases ``todo`` on an engine, writing each outcome as it arrives; (ran, failed, engine text)."""
-    from tqdm.auto import tqdm
+    from labwave._progress import progress_bar
 
     engine = Engine(scheduler, workers)
-    bar = tqdm(total=n_total, initial=n_skipped, unit="case", desc="sweep", disable=not progress,
-               dynamic_ncols=True)
+    bar = progress_bar(n_total, enabled=progress, initial=n_skipped, unit="case", desc="sweep", dynamic_ncols=True)
     ran, failed = [], []
     futures = {}
     try:

@@ -667,8 +667,8 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         Chebyshev levels over the depth [-].
     cfl : float
         Courant number against √(g(d + A)) [-].
-    progress : bool
-        Show a tqdm bar.
+    progress : bool or None
+        Show a tqdm bar; None: only when stderr is a terminal.
     losses : {'none', 'walls'}
         ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
         the flume's width and viscosity. ``none`` (the default here; the twin's
@@ -755,10 +755,9 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         history.append((flume.t, flume.volume(), flume.energy(), flume.work))
         largest_correction[0] = max(largest_correction[0], abs(float(flume.current_rates()[3]["face_correction"])))
 
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-        bar = tqdm(total=size.steps, desc=f"potential {size.nodes}×{size.levels}", unit="step", leave=False)
+    from labwave._progress import progress_bar
+    bar = progress_bar(size.steps, enabled=progress, desc=f"potential {size.nodes}×{size.levels}", unit="step",
+                       leave=False)
     k_next = 0
     try:
         flume.current_rates()

@@ -357,8 +357,8 @@ def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_fie
     model : str, optional
         Force a model (a name in :data:`~labwave.twin.models.MODELS`); chosen by
         :func:`choose_model` otherwise.
-    progress : bool
-        Show progress.
+    progress : bool or None
+        Show the model's progress bar on stderr; None: only when stderr is a terminal.
     flow_field : bool
         The flow field is wanted.
     checkpoint_path, resume

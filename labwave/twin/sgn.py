@@ -346,11 +346,9 @@ class SGNFlume:
         return out
 
 
-def _progress(total: int, show: bool):
-    if not show:
-        return None
-    from tqdm import tqdm
-    return tqdm(total=total, desc="sgn", unit="sample", leave=False)
+def _progress(total: int, show: bool | None):
+    from labwave._progress import progress_bar
+    return progress_bar(total, enabled=show, desc="sgn", unit="sample", leave=False)
 
 
 # ---- the twin on a scene ---------------------------------------------------------
@@ -429,8 +427,8 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
         the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
     cfl : float
         Courant number [-].
-    progress : bool
-        Show a tqdm bar.
+    progress : bool or None
+        Show a tqdm bar; None: only when stderr is a terminal.
     losses : {'none', 'walls'}
         ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
         the flume's width and viscosity. ``none`` (the default here; the twin's

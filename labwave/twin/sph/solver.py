@@ -498,8 +498,8 @@ def run_sph(scene, *, progress=True, checkpoint_path=None, resume=False, **optio
     ----------
     scene : labwave.twin.scene.Scene
         Flume, drive trajectory, gauges, gap, resolution (ny).
-    progress : bool
-        Show a tqdm bar in simulated time (steps/s, time left).
+    progress : bool or None
+        Show a tqdm bar in simulated time (steps/s, time left); None: only when stderr is a terminal.
     checkpoint_path : str or os.PathLike, optional
         Save the state there (npz, atomic) every ``checkpoint_every`` wall seconds and at the end.
     resume : bool
@@ -562,15 +562,13 @@ def run_sph(scene, *, progress=True, checkpoint_path=None, resume=False, **optio
         ds.attrs["summary"] = json.dumps(summary)
         return ds
 
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
+    from labwave._progress import progress_bar
 
-        bar = tqdm(total=round(t_stop, 3), initial=round(times[k0], 3), unit="s", unit_scale=False,
-                   mininterval=1.0,
-                   desc=f"sph ny={ny} N={sim.n_particles}",
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s sim "
-                              "[{elapsed}<{remaining}{postfix}]")
+    bar = progress_bar(round(t_stop, 3), enabled=progress, initial=round(times[k0], 3), unit="s",
+                       unit_scale=False, mininterval=1.0,
+                       desc=f"sph ny={ny} N={sim.n_particles}",
+                       bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s sim "
+                                  "[{elapsed}<{remaining}{postfix}]")
     last_ck = _time.perf_counter()
     try:
         for k in range(k0 + 1, k_stop + 1):
