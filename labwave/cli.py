@@ -6,7 +6,9 @@ order ``labwave --help`` shows. Names of theories, methods and twin models come
 from the registries (:data:`labwave.theory.THEORIES`,
 :data:`labwave.wavemaker.trajectory.METHODS`, :data:`labwave.twin.models.MODELS`),
 which also validate them. Every ``LabwaveError`` is turned into a one-line
-message on stderr and a non-zero exit status (2).
+message on stderr and a non-zero exit status (2). The options several verbs
+share (``--json``, ``--force``, ``--progress``) are declared once, as parent
+parsers.
 """
 
 from __future__ import annotations
@@ -34,6 +36,21 @@ def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=default))
 
 
+# ---- options shared by several verbs: each declared once, as a parent parser ----
+
+def _shared_option(*flags, **kwargs) -> argparse.ArgumentParser:
+    """A parent parser (``add_parser(..., parents=[...])``) that holds one shared option."""
+    parent = argparse.ArgumentParser(add_help=False)
+    parent.add_argument(*flags, **kwargs)
+    return parent
+
+
+_JSON = _shared_option("--json", action="store_true", help="print the results as JSON on stdout")
+_FORCE = _shared_option("--force", action="store_true", help="overwrite existing output files")
+_PROGRESS = _shared_option("--progress", action=argparse.BooleanOptionalAction, default=None,
+                           help="show a progress bar on stderr (default: only when stderr is a terminal)")
+
+
 # ---- verbs: one function pair per verb, listed in VERBS; keep them thin ------
 
 def _wave_options(p, *, epsilon_required=True) -> None:
@@ -47,12 +64,10 @@ def _wave_options(p, *, epsilon_required=True) -> None:
 
 
 def _add_drive(sub) -> None:
-    p = sub.add_parser("drive", help="build, check and export a paddle drive programme")
+    p = sub.add_parser("drive", help="build, check and export a paddle drive programme", parents=[_JSON, _FORCE])
     _wave_options(p)
     p.add_argument("--output", required=True, help="drive file to write")
     p.add_argument("--plot", help="also write a PNG of the programme")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.set_defaults(func=_run_drive)
 
 
@@ -95,11 +110,10 @@ def _run_drive(args) -> int:
 
 
 def _add_envelope(sub) -> None:
-    p = sub.add_parser("envelope", help="largest feasible ε against depth for each theory and method")
+    p = sub.add_parser("envelope", help="largest feasible ε against depth for each theory and method", parents=[_JSON])
     p.add_argument("--flume", default="iitb_hr_wallingford", help="bundled profile name or .toml path")
     p.add_argument("--depths", default="0.1:0.8:15", help="start:stop:count depths [m] (default 0.1:0.8:15)")
     p.add_argument("--plot", help="write a PNG of the envelope")
-    p.add_argument("--json", action="store_true", help="print the envelope as JSON")
     p.set_defaults(func=_run_envelope)
 
 
@@ -137,11 +151,12 @@ def _add_figures(sub) -> None:
     p.add_argument("--output", default="docs/figures", help="folder for the PNGs (default docs/figures)")
     p.add_argument("--reference", default=None,
                    help="CSV of exact solitary-wave points (epsilon,froude) to mark on Fig. 4 "
-                        "(default: ../shared/reference/exact_solitary_wave.csv when present)")
+                        "(default: labwave's bundled table, labwave/theory/data/exact_solitary_wave.csv)")
     p.set_defaults(func=_run_figures)
 
 
 def _run_figures(args) -> int:
+    from importlib import resources
     from pathlib import Path
 
     import pandas as pd
@@ -153,16 +168,16 @@ def _run_figures(args) -> int:
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--output {out} is a file; give a folder for the figures")
-    ref_path = Path(args.reference) if args.reference else Path("../shared/reference/exact_solitary_wave.csv")
-    reference = None
-    if args.reference and not ref_path.is_file():
+    ref_path = (Path(args.reference) if args.reference
+                else resources.files("labwave.theory").joinpath("data/exact_solitary_wave.csv"))
+    if not ref_path.is_file():
         raise ConfigError(f"--reference {ref_path}: no such file")
-    if ref_path.is_file():
-        try:
-            table = pd.read_csv(ref_path, comment="#")
-            reference = (table["epsilon"].to_numpy(float), table["froude"].to_numpy(float))
-        except (KeyError, ValueError, pd.errors.ParserError) as exc:
-            raise ConfigError(f"--reference {ref_path}: expected a CSV with columns epsilon,froude ({exc})") from None
+    try:
+        with ref_path.open("r", encoding="utf-8") as fh:
+            table = pd.read_csv(fh, comment="#")
+        reference = (table["epsilon"].to_numpy(float), table["froude"].to_numpy(float))
+    except (KeyError, ValueError, pd.errors.ParserError) as exc:
+        raise ConfigError(f"--reference {ref_path}: expected a CSV with columns epsilon,froude ({exc})") from None
     written = [
         plots.save_figure(plots.plot_fig1_methods(), out / "fig1_gm_mmtm_rayleigh.png"),
         plots.save_figure(plots.plot_fig2_strokes(), out / "fig2_stroke.png"),
@@ -176,7 +191,7 @@ def _run_figures(args) -> int:
 
 def _add_twin(sub) -> None:
     p = sub.add_parser("twin", help=f"run the numerical twin (a model chosen from the scene: "
-                                    f"{', '.join(MODELS)})")
+                                    f"{', '.join(MODELS)})", parents=[_JSON, _FORCE, _PROGRESS])
     _wave_options(p)
     p.add_argument("--ny", type=float, default=None,
                    help="resolution: SPH particles over the depth, SGN cells per depth, potential "
@@ -196,8 +211,6 @@ def _add_twin(sub) -> None:
     p.add_argument("--dry-run", action="store_true", help="print the choice and the sizes; run nothing")
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted SPH run from OUTPUT.checkpoint.npz")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--output", help="netCDF GaugeDataset to write (required unless --dry-run)")
     p.set_defaults(func=_run_twin)
 
@@ -231,7 +244,7 @@ def _run_twin(args) -> int:
     summary.update(dry_run=bool(args.dry_run), output=args.output, warnings=[str(w.message) for w in caught])
     if not args.dry_run:
         checkpoint = Path(str(args.output) + ".checkpoint.npz")
-        ds = run_twin(scene, args.model, progress=not args.json, checkpoint_path=checkpoint,
+        ds = run_twin(scene, args.model, progress=args.progress, checkpoint_path=checkpoint,
                       resume=args.resume, losses=args.losses, leak=leak)
         write_gauge_dataset(ds, args.output, force=args.force)
         summary.update(steps=int(ds.attrs.get("steps", -1)), wall_s=float(ds.attrs.get("wall_s", float("nan"))))
@@ -265,7 +278,7 @@ def _run_twin(args) -> int:
 
 
 def _add_ingest(sub) -> None:
-    p = sub.add_parser("ingest", help="read gauge files into a GaugeDataset (netCDF)")
+    p = sub.add_parser("ingest", help="read gauge files into a GaugeDataset (netCDF)", parents=[_JSON, _FORCE])
     p.add_argument("files", nargs="+", help="gauge files of one condition: lab text, plain CSV, LabVIEW TDMS or "
                                             "MATLAB .mat (several are stacked as runs)")
     p.add_argument("--flume", default=None,
@@ -276,8 +289,6 @@ def _add_ingest(sub) -> None:
     p.add_argument("--quiet", default=None,
                    help="still-water window 'start,end' [s] from the trigger (default: automatic)")
     p.add_argument("--strict", action="store_true", help="refuse non-numeric cells instead of flagging them")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=_run_ingest)
 
 
@@ -327,7 +338,8 @@ def _run_ingest(args) -> int:
 
 
 def _add_analyse(sub) -> None:
-    p = sub.add_parser("analyse", help="amplitude, celerity, stability, trailing waves of a GaugeDataset")
+    p = sub.add_parser("analyse", help="amplitude, celerity, stability, trailing waves of a GaugeDataset",
+                       parents=[_JSON, _FORCE])
     p.add_argument("dataset", help="netCDF GaugeDataset (from labwave ingest or labwave twin)")
     p.add_argument("--theory", default=None, help="compare profiles with this theory (and report δ %%)")
     p.add_argument("--width", type=float, default=None, help="flume width B [m] for Keulegan (default: the "
@@ -337,8 +349,6 @@ def _add_analyse(sub) -> None:
     p.add_argument("--drive", help="the drive file of the run: also estimate the gap at the paddle and its loss "
                                    "(the pulse's volume against S·d and the first crest against the twin's)")
     p.add_argument("--flume", default=None, help="flume profile for --drive (default: the dataset's flume)")
-    p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite existing --table/--plot files")
     p.set_defaults(func=_run_analyse)
 
 
@@ -388,13 +398,11 @@ def _run_analyse(args) -> int:
 
 def _add_compare(sub) -> None:
     p = sub.add_parser("compare", help="lab, twin and theory side by side: profiles at each gauge and "
-                                       "the seed's Tables 1-2 per source")
+                                       "the seed's Tables 1-2 per source", parents=[_JSON, _FORCE])
     p.add_argument("files", nargs="+", help="GaugeDataset netCDF files (lab, twin, ...); the first sets the gauges")
     p.add_argument("--theory", default=None, help="also draw this theory's profile (target amplitude)")
     p.add_argument("--output", required=True, help="PNG of the profiles")
     p.add_argument("--table", help="also write the table as CSV")
-    p.add_argument("--json", action="store_true", help="print the table as JSON")
-    p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.set_defaults(func=_run_compare)
 
 
@@ -429,7 +437,8 @@ def _add_sweep(sub) -> None:
                        description="Run every case of a table (CSV or TOML) or of the cross product of the "
                                    "--theory/--method/--depth/--epsilon/--gap/--model/--resolution lists; one "
                                    "netCDF per case plus summary.nc and summary.csv in --output. Re-running "
-                                   "skips the cases whose results are up to date.")
+                                   "skips the cases whose results are up to date; --force runs every case "
+                                   "again.", parents=[_JSON, _FORCE, _PROGRESS])
     p.add_argument("cases", nargs="?", help="case table: .csv (columns theory,method,depth,epsilon,gap,model,"
                                             "resolution) or .toml ([grid] and/or [[case]])")
     p.add_argument("--output", required=True, help="output folder")
@@ -455,9 +464,7 @@ def _add_sweep(sub) -> None:
                         "(default: a local process pool)")
     p.add_argument("--workers", type=int, default=None, help="local workers (default: the cores)")
     p.add_argument("--keep-failed", action="store_true", help="do not run failed cases again")
-    p.add_argument("--force", action="store_true", help="run every case again, up to date or not")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.add_argument("--quiet", dest="progress", action="store_const", const=False, help="same as --no-progress")
     p.set_defaults(func=_run_sweep)
 
 
@@ -486,7 +493,7 @@ def _run_sweep(args) -> int:
     leak = LEAK_CHOICES[args.leak or settings.get("leak", "auto")]
     result = run_sweep(cases, args.output, flume=flume, tolerance=tolerance, job=job, tail_lengths=tail,
                        scheduler=args.scheduler, workers=args.workers, retry_failed=not args.keep_failed,
-                       force=args.force, progress=not args.quiet, losses=losses, leak=leak)
+                       force=args.force, progress=args.progress, losses=losses, leak=leak)
     frame = summary_frame(result.summary)
     if args.json:
         _print_json({"output": str(args.output), "engine": result.engine, "wall_s": result.wall_s,
@@ -506,7 +513,8 @@ def _run_sweep(args) -> int:
 
 def _add_correct(sub) -> None:
     p = sub.add_parser("correct", help="correct a drive from a recorded run so that a gauge gets the target "
-                                       "amplitude (closed loop: Newton on the twin's slope, then secant)")
+                                       "amplitude (closed loop: Newton on the twin's slope, then secant)",
+                       parents=[_JSON, _FORCE])
     p.add_argument("run", help="the recorded run: a GaugeDataset netCDF (labwave ingest or labwave twin)")
     p.add_argument("--drive", required=True, help="the drive file that made the run")
     p.add_argument("--output", required=True, help="corrected drive file to write")
@@ -522,8 +530,6 @@ def _add_correct(sub) -> None:
                    help="take the twin's slope even where the drive file carries the previous run")
     p.add_argument("--largest-feasible", action="store_true",
                    help="where the correction passes a limit, write the largest feasible one instead")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=_run_correct)
 
 
@@ -545,7 +551,8 @@ def _run_correct(args) -> int:
 
 def _add_optimise(sub) -> None:
     p = sub.add_parser("optimise", help="search for the paddle motion with the purest wave at 80 d in the "
-                                        "potential twin (a theory's stroke times a smooth correction)")
+                                        "potential twin (a theory's stroke times a smooth correction)",
+                       parents=[_JSON, _FORCE])
     _wave_options(p)
     p.add_argument("--output", required=True, help="drive file to write")
     p.add_argument("--plot", help="also write a PNG: trajectories and 80 d profiles against the exact wave")
@@ -553,8 +560,6 @@ def _add_optimise(sub) -> None:
     p.add_argument("--modes", type=int, default=5, help="shape coefficients searched besides ε_drive (default 5)")
     p.add_argument("--stages", default="3:16",
                    help="points-per-depth:runs of each stage of the search, coarsest first (default 3:16)")
-    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite existing files")
     p.set_defaults(func=_run_optimise)
 
 
@@ -600,58 +605,37 @@ def _run_optimise(args) -> int:
 
 def _add_theory(sub) -> None:
     p = sub.add_parser("theory", help="celerity, Froude number, decay, volume and energy of the solitary "
-                                      "wave of every registered theory (or one) at a depth and ε")
+                                      "wave of every registered theory (or one) at a depth and ε",
+                       parents=[_JSON, _FORCE])
     p.add_argument("--theory", default=None,
                    help=f"one theory: {', '.join(THEORIES)} (default: every registered theory)")
     p.add_argument("--depth", type=float, required=True, help="still-water depth d [m]")
     p.add_argument("--epsilon", type=float, required=True, help="relative amplitude A/d")
-    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--profile", help="write η(x) of --theory as CSV x_m,eta_m (x from the crest)")
     p.add_argument("--points", type=int, default=801, help="profile samples over ±2 half-lengths (default 801)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing --profile file")
     p.set_defaults(func=_run_theory)
 
 
 def _run_theory(args) -> int:
     """One row per theory; a theory that cannot give this wave gets an ``error`` instead (all listed)."""
-    import math
-
     import numpy as np
 
     from labwave._io import atomic_write
     from labwave.errors import ConfigError
-    from labwave.theory import THEORIES, get_theory
+    from labwave.theory import get_theory
+    from labwave.theory.table import theory_row, theory_table
 
-    if not (math.isfinite(args.depth) and args.depth > 0):
-        raise ConfigError(f"--depth {args.depth}: the still-water depth must be a positive number of metres")
-    if not (math.isfinite(args.epsilon) and args.epsilon > 0):
-        raise ConfigError(f"--epsilon {args.epsilon}: A/d must be positive")
     if args.profile and args.theory is None:
         raise ConfigError("--profile needs --theory NAME (one profile per file)")
     if args.profile:
         check_writable(args.profile, force=args.force)
-    names = [get_theory(args.theory).name] if args.theory else list(THEORIES)
-    rows = []
-    for name in names:
-        row = {"theory": name, "depth_m": args.depth, "epsilon": args.epsilon}
-        try:
-            wave = get_theory(name).from_epsilon(args.depth, args.epsilon)
-            row.update(celerity_m_s=wave.celerity, froude=wave.froude, decay_per_m=wave.decay,
-                       volume_m2=wave.volume)
-            if wave.energy is not None:
-                row["energy_j_per_m"] = wave.energy
-            validity = wave.validity()
-            row["valid"] = validity.ok
-            if not validity.ok:
-                row["note"] = validity.reason
-        except LabwaveError as exc:
-            if args.theory:
-                raise
-            row["error"] = str(exc)
-        rows.append(row)
+    # one theory named: its failure is the command's; every theory: each failure is a row
+    rows = ([theory_row(args.theory, args.depth, args.epsilon)] if args.theory
+            else theory_table(args.depth, args.epsilon))
     if args.profile:
         if not rows[0]["valid"]:
             raise ConfigError(f"no profile written: {rows[0]['note']}")
+        wave = get_theory(args.theory).from_epsilon(args.depth, args.epsilon)
         x = np.linspace(-2.0, 2.0, max(int(args.points), 3)) * wave.half_length
 
         def write(tmp):
@@ -680,7 +664,8 @@ def _run_theory(args) -> int:
 
 def _add_report(sub) -> None:
     p = sub.add_parser("report", help="one self-contained HTML page of a run: programme and limits, drive, "
-                                      "gauges with twins and theory, the seed's tables, quality, provenance")
+                                      "gauges with twins and theory, the seed's tables, quality, provenance",
+                       parents=[_JSON, _FORCE])
     p.add_argument("run", help="the run's GaugeDataset (netCDF from labwave ingest; several runs stacked or one)")
     p.add_argument("twins", nargs="*", help="twin GaugeDatasets (netCDF from labwave twin) to overlay")
     p.add_argument("--drive", help="the drive file the run was driven by (from labwave drive)")
@@ -689,8 +674,6 @@ def _add_report(sub) -> None:
                         f"(default: each recording's target theory, no profile RMS)")
     p.add_argument("--title", default=None, help="page title (default: from the run's file name)")
     p.add_argument("--output", required=True, help="HTML file to write")
-    p.add_argument("--json", action="store_true", help="print a JSON summary (path, size, time) on stdout")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.set_defaults(func=_run_report)
 
 

@@ -160,7 +160,7 @@ def plot_fig4_celerities(epsilons=None, reference=None, depth: float = 0.3) -> F
     Parameters
     ----------
     reference : tuple of arrays (epsilon, froude), optional
-        Independent exact-solution points to mark (e.g. ../shared/reference).
+        Independent exact-solution points to mark (e.g. labwave/theory/data/exact_solitary_wave.csv).
     """
     from labwave.theory import THEORIES
 
