@@ -125,6 +125,16 @@ def test_imports_run_one_way_along_the_chain():
     assert not wrong, "imports against the chain: " + "; ".join(sorted(wrong))
 
 
+def test_only_verification_imports_the_verification_package():
+    """The checks against analytic solutions (``labwave.twin.verification``) sit apart from the models:
+    nothing else in labwave imports them."""
+    package = "labwave.twin.verification"
+    wrong = [f"{mod} imports {t}" for mod, targets in import_graph().items()
+             if not (mod == package or mod.startswith(package + "."))
+             for t in targets if t == package or t.startswith(package + ".")]
+    assert not wrong, "; ".join(sorted(wrong))
+
+
 def _imported_after(statement: str) -> set[str]:
     code = f"import sys; {statement}; print(' '.join(sorted(sys.modules)))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -1,6 +1,6 @@
 """Keulegan's law from the damped KdV equation, set beside eq. 32 and beside SGN: bug or physics?
 
-The damped KdV equation (:mod:`labwave.twin.damped_kdv`) carries the same laminar
+The damped KdV equation (:mod:`labwave.twin.verification.damped_kdv`) carries the same laminar
 wall stress as the fast models (√ν ∂ₜ^½ u × (1 + 2d/B)) in its weakly nonlinear
 limit, with nothing of SGN's code. For a KdV soliton placed at ε = A/d, it measures
 over 80 d and 320 d:
@@ -17,7 +17,7 @@ over 80 d and 320 d:
 
 each with the half-derivative in the moving frame (``frame``: the Fourier multiplier
 (−ic₀k)^½, Ott & Sudan's form) and in time at a fixed place (``memory``: the fast
-models' exponential sum). SGN's placed wave (:func:`labwave.twin.keulegan.placed_wave_damping`,
+models' exponential sum). SGN's placed wave (:func:`labwave.twin.verification.keulegan.placed_wave_damping`,
 Rayleigh's wave at 6 cells per depth, 40 d of still water either side) is run for the
 same ε and distances, so that SGN/KdV can be followed as ε → 0.
 
@@ -36,8 +36,8 @@ import numpy as np
 import pandas as pd
 
 from benchmarks._common import VALIDATION, parser, write_csv
-from labwave.twin.damped_kdv import adiabatic_rate, damped_kdv_soliton
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
+from labwave.twin.verification.damped_kdv import adiabatic_rate, damped_kdv_soliton
 
 OUT = VALIDATION / "keulegan_kdv.csv"
 DEPTH = 0.3
@@ -97,7 +97,7 @@ def kdv_rows(eps: float, distances, half_derivative: str, walls: str) -> list[di
 
 def sgn_rows(eps: float, distances, walls: str) -> list[dict]:
     """One SGN placed-wave run to the longest distance (crest every ~10 d); a row for each distance."""
-    from labwave.twin.keulegan import placed_wave_damping
+    from labwave.twin.verification.keulegan import placed_wave_damping
 
     width = WIDTH if walls == "walls" else math.inf
     longest = max(distances)

@@ -10,7 +10,7 @@ Three measurements, each for SGN and the potential model (``--models``):
   the target amplitude over the gauge's distance x from mid-stroke;
 * ``placed``: a solitary wave placed in a still tank (SGN: Rayleigh's, the
   potential model: the exact wave), its boundary layers holding the history of
-  its steady travel, over 80 d (:func:`labwave.twin.keulegan.placed_wave_damping`);
+  its steady travel, over 80 d (:func:`labwave.twin.verification.keulegan.placed_wave_damping`);
 * ``rate``: the same over 320 d, the bed alone (SGN only, ε = 0.05, 0.1, 0.3, 0.6):
   the slope of (A/d)^(-1/4) against x/d over the last half, against Keulegan's
   coefficient k — the law's own form, once the crest has settled to the loss.
@@ -31,7 +31,7 @@ import pandas as pd
 
 from benchmarks._common import VALIDATION, parser, seed_scene, write_csv
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
-from labwave.twin.keulegan import placed_wave_damping
+from labwave.twin.verification.keulegan import placed_wave_damping
 
 OUT = VALIDATION / "losses_validation.csv"
 EPSILONS = (0.1, 0.3, 0.6)

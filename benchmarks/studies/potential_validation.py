@@ -40,12 +40,12 @@ from labwave.theory import get_theory
 from labwave.twin.potential import (
     PotentialFlume,
     gregory_weights,
-    propagation_test,
     run_potential,
     size_potential,
-    wavemaker_test,
 )
 from labwave.twin.sgn import run_sgn
+from labwave.twin.verification.propagation import propagation_test
+from labwave.twin.verification.wavemaker import wavemaker_test
 
 RUNS = VALIDATION / "potential_validation.csv"
 

@@ -37,7 +37,8 @@ from benchmarks.studies.convergence_laws import SGN_FIT_FINEST, sgn_law
 from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare
 from labwave.theory.rayleigh import Rayleigh
 from labwave.twin.fd import FixedWall
-from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
+from labwave.twin.sgn import ORDER, SGNFlume, run_sgn
+from labwave.twin.verification.soliton import rayleigh_soliton_test
 
 
 def fit_order(n, err):

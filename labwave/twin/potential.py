@@ -97,7 +97,7 @@ from scipy.linalg import lapack
 
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
-from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
+from labwave.twin.fd import derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
 
@@ -270,6 +270,32 @@ class PotentialFlume:
             return
         k = boundary_layer.modes if boundary_layer is not None else 0
         self.aux = (np.zeros((self.nodes, k)), np.zeros((self.nodes, k)), 0.0)
+        self._rates = None
+
+    def set_memory(self, z_bed, z_mean) -> None:
+        """Set the boundary layers' memory fields, after :meth:`set_losses` (e.g. a placed wave's
+        steady past, :func:`labwave.twin.losses.steady_history`, instead of water at rest).
+
+        Parameters
+        ----------
+        z_bed, z_mean : numpy.ndarray
+            Memory z_k [m] of the bed's layer (from the velocity at the bed) and of the side walls'
+            (from the depth-mean velocity), shape (nodes, modes); the back reservoir's level is kept.
+
+        Raises
+        ------
+        ConfigError
+            No boundary layer was set, or a field's shape is not (nodes, modes).
+        """
+        if self.boundary_layer is None:
+            raise ConfigError("potential flume: set_memory needs the boundary layers of set_losses first")
+        shape = (self.nodes, self.boundary_layer.modes)
+        z_bed, z_mean = np.array(z_bed, dtype=float), np.array(z_mean, dtype=float)
+        for name, z in (("z_bed", z_bed), ("z_mean", z_mean)):
+            if z.shape != shape:
+                raise ConfigError(f"potential flume: set_memory's {name} has shape {z.shape}, expected {shape} "
+                                  f"(nodes, modes)")
+        self.aux = (z_bed, z_mean, self.aux[2])
         self._rates = None
 
     # ---- the Laplace problem ------------------------------------------------------
@@ -792,231 +818,3 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     volume_error = (volume - scene.depth * moved) / (scene.depth * stroke) if stroke else 0.0
     energy_error = (energy - work) / work if work else 0.0
     return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error))
-
-
-@dataclass(frozen=True)
-class PropagationResult:
-    """How well the potential model keeps the exact solitary wave travelling in a still tank.
-
-    Attributes
-    ----------
-    epsilon : float
-        A/d [-].
-    points_per_depth : float
-    levels : int
-    distance : float
-        Distance travelled [m].
-    amplitude_change : float
-        (A_end − A_start)/A_start of the crest height [-].
-    celerity_error : float
-        (c_num − c)/c of the mean crest speed against the exact celerity [-].
-    volume_error : float
-        Relative change of ∫η dx [-].
-    energy_error : float
-        Relative change of the energy in the tank [-].
-    wall_s : float
-        Wall time [s].
-    steps : int
-    """
-
-    epsilon: float
-    points_per_depth: float
-    levels: int
-    distance: float
-    amplitude_change: float
-    celerity_error: float
-    volume_error: float
-    energy_error: float
-    wall_s: float
-    steps: int
-
-
-def propagation_test(epsilon: float = 0.3, depth: float = 0.3, points_per_depth: float = 4.0, *,
-                     levels: int = DEFAULT_LEVELS, cfl: float = DEFAULT_CFL, distance_depths: float = 80.0,
-                     margin_depths: float = 20.0, g: float = GRAVITY) -> PropagationResult:
-    """Place the exact solitary wave of crest height ``epsilon`` · ``depth`` [-, m] in a still tank
-    and let it travel ``distance_depths`` depths, with ``margin_depths`` of still water between
-    each wall and the crest at the start and at the end; ``points_per_depth``, ``levels`` and
-    ``cfl`` set the grid and the time step as for :func:`run_potential`.
-
-    Returns
-    -------
-    PropagationResult
-    """
-    from labwave.theory import get_theory
-    from labwave.twin.fd import FixedWall
-
-    wave = get_theory("exact").from_epsilon(depth, epsilon, g=g)
-    length = (2.0 * margin_depths + distance_depths) * depth
-    nodes = int(round(length / depth * points_per_depth)) + 1
-    flume = PotentialFlume(length, depth, nodes, levels, FixedWall(0.0), g=g)
-    x0 = margin_depths * depth
-    flume.place_wave(wave, x0)
-    x = flume.x_of(np.arange(nodes))
-    xc0, a0 = crest(x, flume.eta)
-    volume0, energy0 = flume.volume(), flume.energy()
-    t_end = distance_depths * depth / wave.celerity
-    dx = length / (nodes - 1)
-    steps = int(math.ceil(t_end / (cfl * dx / math.sqrt(g * (depth + wave.amplitude)))))
-    start = _time.perf_counter()
-    for _ in range(steps):
-        flume.step(t_end / steps)
-    wall = _time.perf_counter() - start
-    xc1, a1 = crest(x, flume.eta)
-    return PropagationResult(
-        epsilon=float(epsilon), points_per_depth=float(points_per_depth), levels=int(levels),
-        distance=distance_depths * depth, amplitude_change=a1 / a0 - 1.0,
-        celerity_error=(xc1 - xc0) / t_end / wave.celerity - 1.0,
-        volume_error=float(flume.volume() / volume0 - 1.0), energy_error=float(flume.energy() / energy0 - 1.0),
-        wall_s=wall, steps=flume.steps)
-
-
-class SinusoidalPaddle:
-    """A piston oscillating about x = 0 with stroke S, started smoothly: X = (S/2) r(t) sin ωt.
-
-    The ramp r rises as ½(1 − cos(π t / t_ramp)) over ``t_ramp`` and is 1 after it.
-
-    Parameters
-    ----------
-    stroke : float
-        Full excursion S [m].
-    omega : float
-        Angular frequency ω [rad/s].
-    t_ramp : float
-        Ramp duration [s].
-    """
-
-    def __init__(self, stroke: float, omega: float, t_ramp: float):
-        self.stroke, self.omega, self.t_ramp = float(stroke), float(omega), float(t_ramp)
-
-    def _ramp(self, t):
-        t = np.asarray(t, dtype=float)
-        inside = t < self.t_ramp
-        a = np.pi / self.t_ramp
-        tc = np.clip(t, 0.0, self.t_ramp)
-        r = np.where(inside, 0.5 * (1.0 - np.cos(a * tc)), 1.0)
-        r1 = np.where(inside, 0.5 * a * np.sin(a * tc), 0.0)
-        r2 = np.where(inside, 0.5 * a * a * np.cos(a * tc), 0.0)
-        return r, r1, r2
-
-    def position(self, t):
-        """Position [m]."""
-        r, _, _ = self._ramp(t)
-        return 0.5 * self.stroke * r * np.sin(self.omega * np.asarray(t, dtype=float))
-
-    def velocity(self, t):
-        """Velocity [m/s]."""
-        r, r1, _ = self._ramp(t)
-        wt = self.omega * np.asarray(t, dtype=float)
-        return 0.5 * self.stroke * (r1 * np.sin(wt) + r * self.omega * np.cos(wt))
-
-    def acceleration(self, t):
-        """Acceleration [m/s²]."""
-        r, r1, r2 = self._ramp(t)
-        wt = self.omega * np.asarray(t, dtype=float)
-        w = self.omega
-        return 0.5 * self.stroke * (r2 * np.sin(wt) + 2.0 * r1 * w * np.cos(wt) - r * w * w * np.sin(wt))
-
-
-def biesel_height_to_stroke(kd: float) -> float:
-    """Linear piston-wavemaker theory's far-field wave height over stroke, H/S (Biesel) [-].
-
-    H/S = 2 (cosh 2kd − 1) / (sinh 2kd + 2kd).
-    """
-    return 2.0 * (math.cosh(2.0 * kd) - 1.0) / (math.sinh(2.0 * kd) + 2.0 * kd)
-
-
-@dataclass(frozen=True)
-class WavemakerResult:
-    """Height-to-stroke ratio of the regular waves a small sinusoidal piston motion makes.
-
-    Attributes
-    ----------
-    kd : float
-        Relative depth [-].
-    stroke : float
-        Stroke S [m].
-    height_to_stroke : float
-        Measured H/S (mean over the stations and the last periods) [-].
-    biesel : float
-        Linear theory's H/S [-].
-    relative_error : float
-        height_to_stroke / biesel − 1 [-].
-    spread : float
-        Largest relative departure of one station's H from the mean [-].
-    wall_s : float
-        Wall time [s].
-    """
-
-    kd: float
-    stroke: float
-    height_to_stroke: float
-    biesel: float
-    relative_error: float
-    spread: float
-    wall_s: float
-
-
-def wavemaker_test(kd: float, depth: float = 0.3, stroke_over_depth: float = 0.005, *,
-                   points_per_wavelength: float = 30.0, levels: int | None = None, cfl: float = DEFAULT_CFL,
-                   g: float = GRAVITY) -> WavemakerResult:
-    """Drive a small sinusoidal stroke and measure H/S of the waves it makes, against Biesel's theory.
-
-    The piston oscillates with stroke S = ``stroke_over_depth`` · d at the frequency of
-    wavenumber k (linear dispersion ω² = g k tanh kd), ramped up over three periods.
-    Heights are read at five stations from 3 d + λ to 3 d + 2λ from the paddle (past
-    its evanescent modes) over the last four periods (from six periods after the wave front has
-    passed the farthest station at the group velocity), before any reflection from the
-    far wall can return.
-
-    Parameters
-    ----------
-    kd : float
-        Relative depth [-].
-    depth : float
-        d [m].
-    stroke_over_depth : float
-        S/d [-] (small: linear theory).
-    points_per_wavelength : float
-        Grid intervals per wavelength [-].
-    levels : int, optional
-        Chebyshev levels (default 8, and 12 for kd > 1).
-    cfl : float
-        Courant number [-].
-
-    Returns
-    -------
-    WavemakerResult
-    """
-    k = kd / depth
-    omega = math.sqrt(g * k * math.tanh(kd))
-    period, wavelength = 2.0 * math.pi / omega, 2.0 * math.pi / k
-    c = omega / k
-    c_g = 0.5 * c * (1.0 + 2.0 * kd / math.sinh(2.0 * kd))
-    stations = 3.0 * depth + wavelength * np.linspace(1.0, 2.0, 5)
-    t_ramp = 3.0 * period
-    t_end = t_ramp + stations[-1] / c_g + 10.0 * period
-    length = 0.5 * (c * t_end + stations[-1]) + wavelength       # no reflection back before t_end
-    nodes = int(math.ceil(length / wavelength * points_per_wavelength)) + 1
-    levels = levels or (12 if kd > 1.0 else DEFAULT_LEVELS)
-    stroke = stroke_over_depth * depth
-    flume = PotentialFlume(length, depth, nodes, levels, SinusoidalPaddle(stroke, omega, t_ramp), g=g)
-    dt_max = cfl * (length / (nodes - 1)) / math.sqrt(g * depth)
-    steps = int(math.ceil(t_end / dt_max))
-    dt = t_end / steps
-    window = t_end - 4.0 * period
-    low = np.full(stations.size, np.inf)
-    high = np.full(stations.size, -np.inf)
-    start = _time.perf_counter()
-    for _ in range(steps):
-        flume.step(dt)
-        if flume.t >= window:
-            eta = flume.surface_at(stations)
-            low, high = np.minimum(low, eta), np.maximum(high, eta)
-    wall = _time.perf_counter() - start
-    heights = (high - low) / stroke
-    mean = float(np.mean(heights))
-    theory = biesel_height_to_stroke(kd)
-    return WavemakerResult(kd=float(kd), stroke=stroke, height_to_stroke=mean, biesel=theory,
-                           relative_error=mean / theory - 1.0,
-                           spread=float(np.max(np.abs(heights / mean - 1.0))), wall_s=wall)

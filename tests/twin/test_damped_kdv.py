@@ -1,4 +1,4 @@
-"""The damped KdV equation (labwave.twin.damped_kdv): an independent check of Keulegan's law (issue 17).
+"""The damped KdV equation (labwave.twin.verification.damped_kdv): an independent check of Keulegan's law (issue 17).
 
 Three checks that could fail: the adiabatic coefficient in closed form against a numerical
 quadrature and against Keulegan's 1/12; the wall stress's work on a sech² evaluated by FFT
@@ -17,9 +17,9 @@ from scipy.integrate import quad
 
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError
-from labwave.twin.damped_kdv import (adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton,
-                                       left_going_offset)
 from labwave.theory.damping import keulegan_amplitude, keulegan_rate
+from labwave.twin.verification.damped_kdv import (adiabatic_coefficient, adiabatic_rate, damped_kdv_soliton,
+                                                    left_going_offset)
 
 D, B, NU = 0.3, 1.0, 1.0e-6
 
@@ -88,7 +88,7 @@ def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     """ε = 0.025 over 10 d: SGN (the stress on the momentum, two-way) loses less than the damped KdV
     (one-way) by the left-going wave the stress sheds under the crest (:func:`left_going_offset`,
     0.155 % of A); the rates differ by O(ε) only, so over 10 d that is most of the difference."""
-    from labwave.twin.keulegan import placed_wave_damping
+    from labwave.twin.verification.keulegan import placed_wave_damping
 
     eps = 0.025
     sgn = placed_wave_damping("sgn", eps, D, B, nu=NU, resolution=4.0, distance_depths=10.0, margin_depths=35.0)

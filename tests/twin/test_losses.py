@@ -11,9 +11,9 @@ import pytest
 from labwave.errors import ConfigError
 from labwave.flume import load_flume, water_kinematic_viscosity
 from labwave.theory.damping import keulegan_loss_pct
-from labwave.twin.keulegan import placed_wave_damping
 from labwave.twin.losses import BoundaryLayer, resolve_losses, steady_history
 from labwave.twin.scene import make_scene
+from labwave.twin.verification.keulegan import placed_wave_damping
 
 
 @pytest.fixture(scope="module")

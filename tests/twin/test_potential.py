@@ -15,11 +15,11 @@ from labwave.twin.potential import (
     PotentialFlume,
     chebyshev,
     gregory_weights,
-    propagation_test,
     run_potential,
 )
 from labwave.twin.run import plan_twin
 from labwave.twin.scene import make_scene
+from labwave.twin.verification.propagation import propagation_test
 
 
 @pytest.mark.parametrize("levels", [5, 8, 12])

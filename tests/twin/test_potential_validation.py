@@ -8,9 +8,11 @@ import pytest
 
 from labwave.analysis import analyse
 from labwave.theory import get_theory
-from labwave.twin.potential import propagation_test, run_potential, wavemaker_test
+from labwave.twin.potential import run_potential
 from labwave.twin.scene import make_scene
 from labwave.twin.sgn import run_sgn
+from labwave.twin.verification.propagation import propagation_test
+from labwave.twin.verification.wavemaker import wavemaker_test
 
 pytestmark = pytest.mark.slow
 

@@ -10,7 +10,8 @@ from labwave.gauges.schema import validate_gauge_dataset
 from labwave.theory import get_theory
 from labwave.twin.fd import derivative_matrix, fd_weights, lagrange_sample
 from labwave.twin.scene import make_scene
-from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
+from labwave.twin.sgn import ORDER, SGNFlume, run_sgn
+from labwave.twin.verification.soliton import rayleigh_soliton_test
 
 
 def test_fornberg_weights_reproduce_taylor_conditions():

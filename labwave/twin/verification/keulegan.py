@@ -5,7 +5,7 @@ potential model (the exact wave) with the boundary layers of
 :mod:`labwave.twin.losses`, their memory holding the wave's steady past
 (:func:`labwave.twin.losses.steady_history`), and sets the crest's loss beside
 Keulegan's eq. 32 (:mod:`labwave.theory.damping`). Used by the tests and by
-``python -m benchmarks.studies.losses_validation``.
+``python -m benchmarks.studies.losses_validation`` and ``keulegan_kdv``.
 """
 
 from __future__ import annotations
@@ -155,9 +155,8 @@ def placed_wave_damping(model: str = "sgn", epsilon: float = 0.3, depth: float =
 
         def init_history(xc, c, rates):
             fields = flume.current_rates()[3]
-            flume.aux = (steady_history(x, fields["u_bed"], xc, c, rates),
-                         steady_history(x, fields["u_mean"], xc, c, rates), 0.0)
-            flume._rates = None
+            flume.set_memory(steady_history(x, fields["u_bed"], xc, c, rates),
+                             steady_history(x, fields["u_mean"], xc, c, rates))
     else:
         raise ConfigError(f"placed_wave_damping: model {model!r} is not 'sgn' or 'potential'")
     c = wave.celerity
