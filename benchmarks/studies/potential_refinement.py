@@ -48,16 +48,19 @@ def main(argv=None) -> None:
                     help="amplitude tolerance for the time comparison with SGN (default 1e-3)")
     args = ap.parse_args(argv)
     scene = seed_scene()
+    displaced = scene.depth * float(scene.trajectory.x_end - scene.trajectory.x_start)    # d S [m²]
     rows = []
     for ppd in sorted(args.ppd):
         start = time.perf_counter()
-        ds = run_potential(scene, points_per_depth=ppd, progress=False)
+        ds = run_potential(scene, resolution=ppd, progress=False)
         wall = time.perf_counter() - start
         rows.append({"points_per_depth": ppd, "nodes": ds.attrs["nodes"], "levels": ds.attrs["levels"],
                      "steps": ds.attrs["steps"], "wall_s": wall,
                      **{f"A_{x / scene.depth:.0f}d_over_target": a / scene.wave.amplitude
                         for x, a in zip(scene.gauge_x, amplitudes(ds))},
-                     "volume_error": ds.attrs["displaced_volume_error"], "energy_error": ds.attrs["energy_error"]})
+                     # ∫η dx at the end against d S (the dataset's volume_error divides by the still tank)
+                     "volume_error": (float(ds["volume"][-1]) - displaced) / displaced,
+                     "energy_error": ds.attrs["energy_error"]})
         print(f"ppd {ppd:g}: {ds.attrs['nodes']} nodes × {ds.attrs['levels']} levels, {ds.attrs['steps']} steps, "
               f"{wall:.1f} s", flush=True)
     df = pd.DataFrame(rows)
@@ -73,7 +76,7 @@ def main(argv=None) -> None:
     meets = df[(df.amplitude_error <= args.tolerance) & (df.index < len(df) - 1)]
     n_sgn = size_for_tolerance("sgn", args.tolerance, scene)
     start = time.perf_counter()
-    run_sgn(scene, cells_per_depth=n_sgn, progress=False)
+    run_sgn(scene, resolution=n_sgn, progress=False)
     sgn_wall = time.perf_counter() - start
     if len(meets):
         best = meets.iloc[0]

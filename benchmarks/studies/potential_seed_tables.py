@@ -56,7 +56,7 @@ def main(argv=None):
                 row.update(sgn_trailing_ratio=s.sgn_trailing_ratio, sgn_delta_percent=s.sgn_delta_percent,
                            sgn_A80_over_target=s.sgn_A80_over_target)
             try:
-                ds = run_potential(scene, points_per_depth=ppd, progress=False)
+                ds = run_potential(scene, resolution=ppd, progress=False)
             except SimulationError as exc:
                 row.update(failure=str(exc))
                 print(f"ε = {eps}, {case:7s}: potential model failed: {exc}", flush=True)
@@ -65,7 +65,7 @@ def main(argv=None):
             r = compare_table([ds]).iloc[0]
             row.update(trailing_ratio=r.trailing_ratio, delta_percent=r.delta_percent,
                        A80_over_target=r.A_last_over_target, A_R_percent=r.A_R_percent,
-                       volume_error=ds.attrs["displaced_volume_error"], energy_error=ds.attrs["energy_error"],
+                       volume_error=ds.attrs["volume_error"], energy_error=ds.attrs["energy_error"],
                        wall_s=ds.attrs["wall_s"])
             rows.append(row)
             print(f"ε = {eps}, {case:7s} ({ppd:g}/d, {ds.attrs['wall_s']:.0f} s): a'/A = {r.trailing_ratio:.4f} "

@@ -94,8 +94,8 @@ def against_sgn(rows) -> None:
     for eps in SGN_EPSILONS:
         scene = seed_scene(epsilon=eps)
         results = {}
-        for model, run in (("potential", lambda: run_potential(scene, points_per_depth=4.0, progress=False)),
-                           ("sgn", lambda: run_sgn(scene, cells_per_depth=16.0, progress=False))):
+        for model, run in (("potential", lambda: run_potential(scene, resolution=4.0, progress=False)),
+                           ("sgn", lambda: run_sgn(scene, resolution=16.0, progress=False))):
             start = time.perf_counter()
             ds = run()
             wall = time.perf_counter() - start

@@ -126,7 +126,7 @@ def scene_study():
     scene = seed_scene()
     rows, runs = [], {}
     for n in (2, 3, 4, 6, 8, 12, 16, 24):
-        ds = run_sgn(scene, cells_per_depth=n, progress=False)
+        ds = run_sgn(scene, resolution=n, progress=False)
         runs[n] = ds
         pulses = gauge_pulses(ds)
         tab = compare_table([ds]).iloc[0]

@@ -56,7 +56,7 @@ def main(argv=None):
             letter, method = case.split()
             scene = dataclasses.replace(make_scene(flume, THEORIES[letter], method.lower(), 0.3, eps),
                                         tail_lengths=TAIL_LENGTHS)
-            ds = run_sgn(scene, cells_per_depth=CELLS, progress=False)
+            ds = run_sgn(scene, resolution=CELLS, progress=False)
             r = compare_table([ds]).iloc[0]
             rows.append({"epsilon": eps, "case": case, "sgn_trailing_ratio": r.trailing_ratio,
                          "sph_trailing_ratio_seed": tr_sph, "sgn_delta_percent": r.delta_percent,

@@ -88,13 +88,13 @@ def main(argv=None):
         return
     for n in [float(v) for v in args.sgn.split(",") if v.strip()]:
         t0 = time.perf_counter()
-        ds = run_sgn(scene, cells_per_depth=n, progress=False)
+        ds = run_sgn(scene, resolution=n, progress=False)
         rows.append(measure("sgn", n, ds, time.perf_counter() - t0, scene.wave))
         keep(args.keep, ds, f"sgn_n{n:g}")
         print(f"sgn {n:4g} cells/d: {rows[-1]['wall_s']:7.2f} s, A(80d)/A = {rows[-1]['A_80d'] / (EPS * DEPTH):.5f}")
     for n in [float(v) for v in args.potential.split(",") if v.strip()]:
         t0 = time.perf_counter()
-        ds = run_potential(scene, points_per_depth=n, progress=False)
+        ds = run_potential(scene, resolution=n, progress=False)
         rows.append(measure("potential", n, ds, time.perf_counter() - t0, scene.wave))
         keep(args.keep, ds, f"potential_n{n:g}")
         print(f"potential {n:4g} per depth: {rows[-1]['wall_s']:7.2f} s, "

@@ -24,6 +24,22 @@ A model's capabilities are the names in :data:`CAPABILITIES`; a scene's needs
 (:func:`labwave.twin.run.scene_needs`) are a subset of them, and a model can
 run the scene when it holds every need. The model's module is imported only
 when the model is sized or run, so ``import labwave.twin`` loads no SPH kernel.
+
+One interface. Every model runs as ``run_<name>(scene, resolution=None, *, progress=True,
+checkpoint_path=None, resume=False, **options)`` (:func:`labwave.twin.sgn.run_sgn`,
+:func:`labwave.twin.potential.run_potential`, :func:`labwave.twin.sph.solver.run_sph`):
+``resolution`` in the model's :attr:`TwinModel.resolution_unit` (None: the scene's
+``resolution``, else the model's default sizing); ``checkpoint_path`` and ``resume`` only
+SPH uses (the fast models accept and ignore them: they run in seconds to a minute and keep
+no checkpoint, so resuming one runs it from the start, which gives the resumed run's result).
+Each returns a GaugeDataset with ``source`` = the model's name, and a diagnostic that
+two models report has one name and one meaning in both:
+
+* ``volume_error`` [-] (SGN, potential): the water between the piston and the far wall
+  at the end of the run, less the volume at the start and less the volume leaked past
+  the paddle (``leaked_volume``, 0 without a leak), over the still tank's water at the
+  start, d (L − X_p(0)) per unit width; each model integrates with its own quadrature.
+  SPH reports none.
 """
 
 from __future__ import annotations
@@ -86,7 +102,8 @@ class TwinModel:
     size : callable
         ``size(scene, resolution) -> ModelSize``.
     runner : callable
-        ``runner(scene, resolution, *, progress, checkpoint_path, resume, **options) -> Dataset``.
+        ``runner(scene, resolution, *, progress, checkpoint_path, resume, **options) -> Dataset``:
+        the model's ``run_<name>`` (module docstring), imported when first called.
     """
 
     name: str
@@ -140,11 +157,10 @@ def _sgn_size(scene, resolution) -> ModelSize:
     return ModelSize(size.cells, None, size.steps, size.run_time, size.length)
 
 
-def _sgn_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
+def _sgn_run(scene, resolution, **options):
     from labwave.twin.sgn import run_sgn
 
-    # an SGN run takes seconds and is not checkpointed
-    return run_sgn(scene, cells_per_depth=resolution, progress=progress, **options)
+    return run_sgn(scene, resolution, **options)
 
 
 def _potential_size(scene, resolution) -> ModelSize:
@@ -154,11 +170,10 @@ def _potential_size(scene, resolution) -> ModelSize:
     return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)
 
 
-def _potential_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
+def _potential_run(scene, resolution, **options):
     from labwave.twin.potential import run_potential
 
-    # a potential-flow run takes well under a minute and is not checkpointed
-    return run_potential(scene, points_per_depth=resolution, progress=progress, **options)
+    return run_potential(scene, resolution, **options)
 
 
 def _sph_module():
@@ -176,10 +191,8 @@ def _sph_size(scene, resolution) -> ModelSize:
     return ModelSize(None, int(sim.n_particles), steps, scene.run_time, scene.tank_length)
 
 
-def _sph_run(scene, resolution, *, progress, checkpoint_path=None, resume=False, **options):
-    solver = _sph_module()
-    return solver.run_sph(dataclasses.replace(scene, resolution=int(resolution)), progress=progress,
-                          checkpoint_path=checkpoint_path, resume=resume, **options)
+def _sph_run(scene, resolution, **options):
+    return _sph_module().run_sph(scene, resolution, **options)
 
 
 MODELS: dict[str, TwinModel] = {m.name: m for m in (

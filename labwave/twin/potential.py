@@ -56,7 +56,8 @@ Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
 
 In exact inviscid flow energy and piston work are equal; their difference,
 ``energy_error`` (relative to the work done), is the model's own error.
-``displaced_volume_error`` is ∫η dx against d (X_p − X_p(0)) relative to d S.
+``volume_error`` is ∫η dx against d (X_p − X_p(0)) relative to the still tank's water
+d (L − X_p(0)) (the twin models' common diagnostic, :mod:`labwave.twin.models`).
 
 The face's flux correction keeps the volume to round-off. The collocated Laplace solve keeps
 no discrete divergence theorem at the paddle: left alone, the surface's uptake ℓ∫η_t dξ
@@ -677,24 +678,31 @@ def _interpolate(t_known, values, t):
     return CubicSpline(t_known, values)(np.clip(t, t_known[0], t_known[-1]))
 
 
-def run_potential(scene, *, points_per_depth: float | None = None, levels: int = DEFAULT_LEVELS,
-                  cfl: float = DEFAULT_CFL, progress: bool = True, losses: str = "none",
-                  leak: bool = False, discharge_coefficient: float | None = None,
-                  wall_width: float | None = None):
+def run_potential(scene, resolution: float | None = None, *, levels: int = DEFAULT_LEVELS,
+                  cfl: float = DEFAULT_CFL, progress: bool = True, checkpoint_path=None,
+                  resume: bool = False, losses: str = "none", leak: bool = False,
+                  discharge_coefficient: float | None = None, wall_width: float | None = None):
     """Run the potential-flow twin on ``scene``; gauges at the flume's DAQ rate.
+
+    Called as every twin model is (:mod:`labwave.twin.models`).
 
     Parameters
     ----------
     scene : labwave.twin.scene.Scene
-    points_per_depth : float, optional
-        Grid intervals per depth along the tank; default ``scene.resolution``, else
-        sized from ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance`.
+    resolution : float, optional
+        Points per depth: grid intervals per still-water depth along the tank [-]; default
+        ``scene.resolution``, else sized from ``scene.tolerance`` by
+        :func:`labwave.twin.sizing.size_for_tolerance`.
     levels : int
         Chebyshev levels over the depth [-].
     cfl : float
         Courant number against √(g(d + A)) [-].
     progress : bool
         Show a tqdm bar.
+    checkpoint_path, resume : optional
+        Accepted as by every twin model and ignored: a potential-flow run takes well under a
+        minute and keeps no checkpoint, so a run asked to resume runs from the start (the result
+        a resumed run gives).
     losses : {'none', 'walls'}
         ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
         the flume's width and viscosity. ``none`` (the default here; the twin's
@@ -713,8 +721,9 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
         A GaugeDataset with ``source = "potential"``, ``paddle_x``, the diagnostics
         ``volume`` [m²], ``energy`` and ``piston_work`` [J/m] over time, and attributes
         ``nodes``, ``levels``, ``points_per_depth``, ``steps``, ``dt``, ``wall_s``,
-        ``domain_length``, ``displaced_volume_error`` (∫η dx against d ΔX_p plus the leaked volume
-        at the end, relative to d S), ``face_flux_correction`` (the largest flux correction of the
+        ``domain_length``, ``volume_error`` (the twin models' common diagnostic,
+        :mod:`labwave.twin.models`: here ∫η dx against d ΔX_p plus the leaked volume at the end,
+        relative to the still tank's d (L − X_p(0))), ``face_flux_correction`` (the largest flux correction of the
         face's velocity at a step end [m/s], module docstring), ``energy_error`` (energy plus the boundary layers' dissipation
         against work, relative to the work; with a leak the energy carried to the back water is
         not counted), and the losses' attributes as :func:`labwave.twin.sgn.run_sgn` has them
@@ -729,11 +738,11 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     """
     from labwave.gauges.schema import make_gauge_dataset
 
-    if points_per_depth is None:
-        points_per_depth = scene.resolution
-    if points_per_depth is None:
-        points_per_depth = size_for_tolerance("potential", scene.tolerance, scene)
-    size = size_potential(scene, points_per_depth, levels=levels, cfl=cfl)
+    if resolution is None:
+        resolution = scene.resolution
+    if resolution is None:
+        resolution = size_for_tolerance("potential", scene.tolerance, scene)
+    size = size_potential(scene, resolution, levels=levels, cfl=cfl)
     flume = PotentialFlume(size.length, scene.depth, size.nodes, size.levels, scene.trajectory,
                            g=scene.wave.g)
     loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
@@ -745,7 +754,6 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
     eta_rec = np.full((gx.size, n_samples), np.nan)
     history = []                                  # (t, volume, energy, work) at step ends
     largest_correction = [0.0]                    # the largest face flux correction at a step end [m/s]
-    stroke = float(scene.trajectory.x_end - scene.trajectory.x_start)
     start = _time.perf_counter()
 
     def record(k, eta_now):
@@ -810,11 +818,12 @@ def run_potential(scene, *, points_per_depth: float | None = None, levels: int =
             bar.close()
     t_end, volume, energy, work = history[-1]
     moved = float(scene.trajectory.position(t_end)) - float(scene.trajectory.position(0.0))
+    still = scene.depth * (size.length - flume.x_paddle0)      # the still tank's water [m²]
     if flume.aux is not None:
-        volume_error = (volume - scene.depth * moved - flume.leaked) / (scene.depth * stroke) if stroke else 0.0
+        volume_error = (volume - scene.depth * moved - flume.leaked) / still
         energy_error = (energy + flume.dissipated - work) / work if work else 0.0
-        return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error),
+        return dataset(n_samples - 1, volume_error=float(volume_error), energy_error=float(energy_error),
                        dissipated=float(flume.dissipated), leaked_volume=float(flume.leaked))
-    volume_error = (volume - scene.depth * moved) / (scene.depth * stroke) if stroke else 0.0
+    volume_error = (volume - scene.depth * moved) / still
     energy_error = (energy - work) / work if work else 0.0
-    return dataset(n_samples - 1, displaced_volume_error=float(volume_error), energy_error=float(energy_error))
+    return dataset(n_samples - 1, volume_error=float(volume_error), energy_error=float(energy_error))

@@ -362,7 +362,8 @@ def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_fie
     flow_field : bool
         The flow field is wanted.
     checkpoint_path, resume
-        Passed to models that checkpoint (SPH; an SGN run takes seconds and is not checkpointed).
+        Passed to the model; only SPH checkpoints (SGN and potential runs take seconds to a minute:
+        they accept and ignore both, :mod:`labwave.twin.models`).
     losses : {'walls', 'none'}, optional
         The bed's and side walls' boundary layers (default ``walls`` where the flume has a width,
         in the models that hold them; see :func:`plan_twin`).

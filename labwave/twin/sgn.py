@@ -415,22 +415,27 @@ def size_sgn(scene, cells_per_depth: float, *, cfl: float = DEFAULT_CFL) -> SGNS
                    steps=(n_samples - 1) * per_sample, run_time=(n_samples - 1) * sample_dt)
 
 
-def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT_CFL,
-            progress: bool = True, losses: str = "none", leak: bool = False,
+def run_sgn(scene, resolution: float | None = None, *, cfl: float = DEFAULT_CFL, progress: bool = True,
+            checkpoint_path=None, resume: bool = False, losses: str = "none", leak: bool = False,
             discharge_coefficient: float | None = None, wall_width: float | None = None):
     """Run the SGN twin on ``scene``; gauges at the flume's DAQ rate.
+
+    Called as every twin model is (:mod:`labwave.twin.models`).
 
     Parameters
     ----------
     scene : labwave.twin.scene.Scene
-    cells_per_depth : float, optional
-        Grid intervals per depth; default ``scene.resolution``, else sized from
-        ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance` (with
-        the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
+    resolution : float, optional
+        Cells per depth: grid intervals per still-water depth [-]; default ``scene.resolution``,
+        else sized from ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance`
+        (with the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
     cfl : float
         Courant number [-].
     progress : bool
         Show a tqdm bar.
+    checkpoint_path, resume : optional
+        Accepted as by every twin model and ignored: an SGN run takes seconds and keeps no
+        checkpoint, so a run asked to resume runs from the start (the result a resumed run gives).
     losses : {'none', 'walls'}
         ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
         the flume's width and viscosity. ``none`` (the default here; the twin's
@@ -448,7 +453,8 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     xarray.Dataset
         A GaugeDataset with ``source = "sgn"``, ``paddle_x`` and the solver's
         settings as attributes (``cells``, ``cells_per_depth``, ``steps``, ``dt``,
-        ``wall_s``, ``domain_length``, ``volume_error``, ``scheme``), and what losses it had:
+        ``wall_s``, ``domain_length``, ``scheme``), ``volume_error`` (the twin models' common
+        diagnostic, :mod:`labwave.twin.models`; the volume by Simpson's rule), and what losses it had:
         ``losses``, ``kinematic_viscosity`` [m²/s] and ``wall_width`` [m] (with walls),
         ``gap``, ``side_gap``, ``discharge_coefficient``, ``back_length`` [m] and ``leaked_volume``
         [m²] (with a leak; ``volume_error`` counts the leaked volume).
@@ -460,11 +466,11 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     """
     from labwave.gauges.schema import make_gauge_dataset
 
-    if cells_per_depth is None:
-        cells_per_depth = scene.resolution
-    if cells_per_depth is None:
-        cells_per_depth = size_for_tolerance("sgn", scene.tolerance, scene)
-    size = size_sgn(scene, cells_per_depth, cfl=cfl)
+    if resolution is None:
+        resolution = scene.resolution
+    if resolution is None:
+        resolution = size_for_tolerance("sgn", scene.tolerance, scene)
+    size = size_sgn(scene, resolution, cfl=cfl)
     flume = SGNFlume(size.length, scene.depth, size.cells, scene.trajectory, g=scene.wave.g)
     loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
                                model="SGN")
@@ -487,7 +493,7 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
             sample_rate_hz=scene.sample_rate, source="sgn", theory=scene.wave.name, method=scene.method,
             epsilon=scene.wave.epsilon, flume=scene.flume.name, paddle_x=np.array([r[1] for r in records]),
             model="sgn", scheme="SGN, 4th-order finite differences + banded elliptic solve, RK4",
-            order=ORDER, cells=size.cells, cells_per_depth=float(cells_per_depth), steps=flume.steps,
+            order=ORDER, cells=size.cells, cells_per_depth=float(resolution), steps=flume.steps,
             dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
             domain_length=size.length, **loss_attrs, **extra)
 

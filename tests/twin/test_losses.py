@@ -121,7 +121,7 @@ def test_sgn_energy_balance_with_walls(short_scene):
     """What the layers take is what the piston gave minus what the water keeps: volume is kept exactly."""
     from labwave.twin.sgn import run_sgn
 
-    ds = run_sgn(short_scene, cells_per_depth=4.0, progress=False, losses="walls")
+    ds = run_sgn(short_scene, resolution=4.0, progress=False, losses="walls")
     assert ds.attrs["losses"] == "walls" and ds.attrs["kinematic_viscosity"] == 1e-6
     assert ds.attrs["wall_width"] == 1.0
     assert abs(ds.attrs["volume_error"]) < 1e-6
@@ -132,7 +132,7 @@ def test_losses_none_is_the_inviscid_model(short_scene):
     from labwave.twin.run import run_twin
     from labwave.twin.sgn import run_sgn
 
-    plain = run_sgn(short_scene, cells_per_depth=4.0, progress=False)
+    plain = run_sgn(short_scene, resolution=4.0, progress=False)
     twin = run_twin(short_scene, "sgn", progress=False, resolution=4.0, losses="none")
     assert np.array_equal(plain["eta"].values, twin["eta"].values)
     assert twin.attrs["losses"] == "none"
@@ -145,10 +145,10 @@ def test_potential_with_walls_and_its_energy_budget(short_scene):
     """Energy + dissipated = piston work in the potential model with boundary layers."""
     from labwave.twin.potential import run_potential
 
-    ds = run_potential(short_scene, points_per_depth=3.0, progress=False, losses="walls")
+    ds = run_potential(short_scene, resolution=3.0, progress=False, losses="walls")
     assert ds.attrs["dissipated"] > 0
     assert abs(ds.attrs["energy_error"]) < 2e-3
-    assert abs(ds.attrs["displaced_volume_error"]) < 1e-3
+    assert abs(ds.attrs["volume_error"]) < 1e-3
 
 
 def test_leak_keeps_the_volume_and_lowers_the_wave(short_scene):
@@ -156,9 +156,9 @@ def test_leak_keeps_the_volume_and_lowers_the_wave(short_scene):
 
     gap = dataclasses.replace(short_scene, gap=0.005)
     with pytest.raises(ConfigError, match="leak=True"):
-        run_sgn(gap, cells_per_depth=4.0, progress=False)
-    tight = run_sgn(short_scene, cells_per_depth=4.0, progress=False)
-    leaky = run_sgn(gap, cells_per_depth=4.0, progress=False, leak=True)
+        run_sgn(gap, resolution=4.0, progress=False)
+    tight = run_sgn(short_scene, resolution=4.0, progress=False)
+    leaky = run_sgn(gap, resolution=4.0, progress=False, leak=True)
     assert leaky.attrs["leaked_volume"] < 0                     # towards the back of the piston
     assert abs(leaky.attrs["volume_error"]) < 1e-5
     loss = 1.0 - float(leaky["eta"][0].max()) / float(tight["eta"][0].max())
@@ -265,12 +265,12 @@ def test_potential_leak_keeps_the_volume_and_agrees_with_sgn(short_scene):
     from labwave.twin.sgn import run_sgn
 
     gap = dataclasses.replace(short_scene, gap=0.005)
-    pot = run_potential(gap, points_per_depth=3.0, progress=False, leak=True)
-    pot0 = run_potential(short_scene, points_per_depth=3.0, progress=False)
+    pot = run_potential(gap, resolution=3.0, progress=False, leak=True)
+    pot0 = run_potential(short_scene, resolution=3.0, progress=False)
     assert pot.attrs["leaked_volume"] < 0
-    assert abs(pot.attrs["displaced_volume_error"]) < 1e-3
-    sgn = run_sgn(gap, cells_per_depth=4.0, progress=False, leak=True)
-    sgn0 = run_sgn(short_scene, cells_per_depth=4.0, progress=False)
+    assert abs(pot.attrs["volume_error"]) < 1e-3
+    sgn = run_sgn(gap, resolution=4.0, progress=False, leak=True)
+    sgn0 = run_sgn(short_scene, resolution=4.0, progress=False)
     loss_pot = 1.0 - float(pot["eta"][0].max()) / float(pot0["eta"][0].max())
     loss_sgn = 1.0 - float(sgn["eta"][0].max()) / float(sgn0["eta"][0].max())
     assert loss_pot == pytest.approx(loss_sgn, rel=0.2)

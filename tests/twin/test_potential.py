@@ -80,7 +80,7 @@ def short_scene(flume):
 
 @pytest.fixture(scope="module")
 def short_run(short_scene):
-    return run_potential(short_scene, points_per_depth=4.0, progress=False)
+    return run_potential(short_scene, resolution=4.0, progress=False)
 
 
 def test_piston_run_is_a_gauge_dataset_with_its_diagnostics(short_run, short_scene):
@@ -153,7 +153,7 @@ def test_a_breaking_shove_stops_with_step_time_cause_and_the_gauges_so_far(short
 
     scene = dataclasses.replace(short_scene, trajectory=_Shove())
     with pytest.raises(SimulationError, match=r"step \d+, t = .*potential model: ") as info:
-        run_potential(scene, points_per_depth=4.0, progress=False)
+        run_potential(scene, resolution=4.0, progress=False)
     err = info.value
     assert err.step > 0 and 0.0 < err.time < scene.run_time
     assert any(cause in str(err) for cause in ("overturning", "bed", "highest", "finite", "singular"))
@@ -189,4 +189,4 @@ def test_potential_model_refuses_a_gap(short_scene):
     from labwave.errors import ConfigError
 
     with pytest.raises(ConfigError, match="gap"):
-        run_potential(dataclasses.replace(short_scene, gap=0.005), points_per_depth=4.0, progress=False)
+        run_potential(dataclasses.replace(short_scene, gap=0.005), resolution=4.0, progress=False)

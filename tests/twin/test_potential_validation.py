@@ -42,8 +42,8 @@ def test_small_strokes_follow_biesel(kd):
 @pytest.fixture(scope="module")
 def small_amplitude(flume):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.1)
-    return (analyse(run_potential(scene, points_per_depth=4.0, progress=False)),
-            analyse(run_sgn(scene, cells_per_depth=16.0, progress=False)))
+    return (analyse(run_potential(scene, resolution=4.0, progress=False)),
+            analyse(run_sgn(scene, resolution=16.0, progress=False)))
 
 
 def test_celerity_agrees_with_sgn_at_small_amplitude(small_amplitude):
@@ -64,8 +64,8 @@ def test_amplitude_above_sgn_by_a_model_difference_that_vanishes_as_epsilon_fall
     same_volume = get_theory("exact").from_volume(0.3, rayleigh.volume).amplitude / rayleigh.amplitude - 1.0
     assert 0.0 < excess < same_volume
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.05)
-    a_p = float(analyse(run_potential(scene, points_per_depth=4.0, progress=False)).gauges["amplitude_m"].iloc[-1])
-    a_s = float(analyse(run_sgn(scene, cells_per_depth=16.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    a_p = float(analyse(run_potential(scene, resolution=4.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    a_s = float(analyse(run_sgn(scene, resolution=16.0, progress=False)).gauges["amplitude_m"].iloc[-1])
     assert 0.0 < a_p / a_s - 1.0 < min(0.005, 0.5 * excess)
 
 
@@ -85,7 +85,7 @@ def test_seed_scene_runs_converged_within_a_minute(flume):
     ppd = size_for_tolerance("potential", 1e-3, scene)
     assert ppd < finest["points_per_depth"]
     start = time.perf_counter()
-    ds = run_potential(scene, points_per_depth=ppd, progress=False)
+    ds = run_potential(scene, resolution=ppd, progress=False)
     wall = time.perf_counter() - start
     a80 = float(analyse(ds).gauges["amplitude_m"].iloc[-1]) / scene.wave.amplitude
     assert abs(a80 / finest["A_80d_over_target"] - 1.0) < 1e-3

@@ -114,8 +114,8 @@ def test_sized_run_meets_its_tolerance(seed_scene):
     tol = 3e-4
     n = size_for_tolerance("sgn", tol, seed_scene)
     from labwave.analysis.compare import gauge_pulses
-    a = gauge_pulses(run_sgn(seed_scene, cells_per_depth=n, progress=False))[-1][0].amplitude
-    ref = gauge_pulses(run_sgn(seed_scene, cells_per_depth=8, progress=False))[-1][0].amplitude
+    a = gauge_pulses(run_sgn(seed_scene, resolution=n, progress=False))[-1][0].amplitude
+    ref = gauge_pulses(run_sgn(seed_scene, resolution=8, progress=False))[-1][0].amplitude
     assert abs(a / ref - 1) <= tol
 
 

@@ -105,7 +105,7 @@ def seed_scene(flume):
 
 @pytest.fixture(scope="module")
 def seed_run(seed_scene):
-    return run_sgn(seed_scene, cells_per_depth=4, progress=False)
+    return run_sgn(seed_scene, resolution=4, progress=False)
 
 
 def test_seed_scene_gauge_dataset(seed_scene, seed_run):
@@ -153,7 +153,7 @@ def test_divergence_is_reported_with_the_partial_record(flume):
     slow = dataclasses.replace(flume, sample_rate=0.5)
     scene = make_scene(slow, "rayleigh", "gm", 0.3, 0.3)
     with pytest.raises(SimulationError) as info:
-        run_sgn(scene, cells_per_depth=3, cfl=100.0, progress=False)
+        run_sgn(scene, resolution=3, cfl=100.0, progress=False)
     partial = validate_gauge_dataset(info.value.partial)
     assert 0 < partial.sizes["time"] < scene.run_time * scene.sample_rate
     assert info.value.step > 0 and partial.attrs["complete"] == 0

@@ -491,13 +491,19 @@ def _write_checkpoint(path: Path, sim: Simulation, k: int, eta, paddle, fingerpr
     os.replace(tmp, path)
 
 
-def run_sph(scene, *, progress=True, checkpoint_path=None, resume=False, **options):
+def run_sph(scene, resolution=None, *, progress=True, checkpoint_path=None, resume=False, **options):
     """Run the WCSPH twin on a scene and return its gauges.
+
+    Called as every twin model is (:mod:`labwave.twin.models`).
 
     Parameters
     ----------
     scene : labwave.twin.scene.Scene
         Flume, drive trajectory, gauges, gap, resolution (ny).
+    resolution : int, optional
+        Particles over the depth ny [-] (a whole number: a fraction is dropped, as the scene's
+        resolution's is); default the option ``ny``, else ``scene.resolution``, else
+        :data:`DEFAULT_NY`. Not with the option ``ny``.
     progress : bool
         Show a tqdm bar in simulated time (steps/s, time left).
     checkpoint_path : str or os.PathLike, optional
@@ -519,7 +525,14 @@ def run_sph(scene, *, progress=True, checkpoint_path=None, resume=False, **optio
     SimulationError
         Divergence (NaN, density out of range, a particle outside the tank) or too few
         particles over the depth; ``.partial`` holds the GaugeDataset recorded so far.
+    ConfigError
+        ``resolution`` and the option ``ny`` both given.
     """
+    if resolution is not None:
+        if options.get("ny") is not None:
+            raise ConfigError(f"SPH model: the resolution is given twice (resolution = {resolution}, "
+                              f"ny = {options['ny']}); give one")
+        scene = dataclasses.replace(scene, resolution=int(resolution))
     opts = SPHOptions(**options)
     sim, ny = build_flume(scene, opts)
     fs = float(scene.sample_rate)
