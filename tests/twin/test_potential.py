@@ -190,3 +190,25 @@ def test_potential_model_refuses_a_gap(short_scene):
 
     with pytest.raises(ConfigError, match="gap"):
         run_potential(dataclasses.replace(short_scene, gap=0.005), resolution=4.0, progress=False)
+
+
+def test_set_memory_sets_the_layers_memory_and_clears_the_cached_rates():
+    """A still tank with a remembered flow: the layers' stress (−√ν Σ w_k s_k z_k) drives φ̃ at once."""
+    from labwave.errors import ConfigError
+    from labwave.twin.losses import BoundaryLayer
+
+    flume = PotentialFlume(6.0, 0.3, 41, 6, FixedWall(0.0))
+    layer = BoundaryLayer.for_step(1e-6, 1.0, 0.01)
+    with pytest.raises(ConfigError, match="set_losses first"):
+        flume.set_memory(np.zeros((41, layer.modes)), np.zeros((41, layer.modes)))
+    flume.set_losses(layer)
+    still = flume.current_rates()[1]
+    assert np.all(still == 0.0)
+    with pytest.raises(ConfigError, match=r"shape \(40, "):
+        flume.set_memory(np.zeros((40, layer.modes)), np.zeros((41, layer.modes)))
+    z = np.outer(np.linspace(0.0, 1e-3, 41), np.ones(layer.modes))
+    flume.set_memory(z, 2.0 * z)
+    remembered = flume.current_rates()[1]
+    assert np.any(remembered != 0.0)
+    np.testing.assert_array_equal(remembered, flume.rates(flume.t, flume.eta, flume.phis, flume.aux)[1])
+    assert flume.aux[2] == 0.0
