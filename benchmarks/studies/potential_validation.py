@@ -40,12 +40,12 @@ from labwave.theory import get_theory
 from labwave.twin.potential import (
     PotentialFlume,
     gregory_weights,
-    propagation_test,
     run_potential,
     size_potential,
-    wavemaker_test,
 )
 from labwave.twin.sgn import run_sgn
+from labwave.twin.verification.propagation import propagation_test
+from labwave.twin.verification.wavemaker import wavemaker_test
 
 RUNS = VALIDATION / "potential_validation.csv"
 
@@ -94,8 +94,8 @@ def against_sgn(rows) -> None:
     for eps in SGN_EPSILONS:
         scene = seed_scene(epsilon=eps)
         results = {}
-        for model, run in (("potential", lambda: run_potential(scene, points_per_depth=4.0, progress=False)),
-                           ("sgn", lambda: run_sgn(scene, cells_per_depth=16.0, progress=False))):
+        for model, run in (("potential", lambda: run_potential(scene, resolution=4.0, progress=False)),
+                           ("sgn", lambda: run_sgn(scene, resolution=16.0, progress=False))):
             start = time.perf_counter()
             ds = run()
             wall = time.perf_counter() - start

@@ -38,7 +38,8 @@ from labwave.analysis.compare import compare_table, gauge_pulses, plot_compare
 from labwave.analysis.pulse import tail_ratio
 from labwave.theory.rayleigh import Rayleigh
 from labwave.twin.fd import FixedWall
-from labwave.twin.sgn import ORDER, SGNFlume, rayleigh_soliton_test, run_sgn
+from labwave.twin.sgn import ORDER, SGNFlume, run_sgn
+from labwave.twin.verification.soliton import rayleigh_soliton_test
 
 
 def fit_order(n, err):
@@ -126,7 +127,7 @@ def scene_study():
     scene = seed_scene()
     rows, runs = [], {}
     for n in (2, 3, 4, 6, 8, 12, 16, 24):
-        ds = run_sgn(scene, cells_per_depth=n, progress=False)
+        ds = run_sgn(scene, resolution=n, progress=False)
         runs[n] = ds
         pulses = gauge_pulses(ds)
         tab = compare_table([ds]).iloc[0]

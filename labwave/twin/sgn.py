@@ -414,22 +414,27 @@ def size_sgn(scene, cells_per_depth: float, *, cfl: float = DEFAULT_CFL) -> SGNS
                    steps=(n_samples - 1) * per_sample, run_time=(n_samples - 1) * sample_dt)
 
 
-def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT_CFL,
-            progress: bool = True, losses: str = "none", leak: bool = False,
+def run_sgn(scene, resolution: float | None = None, *, cfl: float = DEFAULT_CFL, progress: bool = True,
+            checkpoint_path=None, resume: bool = False, losses: str = "none", leak: bool = False,
             discharge_coefficient: float | None = None, wall_width: float | None = None):
     """Run the SGN twin on ``scene``; gauges at the flume's DAQ rate.
+
+    Called as every twin model is (:mod:`labwave.twin.models`).
 
     Parameters
     ----------
     scene : labwave.twin.scene.Scene
-    cells_per_depth : float, optional
-        Grid intervals per depth; default ``scene.resolution``, else sized from
-        ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance` (with
-        the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
+    resolution : float, optional
+        Cells per depth: grid intervals per still-water depth [-]; default ``scene.resolution``,
+        else sized from ``scene.tolerance`` by :func:`labwave.twin.sizing.size_for_tolerance`
+        (with the scene's own β d, as :func:`labwave.twin.run_twin` sizes it).
     cfl : float
         Courant number [-].
     progress : bool or None
         Show a tqdm bar; None: only when stderr is a terminal.
+    checkpoint_path, resume : optional
+        Accepted as by every twin model and ignored: an SGN run takes seconds and keeps no
+        checkpoint, so a run asked to resume runs from the start (the result a resumed run gives).
     losses : {'none', 'walls'}
         ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
         the flume's width and viscosity. ``none`` (the default here; the twin's
@@ -447,7 +452,8 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     xarray.Dataset
         A GaugeDataset with ``source = "sgn"``, ``paddle_x`` and the solver's
         settings as attributes (``cells``, ``cells_per_depth``, ``steps``, ``dt``,
-        ``wall_s``, ``domain_length``, ``volume_error``, ``scheme``), and what losses it had:
+        ``wall_s``, ``domain_length``, ``scheme``), ``volume_error`` (the twin models' common
+        diagnostic, :mod:`labwave.twin.models`; the volume by Simpson's rule), and what losses it had:
         ``losses``, ``kinematic_viscosity`` [m²/s] and ``wall_width`` [m] (with walls),
         ``gap``, ``side_gap``, ``discharge_coefficient``, ``back_length`` [m] and ``leaked_volume``
         [m²] (with a leak; ``volume_error`` counts the leaked volume).
@@ -459,11 +465,11 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
     """
     from labwave.gauges.schema import make_gauge_dataset
 
-    if cells_per_depth is None:
-        cells_per_depth = scene.resolution
-    if cells_per_depth is None:
-        cells_per_depth = size_for_tolerance("sgn", scene.tolerance, scene)
-    size = size_sgn(scene, cells_per_depth, cfl=cfl)
+    if resolution is None:
+        resolution = scene.resolution
+    if resolution is None:
+        resolution = size_for_tolerance("sgn", scene.tolerance, scene)
+    size = size_sgn(scene, resolution, cfl=cfl)
     flume = SGNFlume(size.length, scene.depth, size.cells, scene.trajectory, g=scene.wave.g)
     loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
                                model="SGN")
@@ -486,7 +492,7 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
             sample_rate_hz=scene.sample_rate, source="sgn", theory=scene.wave.name, method=scene.method,
             epsilon=scene.wave.epsilon, flume=scene.flume.name, paddle_x=np.array([r[1] for r in records]),
             model="sgn", scheme="SGN, 4th-order finite differences + banded elliptic solve, RK4",
-            order=ORDER, cells=size.cells, cells_per_depth=float(cells_per_depth), steps=flume.steps,
+            order=ORDER, cells=size.cells, cells_per_depth=float(resolution), steps=flume.steps,
             dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
             domain_length=size.length, **loss_attrs, **extra)
 
@@ -499,93 +505,3 @@ def run_sgn(scene, *, cells_per_depth: float | None = None, cfl: float = DEFAULT
         return dataset(volume_error=float((flume.volume() - flume.leaked) / volume0 - 1.0),
                        leaked_volume=float(flume.leaked))
     return dataset(volume_error=float(flume.volume() / volume0 - 1.0))
-
-
-# ---- Rayleigh's solitary wave: the exact-solution test ----------------------------
-
-@dataclass(frozen=True)
-class SolitonResult:
-    """How well the SGN model keeps Rayleigh's solitary wave.
-
-    Attributes
-    ----------
-    cells_per_depth : float
-    epsilon : float
-    distance : float
-        Distance travelled [m].
-    amplitude_error : float
-        Relative crest-height error at the end (A_num − A)/A [-].
-    celerity_error : float
-        Relative error of the mean crest speed (c_num − c)/c [-].
-    profile_error : float
-        max|η_num − η_exact| / A at the end [-].
-    volume_error : float
-        Relative change of the water volume [-].
-    wall_s : float
-        Wall time [s].
-    steps : int
-    """
-
-    cells_per_depth: float
-    epsilon: float
-    distance: float
-    amplitude_error: float
-    celerity_error: float
-    profile_error: float
-    volume_error: float
-    wall_s: float
-    steps: int
-
-
-def rayleigh_soliton_test(epsilon: float = 0.3, depth: float = 0.3, cells_per_depth: float = 8.0, *,
-                          distance_depths: float = 80.0, margin_depths: float = 20.0,
-                          cfl: float = DEFAULT_CFL, g: float = GRAVITY) -> SolitonResult:
-    """Start Rayleigh's solitary wave in a still tank and let it travel ``distance_depths`` d.
-
-    Parameters
-    ----------
-    epsilon : float
-        A/d [-].
-    depth : float
-        d [m].
-    cells_per_depth : float
-        Grid intervals per depth [-].
-    distance_depths : float
-        Distance to travel, in depths [-].
-    margin_depths : float
-        Still water between the walls and the pulse's crest at start and end, in depths [-].
-    cfl : float
-        Courant number [-].
-
-    Returns
-    -------
-    SolitonResult
-    """
-    from labwave.theory.rayleigh import Rayleigh
-
-    wave = Rayleigh.from_epsilon(depth, epsilon, g=g)
-    c = wave.celerity
-    x0 = margin_depths * depth
-    length = (2.0 * margin_depths + distance_depths) * depth
-    cells = int(round(length / depth * cells_per_depth))
-    flume = SGNFlume(length, depth, cells, FixedWall(0.0), g=g)
-    x = flume.nodes()
-    eta0 = wave.eta(-(x - x0))
-    flume.set_state(eta0, c * eta0 / (depth + eta0))
-    volume0 = flume.volume()
-    t_end = distance_depths * depth / c
-    dx = length / cells
-    speed = c + c * epsilon / (1.0 + epsilon)
-    steps = int(math.ceil(t_end / (cfl * dx / speed)))
-    dt = t_end / steps
-    start = _time.perf_counter()
-    flume.run(t_end, dt, every=steps)
-    wall = _time.perf_counter() - start
-    xc, ac = crest(x, flume.eta)
-    exact = wave.eta(c * t_end - (x - x0))
-    return SolitonResult(
-        cells_per_depth=float(cells_per_depth), epsilon=float(epsilon), distance=distance_depths * depth,
-        amplitude_error=ac / wave.amplitude - 1.0,
-        celerity_error=(xc - x0) / t_end / c - 1.0,
-        profile_error=float(np.max(np.abs(flume.eta - exact)) / wave.amplitude),
-        volume_error=flume.volume() / volume0 - 1.0, wall_s=wall, steps=flume.steps)

@@ -15,11 +15,11 @@ from labwave.twin.potential import (
     PotentialFlume,
     chebyshev,
     gregory_weights,
-    propagation_test,
     run_potential,
 )
 from labwave.twin.run import plan_twin
 from labwave.twin.scene import make_scene
+from labwave.twin.verification.propagation import propagation_test
 
 
 @pytest.mark.parametrize("levels", [5, 8, 12])
@@ -80,7 +80,7 @@ def short_scene(flume):
 
 @pytest.fixture(scope="module")
 def short_run(short_scene):
-    return run_potential(short_scene, points_per_depth=4.0, progress=False)
+    return run_potential(short_scene, resolution=4.0, progress=False)
 
 
 def test_piston_run_is_a_gauge_dataset_with_its_diagnostics(short_run, short_scene):
@@ -153,7 +153,7 @@ def test_a_breaking_shove_stops_with_step_time_cause_and_the_gauges_so_far(short
 
     scene = dataclasses.replace(short_scene, trajectory=_Shove())
     with pytest.raises(SimulationError, match=r"step \d+, t = .*potential model: ") as info:
-        run_potential(scene, points_per_depth=4.0, progress=False)
+        run_potential(scene, resolution=4.0, progress=False)
     err = info.value
     assert err.step > 0 and 0.0 < err.time < scene.run_time
     assert any(cause in str(err) for cause in ("overturning", "bed", "highest", "finite", "singular"))
@@ -189,4 +189,26 @@ def test_potential_model_refuses_a_gap(short_scene):
     from labwave.errors import ConfigError
 
     with pytest.raises(ConfigError, match="gap"):
-        run_potential(dataclasses.replace(short_scene, gap=0.005), points_per_depth=4.0, progress=False)
+        run_potential(dataclasses.replace(short_scene, gap=0.005), resolution=4.0, progress=False)
+
+
+def test_set_memory_sets_the_layers_memory_and_clears_the_cached_rates():
+    """A still tank with a remembered flow: the layers' stress (−√ν Σ w_k s_k z_k) drives φ̃ at once."""
+    from labwave.errors import ConfigError
+    from labwave.twin.losses import BoundaryLayer
+
+    flume = PotentialFlume(6.0, 0.3, 41, 6, FixedWall(0.0))
+    layer = BoundaryLayer.for_step(1e-6, 1.0, 0.01)
+    with pytest.raises(ConfigError, match="set_losses first"):
+        flume.set_memory(np.zeros((41, layer.modes)), np.zeros((41, layer.modes)))
+    flume.set_losses(layer)
+    still = flume.current_rates()[1]
+    assert np.all(still == 0.0)
+    with pytest.raises(ConfigError, match=r"shape \(40, "):
+        flume.set_memory(np.zeros((40, layer.modes)), np.zeros((41, layer.modes)))
+    z = np.outer(np.linspace(0.0, 1e-3, 41), np.ones(layer.modes))
+    flume.set_memory(z, 2.0 * z)
+    remembered = flume.current_rates()[1]
+    assert np.any(remembered != 0.0)
+    np.testing.assert_array_equal(remembered, flume.rates(flume.t, flume.eta, flume.phis, flume.aux)[1])
+    assert flume.aux[2] == 0.0

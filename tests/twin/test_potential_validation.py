@@ -8,9 +8,11 @@ import pytest
 
 from labwave.analysis import analyse
 from labwave.theory import get_theory
-from labwave.twin.potential import propagation_test, run_potential, wavemaker_test
+from labwave.twin.potential import run_potential
 from labwave.twin.scene import make_scene
 from labwave.twin.sgn import run_sgn
+from labwave.twin.verification.propagation import propagation_test
+from labwave.twin.verification.wavemaker import wavemaker_test
 
 pytestmark = pytest.mark.slow
 
@@ -40,8 +42,8 @@ def test_small_strokes_follow_biesel(kd):
 @pytest.fixture(scope="module")
 def small_amplitude(flume):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.1)
-    return (analyse(run_potential(scene, points_per_depth=4.0, progress=False)),
-            analyse(run_sgn(scene, cells_per_depth=16.0, progress=False)))
+    return (analyse(run_potential(scene, resolution=4.0, progress=False)),
+            analyse(run_sgn(scene, resolution=16.0, progress=False)))
 
 
 def test_celerity_agrees_with_sgn_at_small_amplitude(small_amplitude):
@@ -62,8 +64,8 @@ def test_amplitude_above_sgn_by_a_model_difference_that_vanishes_as_epsilon_fall
     same_volume = get_theory("exact").from_volume(0.3, rayleigh.volume).amplitude / rayleigh.amplitude - 1.0
     assert 0.0 < excess < same_volume
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.05)
-    a_p = float(analyse(run_potential(scene, points_per_depth=4.0, progress=False)).gauges["amplitude_m"].iloc[-1])
-    a_s = float(analyse(run_sgn(scene, cells_per_depth=16.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    a_p = float(analyse(run_potential(scene, resolution=4.0, progress=False)).gauges["amplitude_m"].iloc[-1])
+    a_s = float(analyse(run_sgn(scene, resolution=16.0, progress=False)).gauges["amplitude_m"].iloc[-1])
     assert 0.0 < a_p / a_s - 1.0 < min(0.005, 0.5 * excess)
 
 
@@ -83,12 +85,12 @@ def test_seed_scene_converged_at_the_sized_resolution(flume):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
     ppd = size_for_tolerance("potential", 1e-3, scene)
     assert ppd < finest["points_per_depth"]
-    ds = run_potential(scene, points_per_depth=ppd, progress=False)
+    ds = run_potential(scene, resolution=ppd, progress=False)
     a80 = float(analyse(ds).gauges["amplitude_m"].iloc[-1]) / scene.wave.amplitude
     # regression pin: the finest stored run (8 points per depth) is the code's own earlier output
     assert abs(a80 / finest["A_80d_over_target"] - 1.0) < 1e-3
     # independent: ∫η dx = d ΔX_p exactly, and the GM paddle's Rayleigh volume makes a wave above the
     # target (Rayleigh's is no solitary wave in potential flow) but below the exact wave of all that volume
-    assert abs(ds.attrs["displaced_volume_error"]) < 1e-10
+    assert abs(ds.attrs["volume_error"]) < 1e-10
     same_volume = get_theory("exact").from_volume(0.3, scene.wave.volume).amplitude / scene.wave.amplitude
     assert 1.0 < a80 < same_volume
