@@ -14,8 +14,6 @@ from functools import lru_cache
 import numpy as np
 from scipy import sparse
 
-from labwave.analysis.pulse import crest  # noqa: F401  (only for labwave/twin/keulegan.py's import, until it moves)
-
 
 def fd_weights(z: float, x, m: int) -> np.ndarray:
     """Finite-difference weights of derivatives 0..m at ``z`` on nodes ``x`` (Fornberg 1988).

@@ -84,25 +84,27 @@ def test_damped_soliton_energy_loses_at_the_adiabatic_rate(half, distance):
     assert 0.7 * keulegan < r.loss(distance) < keulegan
 
 
-def _left_going_offset_closed_form(eps):
-    """L/A = (1 + 2d/B) √ν/(4c₀d) ∫₀^∞ (−c₀∂ₓ)^½ η dx / A on η = A sech²(κx), the integral by Parseval with
-    the transform πk/(κ² sinh(πk/2κ)) of sech²: √c₀ A (2κ/π)^(3/2) I/(√2 κ²), I = ∫₀^∞ √q/sinh q dq
-    = 2(1 − 2^(−3/2)) Γ(3/2) ζ(3/2)."""
-    from scipy.special import gamma, zeta
-
+def _left_going_offset_by_fft(eps):
+    """L/A = (1 + 2d/B) √ν/(4c₀d) ∫₀^∞ (−c₀∂ₓ)^½ η dx / A on η = A sech²(κx), the half-derivative by FFT on a
+    periodic window of 4·10⁴/κ (the |x|^(−3/2) tail it cuts costs 0.15 %; 0.99848 of the limit measured,
+    rising towards it as the window grows: 0.957 at 400/κ, 0.988 at 4000/κ)."""
     c0 = math.sqrt(GRAVITY * D)
     amp = eps * D
     kappa = math.sqrt(3.0 * amp / (4.0 * D ** 3))
-    integral = 2.0 * (1.0 - 2.0 ** -1.5) * gamma(1.5) * zeta(1.5)
-    assert integral == pytest.approx(quad(lambda q: math.sqrt(q) / math.sinh(q), 0.0, 200.0)[0], rel=1e-9)
-    ahead = math.sqrt(c0) * amp * (2.0 * kappa / math.pi) ** 1.5 * integral / (math.sqrt(2.0) * kappa ** 2)
+    n, length = 1 << 22, 4.0e4 / kappa
+    dx = length / n
+    x = (np.arange(n) - n // 2) * dx
+    eta = amp / np.cosh(np.minimum(np.abs(kappa * x), 300.0)) ** 2
+    k = 2.0 * np.pi * np.fft.rfftfreq(n, dx)
+    half = np.fft.irfft(np.sqrt(-1j * c0 * k + 0j) * np.fft.rfft(eta), n)
+    ahead = float(np.sum(half[x >= 0.0]) * dx)
     return (1.0 + 2.0 * D / B) * math.sqrt(NU) / (4.0 * c0 * D) * ahead / amp
 
 
 def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     """ε = 0.025 over 10 d: SGN (the stress on the momentum, two-way) loses less than the damped KdV
     (one-way) by the left-going wave the stress sheds under the crest (:func:`left_going_offset`,
-    0.155 % of A); the rates differ by O(ε) only, so over 10 d that is most of the difference."""
+    0.162 % of A); the rates differ by O(ε) only, so over 10 d that is most of the difference."""
     from labwave.twin.verification.keulegan import placed_wave_damping
 
     eps = 0.025
@@ -110,9 +112,6 @@ def test_sgn_crest_keeps_the_left_going_offset_above_damped_kdv():
     kdv = damped_kdv_soliton(eps, D, B, nu=NU, distance_depths=10.0, records=3, ahead_depths=80.0,
                              behind_depths=120.0, cells_per_depth=4.0)
     offset = left_going_offset(eps, D, B, NU)
-    # regression pin: the function's own value
-    assert offset == pytest.approx(1.55e-3, rel=0.02)
-    # independent: the same L in closed form (the Fourier transform of sech², no FFT); left_going_offset's FFT
-    # window (400/κ, periodic) cuts the half-derivative's |x|^(-3/2) tail and reads 4.5 % low
-    assert offset == pytest.approx(_left_going_offset_closed_form(eps), rel=0.05)
+    # independent: the closed form of left_going_offset against the half-derivative by FFT on a long window
+    assert offset == pytest.approx(_left_going_offset_by_fft(eps), rel=2e-3)
     assert kdv.loss(sgn.distance / D) - sgn.loss == pytest.approx(offset, rel=0.1)    # measured 1.56e-3

@@ -89,8 +89,10 @@ def left_going_offset(epsilon: float, depth: float, width: float, nu: float, g: 
     steady, under the crest it is L = (d/4c₀²) ∫_crest^∞ F dξ, with F = (K√ν/d) ∂ₜ^½u and u = c₀η/d.
     A model that carries the stress on the momentum (SGN, potential flow) and starts from a pure
     right-going wave builds this L under its crest over the first pulse width, so its crest loses
-    L/A less than the damped KdV's, once. Evaluated here on η = A sech²(κx) with ∂ₜ^½ → (−c₀∂ₓ)^½
-    by FFT.
+    L/A less than the damped KdV's, once. Evaluated on η = A sech²(κx) with ∂ₜ^½ → (−c₀∂ₓ)^½, in
+    closed form: by Parseval with sech²'s transform πk/(κ² sinh(πk/2κ)),
+    ∫₀^∞ (−c₀∂ₓ)^½η dx = √c₀ A (2κ/π)^(3/2) I/(√2 κ²) with I = ∫₀^∞ √q/sinh q dq
+    = 2(1 − 2^(−3/2)) Γ(3/2) ζ(3/2).
 
     Parameters
     ----------
@@ -110,14 +112,8 @@ def left_going_offset(epsilon: float, depth: float, width: float, nu: float, g: 
     c0 = math.sqrt(g * depth)
     amp = epsilon * depth
     kappa = math.sqrt(3.0 * amp / (4.0 * depth ** 3))
-    n = 1 << 16
-    length = 400.0 / kappa
-    dx = length / n
-    x = (np.arange(n) - n // 2) * dx
-    eta = amp * sech2(kappa * x)
-    k = 2.0 * math.pi * np.fft.rfftfreq(n, dx)
-    half = np.fft.irfft(np.sqrt(-1j * c0 * k + 0j) * np.fft.rfft(eta), n)
-    ahead = float(np.sum(half[x >= 0.0]) * dx)
+    integral = 2.0 * (1.0 - 2.0 ** -1.5) * gamma(1.5) * zeta(1.5)
+    ahead = math.sqrt(c0) * amp * (2.0 * kappa / math.pi) ** 1.5 * integral / (math.sqrt(2.0) * kappa ** 2)
     factor = 1.0 + 2.0 * depth / width
     return factor * math.sqrt(nu) / (4.0 * c0 * depth) * ahead / amp
 

@@ -110,7 +110,8 @@ def placed_wave_damping(model: str = "sgn", epsilon: float = 0.3, depth: float =
 
     from labwave.theory import get_theory
     from labwave.theory.damping import keulegan_amplitude
-    from labwave.twin.fd import FixedWall, crest
+    from labwave.analysis.pulse import crest
+    from labwave.twin.fd import FixedWall
 
     length = (2.0 * margin_depths + settle_depths + distance_depths) * depth
     x0 = margin_depths * depth

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from labwave.constants import GRAVITY
-from labwave.twin.fd import FixedWall, crest
+from labwave.analysis.pulse import crest
+from labwave.twin.fd import FixedWall
 from labwave.twin.sgn import DEFAULT_CFL, SGNFlume
 
 
