@@ -11,7 +11,7 @@ the resolution that meets a 1 % tolerance) and its drive file are made; then the
   every import included), the time a person waits; with its CPU time and the machine's load average,
   since wall times on a shared machine grow with its load.
 
-Targets (issue 19): under 3 MB, written in under 10 s. Prints the figures, writes
+Targets: under 3 MB, written in under 10 s. Prints the figures, writes
 docs/benchmarks/report_size.csv and, through Debian's Chromium (Playwright), the screenshots of
 docs/report.md: docs/images/report_top.png (the head of the page: overview, programme and limits,
 the first gauges) and docs/images/report_tables.png (the analysis tables). Takes about half a minute.

@@ -1,4 +1,4 @@
-"""Synthetic recordings: the analysis recovers what the generator put in (the issue's must-show)."""
+"""Synthetic recordings: the analysis recovers what the generator put in (recovery within the noise)."""
 
 from __future__ import annotations
 

@@ -67,7 +67,7 @@ def test_duplicate_cases_are_refused(tmp_path):
 
 
 def test_toml_losses_and_leak_settings(tmp_path):
-    """A case file may set the twin's losses and leak (issue 17); a bad value names the file and key."""
+    """A case file may set the twin's losses and leak; a bad value names the file and key."""
     path = tmp_path / "cases.toml"
     path.write_text('losses = "none"\nleak = "no"\n[grid]\ntheory = "rayleigh"\nepsilon = 0.3\n', encoding="utf-8")
     cases, settings = read_cases(path)

@@ -112,7 +112,7 @@ def test_the_newest_record_of_the_current_hash_is_the_one_reported(tmp_path):
 
 
 def test_a_sweep_resumed_with_other_losses_runs_its_cases_again(tmp_path, capsys, short_profile):
-    """The losses and the leak choice are in each case's hash (issue 17): a sweep resumed with
+    """The losses and the leak choice are in each case's hash: a sweep resumed with
     another --losses must not report the old runs, and the summary says which losses each case had."""
     name = "rayleigh_gm_d0.3_e0.3_sgn_r2"
     args = ["sweep", "--theory", "rayleigh", "--epsilon", "0.3", "--model", "sgn", "--resolution", "2",

@@ -103,7 +103,7 @@ def test_piston_run_keeps_volume_and_energy_through_the_stroke(short_run, short_
     stroke = short_scene.trajectory.x_end - short_scene.trajectory.x_start
     assert moved == pytest.approx(stroke, rel=1e-12)
     volume_error = (float(ds["volume"][after]) - short_scene.depth * stroke) / (short_scene.depth * stroke)
-    assert abs(volume_error) < 1e-9       # issue 16: 1e-6; without the face's flux correction 6.7e-5
+    assert abs(volume_error) < 1e-9       # asked: 1e-6; without the face's flux correction 6.7e-5
     work = float(ds["piston_work"][after])
     assert work > 0.5 * 1000 * 9.81 * short_scene.depth ** 2 * stroke   # at least the hydrostatic part
     assert abs(float(ds["energy"][after]) - work) < 1e-4 * work
@@ -111,7 +111,7 @@ def test_piston_run_keeps_volume_and_energy_through_the_stroke(short_run, short_
 
 def test_volume_after_the_stroke_at_the_default_resolution(short_scene, short_run):
     """∫η dx just after the stroke against the volume the piston displaced, d S, at the resolution the
-    model sizes for the scene's tolerance (2 points per depth; issue 16 asks for 1e-6). The face's
+    model sizes for the scene's tolerance (2 points per depth; 1e-6 is asked). The face's
     flux correction keeps it; the correction itself must be a truncation error: a small part of the
     paddle's speed that falls fast with the grid (without it the volume misses by 6.3e-4 of d S here,
     6.7e-5 at 4 points per depth)."""
