@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -26,18 +28,120 @@ def assert_same(a: xr.Dataset, b: xr.Dataset):
             assert value == other and type(np.asarray(value).item()) is type(np.asarray(other).item()), key
 
 
+#: a line of the global ``history`` the writer appends
+HISTORY_LINE = re.compile(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ: labwave \S+ \S.*")
+#: the synthetic runs' trigger on the clock: header start 2026-01-01T09:00:00 + trigger_s 4.5301 s
+SYNTHETIC_EPOCH = "2026-01-01T09:00:04.530100"
+
+
+def assert_read_back(a: xr.Dataset, b: xr.Dataset, epoch: str):
+    """``b``, read back from the file of ``a``, is ``a`` exactly, plus what the file adds: ``time``'s
+    ``epoch`` (the trigger's clock time) and one more ``history`` line."""
+    assert b["time"].attrs["epoch"] == epoch
+    lines = b.attrs["history"].split("\n")
+    assert lines[:-1] == (a.attrs["history"].split("\n") if "history" in a.attrs else [])
+    assert HISTORY_LINE.fullmatch(lines[-1]), lines[-1]
+    b = b.copy()
+    b.attrs = {k: v for k, v in b.attrs.items() if k != "history" or "history" in a.attrs}
+    if "history" in a.attrs:
+        b.attrs["history"] = a.attrs["history"]
+    b["time"].attrs = {k: v for k, v in b["time"].attrs.items() if k != "epoch" or "epoch" in a["time"].attrs}
+    assert_same(a, b)
+
+
 def test_round_trip_single_run(tmp_path, synthetic_files):
     path, _ = synthetic_files[0]
     ds = read_gauge_file(path, "iitb_hr_wallingford")
     out = write_gauge_dataset(ds, tmp_path / "run.nc")
-    assert_same(ds, open_gauge_dataset(out))
+    assert_read_back(ds, open_gauge_dataset(out), SYNTHETIC_EPOCH)
 
 
 def test_round_trip_stacked_runs(tmp_path, synthetic_files):
     ds = ingest_files([p for p, _ in synthetic_files], "iitb_hr_wallingford")
     assert ds["eta"].dims == ("run", "gauge", "time")
     out = write_gauge_dataset(ds, tmp_path / "runs.nc")
-    assert_same(ds, open_gauge_dataset(out))
+    back = open_gauge_dataset(out)
+    assert_read_back(ds, back, SYNTHETIC_EPOCH)
+    assert float(back["eta"].sel(run="R_GM_1", gauge="WG2").max()) == float(ds["eta"].sel(run="R_GM_1", gauge="WG2").max())
+
+
+def test_a_file_read_and_written_again_keeps_its_epoch_and_adds_to_its_history(tmp_path, small_text):
+    src = tmp_path / "small.txt"
+    src.write_text(small_text)
+    ds = read_gauge_file(src, "iitb_hr_wallingford")
+    first = open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "one.nc", history="test one"))
+    assert first.attrs["history"].endswith(": labwave 0.1.0 test one")
+    second = open_gauge_dataset(write_gauge_dataset(first, tmp_path / "two.nc", history="test two"))
+    assert_read_back(first, second, "2026-01-01T09:00:00.500000")  # start 09:00:00 + trigger_s 0.5 s
+    assert len(second.attrs["history"].split("\n")) == 2 and second.attrs["history"].endswith("test two")
+    assert second.sel(gauge="WG2")["x"].item() == 9.0
+
+
+def test_on_disk_time_is_a_cf_time_coordinate_and_names_are_auxiliary(tmp_path, small_text):
+    import netCDF4
+
+    src = tmp_path / "small.txt"
+    src.write_text(small_text.replace("# start: 2026-01-01T09:00:00", "# start: 2026-01-01T09:00:00+05:30"))
+    out = write_gauge_dataset(read_gauge_file(src, "iitb_hr_wallingford"), tmp_path / "run.nc")
+    with netCDF4.Dataset(out) as nc:
+        time = nc["time"]
+        assert time.units == "seconds since 2026-01-01T09:00:00.500000+05:30"
+        assert time.calendar == "standard" and time.axis == "T" and time.standard_name == "time"
+        assert "_FillValue" not in time.ncattrs() and "trigger" in time.comment
+        assert time[0] == -0.5 and time[-1] == pytest.approx(5.4)  # the same numbers: seconds from the trigger
+        # CF coordinate variables are numeric: the names are auxiliary coordinates over their dimension
+        assert "gauge" not in nc.variables and list(nc["gauge_name"][:]) == ["WG1", "WG2"]
+        assert nc["gauge_name"].dimensions == ("gauge",) and "gauge_name" in nc["eta"].coordinates
+        assert "flag" not in nc.variables and nc["flag_name"].dimensions == ("flag",)
+        assert nc.Conventions == "CF-1.10" and HISTORY_LINE.fullmatch(nc.history)
+    back = open_gauge_dataset(out)
+    assert back["time"].attrs["units"] == "s" and back["time"].dtype == np.float64
+    assert back["time"].attrs["epoch"] == "2026-01-01T09:00:00.500000+05:30"
+
+
+def test_a_twin_without_a_clock_gets_the_stated_placeholder_epoch(tmp_path):
+    from labwave.gauges.netcdf import UNKNOWN_EPOCH
+    from labwave.gauges.schema import make_gauge_dataset
+
+    ds = make_gauge_dataset(np.zeros((1, 3)), [0.0, 0.1, 0.2], ["WG1"], [3.0], depth=0.3,
+                            sample_rate_hz=10.0, source="sgn")
+    out = write_gauge_dataset(ds, tmp_path / "twin.nc")
+    with xr.open_dataset(out, decode_times=False) as f:
+        assert f["time"].attrs["units"] == "seconds since 1970-01-01T00:00:00Z" == f"seconds since {UNKNOWN_EPOCH}"
+        assert "not known" in f["time"].attrs["comment"]
+    assert_read_back(ds, open_gauge_dataset(out), UNKNOWN_EPOCH)
+
+
+def test_a_file_of_the_layout_before_cf_time_still_opens(tmp_path):
+    """Written before the CF rules: time in units s with a _FillValue, string dimension coordinates
+    (gauge), no history; built here by hand with netCDF4."""
+    import netCDF4
+
+    path = tmp_path / "old.nc"
+    with netCDF4.Dataset(path, "w") as nc:
+        nc.createDimension("gauge", 2)
+        nc.createDimension("time", 3)
+        gauge = nc.createVariable("gauge", str, ("gauge",))
+        gauge[:] = np.array(["WG1", "WG2"], dtype=object)
+        gauge.long_name = "gauge name"
+        time = nc.createVariable("time", "f8", ("time",), fill_value=np.nan)
+        time[:] = [-0.1, 0.0, 0.1]
+        time.setncatts({"units": "s", "long_name": "time from the paddle trigger", "standard_name": "time"})
+        x = nc.createVariable("x", "f8", ("gauge",), fill_value=np.nan)
+        x[:] = [3.0, 9.0]
+        x.setncatts({"units": "m", "long_name": "distance from the paddle's mid-stroke"})
+        eta = nc.createVariable("eta", "f4", ("gauge", "time"), fill_value=np.float32(np.nan))
+        eta[:] = np.array([[0.0, 0.01, 0.02], [0.0, 0.0, 0.005]], dtype=np.float32)
+        eta.setncatts({"units": "m", "coordinates": "x"})
+        nc.setncatts({"Conventions": "CF-1.10", "depth": 0.3, "sample_rate_hz": 10.0, "source": "lab",
+                      "labwave_version": "0.1.0", "start": "2026-01-01T09:00:00", "trigger_s": 0.5})
+    ds = open_gauge_dataset(path)
+    assert ds["time"].dtype == np.float64 and ds["time"].attrs["units"] == "s" and "epoch" not in ds["time"].attrs
+    np.testing.assert_array_equal(ds["time"].values, [-0.1, 0.0, 0.1])
+    assert float(ds["eta"].sel(gauge="WG1", time=0.1)) == np.float32(0.02) and "history" not in ds.attrs
+    # and written again, it is a CF file whose epoch is the header's trigger
+    again = open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "new.nc"))
+    assert_read_back(ds, again, "2026-01-01T09:00:00.500000")
 
 
 def test_never_overwrites_without_force(tmp_path, synthetic_files):
@@ -48,7 +152,7 @@ def test_never_overwrites_without_force(tmp_path, synthetic_files):
         write_gauge_dataset(ds, target)
     assert target.read_bytes() == b"precious"
     write_gauge_dataset(ds, target, force=True)
-    assert_same(ds, open_gauge_dataset(target))
+    assert_read_back(ds, open_gauge_dataset(target), SYNTHETIC_EPOCH)
 
 
 def test_failed_write_leaves_nothing_behind(tmp_path, synthetic_files, monkeypatch):
