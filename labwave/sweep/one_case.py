@@ -23,6 +23,43 @@ from labwave.sweep.store import netcdf_attr
 JOBS = ("twin", "drive", "correct")
 
 
+#: units and long names of the analysis's numeric measures in a case file (docs/analysis.md defines them)
+MEASURE_ATTRS = {
+    "x_over_d": ("1", "gauge distance from the paddle's mid-stroke over the depth"),
+    "amplitude_m": ("m", "main-pulse amplitude A"),
+    "epsilon_measured": ("1", "measured A/d"),
+    "arrival_s": ("s", "crest time of the main pulse from the paddle trigger"),
+    "fwhm_s": ("s", "full width at half maximum of the main pulse"),
+    "noise_m": ("m", "noise of the record"),
+    "stability_pct": ("%", "amplitude change from the reference gauge, (A - A_ref) / A_ref"),
+    "trailing_ratio": ("1", "trailing wave over the main pulse, a'/A"),
+    "trailing_elevation_m": ("m", "trailing wave's elevation a'"),
+    "trailing_time_s": ("s", "time of the trailing wave from the paddle trigger"),
+    "keulegan_amplitude_m": ("m", "amplitude by Keulegan's boundary-layer damping from the reference gauge"),
+    "keulegan_damping_pct": ("%", "Keulegan's damping from the reference gauge"),
+    "measured_damping_pct": ("%", "measured damping from the reference gauge, -stability_pct"),
+    "profile_rms_m": ("m", "RMS departure of the profile from the theory's over the pulse"),
+    "profile_rms_pct": ("%", "RMS departure of the profile from the theory's, relative to A"),
+    "epsilon_target": ("1", "target A/d"),
+    "celerity_m_s": ("m s-1", "celerity from the crest arrivals over the stretch"),
+    "celerity_xcorr_m_s": ("m s-1", "celerity from the cross-correlation over the stretch"),
+    "celerity_first_last_m_s": ("m s-1", "celerity from the crest arrivals, first to last live gauge"),
+    "celerity_10d_80d_m_s": ("m s-1", "celerity from the crest arrivals, 10 d to 80 d"),
+    "celerity_exact_m_s": ("m s-1", "exact solitary wave's celerity at the reference A/d"),
+    "celerity_reference_epsilon": ("1", "A/d of the exact celerity"),
+    "celerity_deviation_pct": ("%", "celerity's departure from the exact one"),
+    "celerity_theory_m_s": ("m s-1", "target theory's celerity at the reference A/d"),
+    "trailing_ratio_farthest": ("1", "a'/A at the farthest gauge"),
+    "trailing_gauge_x_over_d": ("1", "distance of the farthest gauge over the depth"),
+}
+
+
+def _measure_attrs(name: str) -> dict:
+    """``units`` and ``long_name`` of a measure (:data:`MEASURE_ATTRS`; none for a text column)."""
+    units, long_name = MEASURE_ATTRS.get(name, (None, None))
+    return {} if units is None else {"units": units, "long_name": long_name}
+
+
 def case_measures(ds: xr.Dataset, case: Case) -> xr.Dataset:
     """The case's measures from its twin GaugeDataset, by :func:`labwave.analysis.analyse`.
 
@@ -47,12 +84,13 @@ def case_measures(ds: xr.Dataset, case: Case) -> xr.Dataset:
     frame = result.gauges.drop(columns=[c for c in ("run", "x_m") if c in result.gauges.columns])
     frame = frame.set_index("gauge")
     out = xr.Dataset({c: ("gauge", frame[c].to_numpy(dtype=float) if frame[c].dtype.kind in "iufb"
-                          else frame[c].astype(str).to_numpy(dtype=str)) for c in frame.columns},
+                          else frame[c].astype(str).to_numpy(dtype=str), _measure_attrs(c))
+                      for c in frame.columns},
                      coords={"gauge": ("gauge", np.array(frame.index, dtype=str))})
     run = result.runs[0] if result.runs else {}
     for key, value in run.items():
         if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-            out[key] = ((), float(value))
+            out[key] = ((), float(value), _measure_attrs(key))
     return out
 
 

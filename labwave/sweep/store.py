@@ -3,7 +3,8 @@
 Per case ``<name>``, in the output folder:
 
 * ``<name>.nc`` — the case's result: the twin's GaugeDataset plus the case's
-  measures; its attributes hold the case's fields and its content hash
+  measures, written CF-clean by :func:`labwave.gauges.netcdf.write_netcdf` (read it with
+  :func:`labwave.gauges.netcdf.open_netcdf`); its attributes hold the case's fields and its content hash
   (:func:`case_hash`: the case, the sweep's settings, the flume profile's
   text and the labwave version) and when it was written (``finished_utc``);
 * ``<name>.error.json`` — a failed case: error type, message, traceback, the
@@ -34,6 +35,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave._io import TMP_PREFIX, atomic_write
+from labwave.gauges.netcdf import write_netcdf
 from labwave.sweep.cases import Case
 
 
@@ -173,7 +175,7 @@ def stored_outcomes(out: Path, name: str) -> list[Outcome]:
     nc, err = result_path(out, name), error_path(out, name)
     if nc.exists():
         try:
-            with xr.open_dataset(nc) as ds:
+            with xr.open_dataset(nc, decode_times=False) as ds:
                 attrs = dict(ds.attrs)
             found.append(Outcome("done", nc, str(attrs.get("case_hash", "")),
                                  str(attrs.get("finished_utc") or _file_stamp(nc))))
@@ -240,7 +242,8 @@ def write_case(out: Path, case: Case, digest: str, record: dict) -> None:
     if record["status"] == "done":
         ds = record["dataset"]
         ds.attrs.update(stamp)
-        write_atomic(nc, lambda tmp: ds.to_netcdf(tmp))
+        ds.attrs.setdefault("title", f"labwave sweep case {case.name}")
+        write_netcdf(ds, nc, force=True, history=f"sweep case {case.name}")
         err.unlink(missing_ok=True)
     else:
         rec = {k: record[k] for k in ("error_type", "error", "traceback", "wall_s")}

@@ -16,6 +16,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave.errors import ConfigError
+from labwave.gauges.netcdf import CONVENTIONS, open_netcdf, write_netcdf
 from labwave.sweep.store import current_outcome, netcdf_attr, write_atomic
 
 SUMMARY_NC = "summary.nc"
@@ -25,6 +26,13 @@ SUMMARY_CSV = "summary.csv"
 #: per-case attributes of a case file copied into the summary (when present)
 _SUMMARY_ATTRS = {"model": "model", "resolution": "resolution_used", "wall_s": "wall_s",
                   "losses": "losses_used", "leak_model": "leak_model"}
+#: units and long names of the summary's own numeric variables (the measures bring theirs from the case files)
+_SUMMARY_VAR_ATTRS = {
+    "resolution_used": {"units": "1", "long_name": "resolution the twin ran at (its model's unit: particles "
+                                                   "over the depth, cells or points per depth)"},
+    "wall_s": {"units": "s", "long_name": "wall-clock time of the case"},
+    "leak_model": {"units": "1", "long_name": "1 where a gap went through the leak model, else 0"},
+}
 
 
 def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
@@ -66,8 +74,8 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
         current = current_outcome(out, case.name, digests.get(case.name) if digests else None)
         ds = None
         if current is not None and current.status == "done":
-            with xr.open_dataset(current.path) as f:
-                ds = f.drop_vars([v for v in f.variables if "time" in f[v].dims]).load()
+            f = open_netcdf(current.path)
+            ds = f.drop_vars([v for v in f.variables if "time" in f[v].dims])
             status[i] = "done"
         elif current is not None:
             status[i] = "failed"
@@ -97,6 +105,7 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
                     text.setdefault(name, np.full(n, "", dtype=object))[i] = value
                 else:
                     scalars.setdefault(name, np.full(n, np.nan))[i] = float(value)
+                    var_attrs.setdefault(name, _SUMMARY_VAR_ATTRS.get(name, {}))
     coords = {
         "case": ("case", np.array(names, dtype=str)),
         "theory": ("case", np.array([c.theory for c in cases], dtype=str)),
@@ -106,7 +115,9 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
         "gap": ("case", np.array([c.gap for c in cases]), {"units": "m", "long_name": "gap under the paddle"}),
         "model_requested": ("case", np.array([c.model for c in cases], dtype=str)),
         "resolution_requested": ("case", np.array([np.nan if c.resolution is None else c.resolution
-                                                    for c in cases])),
+                                                    for c in cases]),
+                                 {"units": "1", "long_name": "resolution the case asked for (NaN: sized by "
+                                                             "the tolerance)"}),
     }
     if gauges:
         coords["gauge"] = ("gauge", np.array(gauges, dtype=str))
@@ -120,7 +131,7 @@ def summarise(cases, output, *, settings=None, digests=None) -> xr.Dataset:
     for name, arr in text.items():
         data[name] = ("case", arr.astype(str))
     summary = xr.Dataset(data, coords=coords)
-    summary.attrs.update(title="labwave sweep summary", labwave_version=__version__,
+    summary.attrs.update(Conventions=CONVENTIONS, title="labwave sweep summary", labwave_version=__version__,
                          cases=n, done=int((status == "done").sum()), failed=int((status == "failed").sum()),
                          missing=int((status == "missing").sum()))
     if settings:
@@ -173,7 +184,7 @@ def write_summary(summary: xr.Dataset, output) -> tuple[Path, Path]:
     """
     out = Path(output)
     nc, csv_path = out / SUMMARY_NC, out / SUMMARY_CSV
-    write_atomic(nc, lambda tmp: summary.to_netcdf(tmp))
+    write_netcdf(summary, nc, force=True, history="sweep summary")
     write_atomic(csv_path, lambda tmp: summary_frame(summary).to_csv(tmp))
     return nc, csv_path
 
@@ -199,5 +210,4 @@ def load_summary(output) -> xr.Dataset:
     path = Path(output) / SUMMARY_NC
     if not path.exists():
         raise ConfigError(f"{path}: no sweep summary here")
-    with xr.open_dataset(path) as ds:
-        return ds.load()
+    return open_netcdf(path)

@@ -53,8 +53,10 @@ def test_local_pool_drive_sweep_records_failures_and_skips_on_rerun(tmp_path):
     # Goring's stroke for Boussinesq GM: S = √(16 A d / 3) (reference README)
     sel = s.where((s.theory == "boussinesq") & (s.epsilon == 0.3), drop=True)
     assert np.allclose(sel.stroke.values, math.sqrt(16 * 0.3 * 0.3 * 0.3 / 3), rtol=2e-3)
-    # the summary on disk is the one returned; the CSV has a row per case
-    xr.testing.assert_identical(load_summary(out), s)
+    # the summary on disk is the one returned, plus the line of history its file gained; the CSV has a row per case
+    back = load_summary(out)
+    assert back.attrs.pop("history").endswith(": labwave 0.1.0 sweep summary")
+    xr.testing.assert_identical(back, s)
     frame = summary_frame(s)
     assert len(frame) == len(cases) and set(frame.status) == {"done", "failed"}
     # a re-run runs only the failed cases (retried by default), the rest are up to date
