@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 
 from labwave import __version__
@@ -233,7 +234,7 @@ def _run_twin(args) -> int:
         checkpoint = Path(str(args.output) + ".checkpoint.npz")
         ds = run_twin(scene, args.model, progress=not args.json, checkpoint_path=checkpoint,
                       resume=args.resume, losses=args.losses, leak=leak)
-        write_gauge_dataset(ds, args.output, force=args.force)
+        write_gauge_dataset(ds, args.output, force=args.force, history=args.command_line)
         summary.update(steps=int(ds.attrs.get("steps", -1)), wall_s=float(ds.attrs.get("wall_s", float("nan"))))
         if plan.particles is not None:
             summary["particles"] = int(ds.attrs.get("particles", plan.particles))
@@ -300,7 +301,7 @@ def _run_ingest(args) -> int:
         warnings.simplefilter("always", LabwaveWarning)
         ds = with_repeatability(ingest_files(args.files, args.flume, format=args.format, quiet=quiet,
                                              strict=args.strict))
-    write_gauge_dataset(ds, args.output, force=args.force)
+    write_gauge_dataset(ds, args.output, force=args.force, history=args.command_line)
     for w in caught:
         print(f"labwave ingest: warning: {w.message}", file=sys.stderr)
     runs = ds.sizes.get("run", 1)
@@ -727,6 +728,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Entry point of the ``labwave`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    # what made a file, for the history line of the netCDF files a command writes
+    args.command_line = " ".join(shlex.quote(str(a)) for a in (sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args) or 0)
     except LabwaveError as exc:

@@ -42,7 +42,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import xarray as xr
 from matplotlib.figure import Figure
 from scipy.interpolate import CubicSpline
 
@@ -50,6 +49,8 @@ from benchmarks._common import REFERENCE, REPO, VALIDATION as DOCS, parser as _p
     write_text
 from labwave import __version__
 from labwave.constants import GRAVITY
+from labwave.errors import IngestError
+from labwave.gauges.netcdf import open_netcdf
 from labwave.sweep import Case, grid_cases, run_sweep, summary_frame
 
 SEED_TABLES = DOCS / "seed_tables.csv"
@@ -126,10 +127,10 @@ def seed_side_by_side(frame: pd.DataFrame, seed: pd.DataFrame):
 
 def _eta_at(out: Path, case: Case, gauge: str = "WG4"):
     """Time from the crest [s] and η [m] at ``gauge`` of a case file."""
-    with xr.open_dataset(out / f"{case.name}.nc") as ds:
-        eta = ds["eta"].sel(gauge=gauge).values
-        t = ds["time"].values
-        crest = float(ds["arrival_s"].sel(gauge=gauge)) if "arrival_s" in ds else float(t[np.nanargmax(eta)])
+    ds = open_netcdf(out / f"{case.name}.nc")
+    eta = ds["eta"].sel(gauge=gauge).values
+    t = ds["time"].values
+    crest = float(ds["arrival_s"].sel(gauge=gauge)) if "arrival_s" in ds else float(t[np.nanargmax(eta)])
     return t - crest, eta
 
 
@@ -288,9 +289,8 @@ def main(argv=None) -> int:
     kinds = []
     for c in cases:
         try:
-            with xr.open_dataset(out / "d0.3" / f"{c.name}.nc") as ds:
-                kinds.append(str(ds["trailing_kind"].sel(gauge="WG4").values))
-        except (FileNotFoundError, KeyError):
+            kinds.append(str(open_netcdf(out / "d0.3" / f"{c.name}.nc")["trailing_kind"].sel(gauge="WG4").values))
+        except (IngestError, KeyError):
             kinds.append("")
     frame["trailing_kind_WG4"] = pd.Series(kinds, index=[c.name for c in cases]).reindex(frame["case"]).values
     seed = pd.read_csv(SEED_TABLES, comment="#")

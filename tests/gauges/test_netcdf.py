@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from labwave import __version__
 from labwave.errors import ConfigError, IngestError
 from labwave.gauges.ingest import ingest_files, open_gauge_dataset, read_gauge_file, write_gauge_dataset
 
@@ -70,7 +71,7 @@ def test_a_file_read_and_written_again_keeps_its_epoch_and_adds_to_its_history(t
     src.write_text(small_text)
     ds = read_gauge_file(src, "iitb_hr_wallingford")
     first = open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "one.nc", history="test one"))
-    assert first.attrs["history"].endswith(": labwave 0.1.0 test one")
+    assert first.attrs["history"].endswith(f": labwave {__version__} test one")
     second = open_gauge_dataset(write_gauge_dataset(first, tmp_path / "two.nc", history="test two"))
     assert_read_back(first, second, "2026-01-01T09:00:00.500000")  # start 09:00:00 + trigger_s 0.5 s
     assert len(second.attrs["history"].split("\n")) == 2 and second.attrs["history"].endswith("test two")

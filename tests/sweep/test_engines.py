@@ -55,7 +55,7 @@ def test_local_pool_drive_sweep_records_failures_and_skips_on_rerun(tmp_path):
     assert np.allclose(sel.stroke.values, math.sqrt(16 * 0.3 * 0.3 * 0.3 / 3), rtol=2e-3)
     # the summary on disk is the one returned, plus the line of history its file gained; the CSV has a row per case
     back = load_summary(out)
-    assert back.attrs.pop("history").endswith(": labwave 0.1.0 sweep summary")
+    assert back.attrs.pop("history").endswith(f": labwave {__version__} sweep summary")
     xr.testing.assert_identical(back, s)
     frame = summary_frame(s)
     assert len(frame) == len(cases) and set(frame.status) == {"done", "failed"}
