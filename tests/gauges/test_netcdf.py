@@ -203,3 +203,32 @@ def test_stacking_pads_and_interpolates(tmp_path, small_text):
         d = tmp_path / "d.txt"
         d.write_text(small_text.replace("# positions_m: 3.0, 9.0", "# positions_m: 3.0, 9.5"))
         stack_runs([ra, read_gauge_file(d, "iitb_hr_wallingford")])
+
+
+def test_a_time_in_another_unit_than_seconds_is_refused_naming_the_file(tmp_path, small_text):
+    src = tmp_path / "small.txt"
+    src.write_text(small_text)
+    ds = read_gauge_file(src, "iitb_hr_wallingford")
+    path = tmp_path / "days.nc"
+    ds.assign_coords(time=ds["time"].assign_attrs(units="days since 2026-01-01")).to_netcdf(path)
+    with pytest.raises(IngestError, match=r"days.nc.*'days since 2026-01-01'"):
+        open_gauge_dataset(path)
+
+
+def test_stacked_runs_of_two_clocks_take_the_first_runs_trigger_as_epoch(tmp_path, small_text):
+    import netCDF4
+
+    from labwave.gauges.ingest import stack_runs
+
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    a.write_text(small_text)
+    b.write_text(small_text.replace("# run: small", "# run: later")
+                 .replace("# start: 2026-01-01T09:00:00", "# start: 2026-01-01T10:30:00"))
+    ds = stack_runs([read_gauge_file(p, "iitb_hr_wallingford") for p in (a, b)])
+    out = write_gauge_dataset(ds, tmp_path / "runs.nc")
+    with netCDF4.Dataset(out) as nc:
+        assert nc["time"].units == "seconds since 2026-01-01T09:00:00.500000"
+        assert "each run's paddle trigger" in nc["time"].comment and "first run's" in nc["time"].comment
+        assert list(nc["run_name"][:]) == ["small", "later"]
+    back = open_gauge_dataset(out)
+    assert back["start"].sel(run="later").item() == "2026-01-01T10:30:00"
