@@ -12,7 +12,7 @@ from labwave.analysis.repeatability import repeatability, with_repeatability
 from labwave.gauges.ingest import open_gauge_dataset, read_gauge_file, stack_runs, write_gauge_dataset
 from labwave.gauges.stacking import run_attribute
 
-from .test_netcdf import assert_same
+from .test_netcdf import assert_read_back
 
 FLUME = "iitb_hr_wallingford"
 
@@ -69,7 +69,9 @@ def test_differing_attributes_are_variables_over_run(runs):
 
 def test_stacked_runs_round_trip_through_netcdf(tmp_path, runs):
     ds = stack_runs(runs)
-    assert_same(ds, open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "runs.nc")))
+    # the epoch: the first run's trigger, start 2026-01-01T09:00:00 + trigger_s 0.5 s
+    assert_read_back(ds, open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "runs.nc")),
+                     "2026-01-01T09:00:00.500000")
 
 
 def test_stacking_adds_no_analysis_and_the_analysis_adds_repeatability(runs):
