@@ -37,15 +37,13 @@ import xarray as xr
 from labwave import __version__
 from labwave._io import atomic_write
 from labwave.errors import IngestError, SchemaError
-from labwave.gauges.schema import validate_gauge_dataset
+from labwave.gauges.schema import CONVENTIONS, validate_gauge_dataset
 from labwave.gauges.stacking import RUN_COORDS, run_variable
 
 #: per-gauge array attributes of an ingested run: an array of this name is per gauge, not per run
 PER_GAUGE_ATTRS = ("still_water_window_start_s", "still_water_window_end_s", "range_m")
 #: the separator the older stacked layout joined the runs' differing attributes with
 JOINED = " | "
-#: the CF conventions every file claims (and the compliance checker's ``cf:1.10`` verifies)
-CONVENTIONS = "CF-1.10"
 #: the epoch of ``time``'s units where the trigger's clock time is not known (a twin run, a record
 #: without a start); the time attribute ``comment`` says so
 UNKNOWN_EPOCH = "1970-01-01T00:00:00Z"

@@ -38,6 +38,9 @@ QUALITY_FLAGS = {
 }
 
 REQUIRED_ATTRS = ("depth", "sample_rate_hz", "source", "labwave_version", "Conventions")
+#: the CF conventions every GaugeDataset and every netCDF file labwave writes claim (the compliance
+#: checker's ``cf:1.10`` verifies the files: labwave.gauges.netcdf)
+CONVENTIONS = "CF-1.10"
 
 
 def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
@@ -117,7 +120,7 @@ def make_gauge_dataset(eta, time, gauge, x, *, depth, sample_rate_hz, source,
         variables[name] = value
     ds = xr.Dataset(variables).set_coords("x")
     ds.attrs.update({
-        "Conventions": "CF-1.10",
+        "Conventions": CONVENTIONS,
         "title": f"labwave gauge recording ({source})",
         "depth": float(depth), "sample_rate_hz": float(sample_rate_hz), "source": str(source),
         "theory": str(theory or ""), "method": str(method or ""), "epsilon": float(epsilon),
