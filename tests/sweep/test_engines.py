@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from labwave import __version__
 from labwave.constants import GRAVITY
 from labwave.sweep import Case, grid_cases, load_summary, run_sweep, summary_frame
 
