@@ -13,7 +13,7 @@ from labwave.gauges.ingest import open_gauge_dataset, read_gauge_file, stack_run
 from labwave.gauges.schema import QUALITY_FLAGS
 from labwave.gauges.stacking import run_attribute, select_run
 
-from .test_netcdf import assert_same
+from .test_netcdf import assert_read_back
 
 FLUME = "iitb_hr_wallingford"
 
@@ -82,7 +82,9 @@ def test_select_run_gives_back_each_run_as_it_was_read(runs):
 
 def test_stacked_runs_round_trip_through_netcdf(tmp_path, runs):
     ds = stack_runs(runs)
-    assert_same(ds, open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "runs.nc")))
+    # the epoch: the first run's trigger, start 2026-01-01T09:00:00 + trigger_s 0.5 s
+    assert_read_back(ds, open_gauge_dataset(write_gauge_dataset(ds, tmp_path / "runs.nc")),
+                     "2026-01-01T09:00:00.500000")
 
 
 def test_stacking_adds_no_analysis_and_the_analysis_adds_repeatability(runs):
