@@ -295,6 +295,12 @@ READER_NAMES = {
 _READER_TABLES = {"tdms": ("channels", "properties"), "mat": ("channels", "variables")}
 
 
+def _did_you_mean(name: str, known, shown: str = "'{}'") -> str:
+    """`` (did you mean 'closest'?)`` for the known name closest to ``name`` (``shown`` formats it), or ''."""
+    close = difflib.get_close_matches(name, list(known), n=1)
+    return f" (did you mean {shown.format(close[0])}?)" if close else ""
+
+
 def _reader_maps(data, where: str, gauge_names=()) -> tuple:
     """The ``[readers]`` section checked (known readers and keys, string values, ``channels`` mapping to
     the profile's ``gauge_names``; ConfigError otherwise), frozen as :attr:`Flume.readers` holds it."""
@@ -305,8 +311,7 @@ def _reader_maps(data, where: str, gauge_names=()) -> tuple:
     out = []
     for reader, table in data.items():
         if reader not in READER_MAP_KEYS:
-            close = difflib.get_close_matches(reader, list(READER_MAP_KEYS), n=1)
-            hint = f" (did you mean [readers.{close[0]}]?)" if close else ""
+            hint = _did_you_mean(reader, READER_MAP_KEYS, "[readers.{}]")
             raise ConfigError(f"{where}: unknown section [readers.{reader}]{hint}; readers: "
                               f"{', '.join(READER_MAP_KEYS)}")
         if not isinstance(table, dict):
@@ -315,8 +320,7 @@ def _reader_maps(data, where: str, gauge_names=()) -> tuple:
         for key, value in table.items():
             full = f"readers.{reader}.{key}"
             if key not in READER_MAP_KEYS[reader]:
-                close = difflib.get_close_matches(key, list(READER_MAP_KEYS[reader]), n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                hint = _did_you_mean(key, READER_MAP_KEYS[reader])
                 raise ConfigError(f"{where}: unknown key '{full}'{hint}")
             if key in _READER_TABLES[reader]:
                 if not isinstance(value, dict) or not all(isinstance(v, str) and v.strip() for v in value.values()):
@@ -324,8 +328,7 @@ def _reader_maps(data, where: str, gauge_names=()) -> tuple:
                 if key != "channels":
                     unknown = [k for k in value if k not in READER_NAMES[reader]]
                     if unknown:
-                        close = difflib.get_close_matches(unknown[0], READER_NAMES[reader], n=1)
-                        hint = f" (did you mean '{full}.{close[0]}'?)" if close else ""
+                        hint = _did_you_mean(unknown[0], READER_NAMES[reader], f"'{full}.{{}}'")
                         raise ConfigError(f"{where}: key '{full}' maps {', '.join(map(repr, unknown))}{hint}; it "
                                           f"maps the names labwave reads: {', '.join(READER_NAMES[reader])}")
                 elif len(set(value.values())) != len(value):

@@ -186,27 +186,8 @@ def write_netcdf(ds: xr.Dataset, path, *, force: bool = False, history: str = ""
 
 
 def write_gauge_dataset(ds: xr.Dataset, path, *, force: bool = False, history: str = "") -> Path:
-    """Write a GaugeDataset to netCDF4, CF-clean and atomically (:func:`write_netcdf`).
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-    path : str or os.PathLike
-    force : bool
-        Replace an existing file (otherwise refuse).
-    history : str
-        What made the file, for the ``history`` line (default: the dataset's ``title``).
-
-    Returns
-    -------
-    pathlib.Path
-        The file written.
-
-    Raises
-    ------
-    ConfigError
-        When ``path`` exists and ``force`` is False.
-    """
+    """Check a GaugeDataset against the schema and write it with :func:`write_netcdf` (same parameters,
+    result and errors), ``eta``, ``raw`` and ``quality`` compressed."""
     validate_gauge_dataset(ds)
     encoding = {name: {"zlib": True, "complevel": 4} for name in ("eta", "raw", "quality") if name in ds}
     return write_netcdf(ds, path, force=force, history=history, encoding=encoding)

@@ -704,17 +704,8 @@ def run_potential(scene, resolution: float | None = None, *, levels: int = DEFAU
         Accepted as by every twin model and ignored: a potential-flow run takes well under a
         minute and keeps no checkpoint, so a run asked to resume runs from the start (the result
         a resumed run gives).
-    losses : {'none', 'walls'}
-        ``walls``: the bed's and side walls' laminar boundary layers (:mod:`labwave.twin.losses`), with
-        the flume's width and viscosity. ``none`` (the default here; the twin's
-        :func:`~labwave.twin.run.run_twin` defaults to ``walls``) runs the inviscid model unchanged.
-    leak : bool
-        Carry a gap (``scene.gap``, the profile's ``side_gap``) by the leak model of
-        :mod:`labwave.twin.losses`; a scene with a gap is refused without it.
-    discharge_coefficient : float, optional
-        C_d of the leak [-]; default :data:`labwave.twin.losses.DISCHARGE_COEFFICIENT`.
-    wall_width : float, optional
-        Width B [m] the boundary layers see instead of the flume's (``math.inf``: the bed alone).
+    losses, leak, discharge_coefficient, wall_width
+        The boundary layers and the leak model, as in :func:`labwave.twin.sgn.run_sgn`.
 
     Returns
     -------

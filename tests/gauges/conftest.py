@@ -9,7 +9,7 @@ import pytest
 from labwave.errors import LabwaveWarning
 from labwave.gauges.synthetic import write_synthetic_recording
 
-#: the issue's must-show scene: noise 1 mm, calibration offset 5 mm, 0.5 % dropouts
+#: the recovery scene: noise 1 mm, calibration offset 5 mm, 0.5 % dropouts
 MUST_SHOW = dict(noise=0.001, offset=0.005, dropout=0.005)
 
 SMALL_HEADER = """# run: small
@@ -61,3 +61,31 @@ def _quiet_flag_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", LabwaveWarning)
         yield
+
+
+@pytest.fixture
+def old_layout_file(tmp_path):
+    """A GaugeDataset file of the layout before CF time, built by hand with netCDF4: time in units s with a
+    _FillValue, a string dimension coordinate (gauge), no history; the header's start and trigger."""
+    import netCDF4
+    import numpy as np
+
+    path = tmp_path / "old.nc"
+    with netCDF4.Dataset(path, "w") as nc:
+        nc.createDimension("gauge", 2)
+        nc.createDimension("time", 3)
+        gauge = nc.createVariable("gauge", str, ("gauge",))
+        gauge[:] = np.array(["WG1", "WG2"], dtype=object)
+        gauge.long_name = "gauge name"
+        time = nc.createVariable("time", "f8", ("time",), fill_value=np.nan)
+        time[:] = [-0.1, 0.0, 0.1]
+        time.setncatts({"units": "s", "long_name": "time from the paddle trigger", "standard_name": "time"})
+        x = nc.createVariable("x", "f8", ("gauge",), fill_value=np.nan)
+        x[:] = [3.0, 9.0]
+        x.setncatts({"units": "m", "long_name": "distance from the paddle's mid-stroke"})
+        eta = nc.createVariable("eta", "f4", ("gauge", "time"), fill_value=np.float32(np.nan))
+        eta[:] = np.array([[0.0, 0.01, 0.02], [0.0, 0.0, 0.005]], dtype=np.float32)
+        eta.setncatts({"units": "m", "long_name": "free-surface elevation above still water", "coordinates": "x"})
+        nc.setncatts({"Conventions": "CF-1.10", "title": "old layout", "depth": 0.3, "sample_rate_hz": 10.0, "source": "lab",
+                      "labwave_version": "0.1.0", "start": "2026-01-01T09:00:00", "trigger_s": 0.5})
+    return path

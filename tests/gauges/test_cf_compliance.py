@@ -113,23 +113,11 @@ def test_file_is_cf_clean(files, kind, offline):
     assert found == {"errors": [], "warnings": [], "exceptions": {}}, found
 
 
-def test_the_checker_counts_what_the_files_used_to_have(tmp_path, offline):
+def test_the_checker_counts_what_the_files_used_to_have(old_layout_file, offline):
     """The check above can fail: the file layout before CF time (time in s with a _FillValue, a
     string dimension coordinate, no history) gives the checker's 3 errors and 1 warning, and its
     monotonicity check's exception on the string coordinate."""
-    path = tmp_path / "old.nc"
-    with netCDF4.Dataset(path, "w") as nc:
-        nc.createDimension("gauge", 2)
-        nc.createDimension("time", 3)
-        gauge = nc.createVariable("gauge", str, ("gauge",))
-        gauge[:] = np.array(["WG1", "WG2"], dtype=object)
-        time = nc.createVariable("time", "f8", ("time",), fill_value=float("nan"))
-        time[:] = [0.0, 0.1, 0.2]
-        time.setncatts({"units": "s", "standard_name": "time", "long_name": "time from the paddle trigger"})
-        eta = nc.createVariable("eta", "f4", ("gauge", "time"))
-        eta[:] = [[0.0, 0.01, 0.0], [0.0, 0.0, 0.01]]
-        eta.setncatts({"units": "m", "long_name": "free-surface elevation above still water"})
-        nc.setncatts({"Conventions": "CF-1.10", "title": "old layout"})
+    path = old_layout_file
     found = cf_findings(path)
     assert len(found["errors"]) == 3 and len(found["warnings"]) == 1, found
     assert "history" in str(found["warnings"]) and "_FillValue" in str(found["errors"])

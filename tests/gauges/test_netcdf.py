@@ -113,29 +113,10 @@ def test_a_twin_without_a_clock_gets_the_stated_placeholder_epoch(tmp_path):
     assert_read_back(ds, open_gauge_dataset(out), UNKNOWN_EPOCH)
 
 
-def test_a_file_of_the_layout_before_cf_time_still_opens(tmp_path):
+def test_a_file_of_the_layout_before_cf_time_still_opens(tmp_path, old_layout_file):
     """Written before the CF rules: time in units s with a _FillValue, string dimension coordinates
     (gauge), no history; built here by hand with netCDF4."""
-    import netCDF4
-
-    path = tmp_path / "old.nc"
-    with netCDF4.Dataset(path, "w") as nc:
-        nc.createDimension("gauge", 2)
-        nc.createDimension("time", 3)
-        gauge = nc.createVariable("gauge", str, ("gauge",))
-        gauge[:] = np.array(["WG1", "WG2"], dtype=object)
-        gauge.long_name = "gauge name"
-        time = nc.createVariable("time", "f8", ("time",), fill_value=np.nan)
-        time[:] = [-0.1, 0.0, 0.1]
-        time.setncatts({"units": "s", "long_name": "time from the paddle trigger", "standard_name": "time"})
-        x = nc.createVariable("x", "f8", ("gauge",), fill_value=np.nan)
-        x[:] = [3.0, 9.0]
-        x.setncatts({"units": "m", "long_name": "distance from the paddle's mid-stroke"})
-        eta = nc.createVariable("eta", "f4", ("gauge", "time"), fill_value=np.float32(np.nan))
-        eta[:] = np.array([[0.0, 0.01, 0.02], [0.0, 0.0, 0.005]], dtype=np.float32)
-        eta.setncatts({"units": "m", "coordinates": "x"})
-        nc.setncatts({"Conventions": "CF-1.10", "depth": 0.3, "sample_rate_hz": 10.0, "source": "lab",
-                      "labwave_version": "0.1.0", "start": "2026-01-01T09:00:00", "trigger_s": 0.5})
+    path = old_layout_file
     ds = open_gauge_dataset(path)
     assert ds["time"].dtype == np.float64 and ds["time"].attrs["units"] == "s" and "epoch" not in ds["time"].attrs
     np.testing.assert_array_equal(ds["time"].values, [-0.1, 0.0, 0.1])
