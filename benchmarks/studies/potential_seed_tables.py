@@ -55,6 +55,7 @@ def main(argv=None):
                 s = sgn.loc[(eps, case)]
                 row.update(sgn_trailing_ratio=s.sgn_trailing_ratio, sgn_delta_percent=s.sgn_delta_percent,
                            sgn_A80_over_target=s.sgn_A80_over_target)
+            displaced = scene.depth * float(scene.trajectory.x_end - scene.trajectory.x_start)    # d S [m²]
             try:
                 ds = run_potential(scene, resolution=ppd, progress=False)
             except SimulationError as exc:
@@ -65,7 +66,9 @@ def main(argv=None):
             r = compare_table([ds]).iloc[0]
             row.update(trailing_ratio=r.trailing_ratio, delta_percent=r.delta_percent,
                        A80_over_target=r.A_last_over_target, A_R_percent=r.A_R_percent,
-                       volume_error=ds.attrs["volume_error"], energy_error=ds.attrs["energy_error"],
+                       # ∫η dx at the end against d S (the dataset's volume_error divides by the still tank)
+                       volume_error=(float(ds["volume"][-1]) - displaced) / displaced,
+                       energy_error=ds.attrs["energy_error"],
                        wall_s=ds.attrs["wall_s"])
             rows.append(row)
             print(f"ε = {eps}, {case:7s} ({ppd:g}/d, {ds.attrs['wall_s']:.0f} s): a'/A = {r.trailing_ratio:.4f} "

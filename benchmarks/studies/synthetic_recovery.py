@@ -1,6 +1,6 @@
 """How well the analysis recovers a synthetic recording's truth, over many noise seeds.
 
-The issue's scene: the IIT Bombay flume (gauges at 10d, 30d, 50d, 80d, d = 0.3 m),
+The scene: the IIT Bombay flume (gauges at 10d, 30d, 50d, 80d, d = 0.3 m),
 Rayleigh profile decaying as Keulegan, trailing trough a'/A = 0.05, 1 mm noise, 5 mm
 calibration offset, 0.5 % dropouts. For each ε it writes N recordings (seeds 0..N-1),
 ingests and analyses them, and prints the mean, standard deviation and largest error of

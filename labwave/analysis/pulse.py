@@ -354,18 +354,26 @@ def crest(coord, eta) -> tuple[float, float]:
     coord : array_like, shape (n,)
         Where the samples are: positions [m] along a profile, or times [s] of a gauge record.
     eta : array_like, shape (n,)
-        Elevation [m] (NaN samples are never the highest).
+        Elevation [m]. NaN samples (dropouts) are never the highest and stay out of the fit.
 
     Returns
     -------
     (float, float)
         The crest's coordinate (as ``coord``) and height [m]. Within 3 samples of either end
-        the fit is through the 7 end samples.
+        the fit is through the 7 end samples. Where fewer than 5 of the 7 are finite, the
+        highest sample itself; NaN, NaN where no sample is finite.
     """
     x = np.asarray(coord, dtype=float)
     eta = np.asarray(eta, dtype=float)
-    i = int(np.clip(np.nanargmax(eta), 3, eta.size - 4))
+    if not np.any(np.isfinite(eta)):
+        return math.nan, math.nan
+    top = int(np.nanargmax(eta))
+    i = int(np.clip(top, 3, eta.size - 4))
     xs, ys = x[i - 3:i + 4], eta[i - 3:i + 4]
+    finite = np.isfinite(ys)
+    if np.count_nonzero(finite) < 5:
+        return float(x[top]), float(eta[top])
+    xs, ys = xs[finite], ys[finite]
     scale = xs[-1] - xs[0]
     p = np.polynomial.Polynomial.fit((xs - x[i]) / scale, ys, 4)
     dp = p.deriv()

@@ -47,13 +47,14 @@ def pulse_measures(ds) -> dict:
     dict
         ``amplitude`` [m] and ``volume`` [m²] (c ∫η dt over the pulse window), arrays over gauges.
     """
+    from labwave.analysis.measures import masked_eta
     from labwave.analysis.pulse import main_pulse
+    from labwave.gauges.stacking import select_run
 
-    t = np.asarray(ds["time"], dtype=float)
-    eta = np.asarray(ds["eta"], dtype=float)
-    if eta.ndim == 3:           # stacked runs: the first
-        eta = eta[0]
-    depth = float(ds.attrs["depth"])
+    run = select_run(ds, 0)     # stacked runs: the first
+    t = np.asarray(run["time"], dtype=float)
+    eta = np.asarray(masked_eta(run), dtype=float)
+    depth = float(run.attrs["depth"])
     amps, vols = [], []
     for g in range(eta.shape[0]):
         p = main_pulse(t, eta[g])

@@ -219,3 +219,10 @@ def test_crest_of_a_sampled_pulse_in_time_and_in_space():
         assert xc == pytest.approx(0.2, abs=tol) and h == pytest.approx(wave.amplitude, rel=tol)
     eta[50] = math.nan  # a missing sample far from the crest is never the highest, and changes nothing
     assert crest(t, eta) == (when, height)
+    top = int(np.nanargmax(eta))
+    eta[top + 1] = math.nan  # one next to the crest stays out of the fit: the quartic through 6 samples
+    when6, height6 = crest(t, eta)
+    assert when6 == pytest.approx(when, abs=1e-5) and height6 == pytest.approx(wave.amplitude, rel=1e-5)
+    eta[[top - 1, top + 2]] = math.nan  # fewer than 5 finite: the highest sample itself
+    assert crest(t, eta) == (t[top], eta[top])
+    assert all(math.isnan(v) for v in crest(t, np.full_like(eta, math.nan)))

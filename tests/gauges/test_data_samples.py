@@ -25,8 +25,8 @@ SPREAD = {0.1: dict(ratio=0.0088, amplitude=0.0076, arrival=0.0086, celerity=0.0
           0.3: dict(ratio=0.0040, amplitude=0.0033, arrival=0.0021, celerity=0.0003),
           0.6: dict(ratio=0.0022, amplitude=0.0020, arrival=0.0009, celerity=0.0001)}
 #: the bounds the files must meet per gauge: 3.5 σ (one gauge in ~2000 beyond it were the errors
-#: Gaussian; the largest of each scene's 400 errors is 3.7–4.5 σ), but never wider than the issue's
-#: must-show bounds (A 1 %, t 0.01 s, a′/A 0.01, c 0.5 %; A, t and a′/A twice that at ε = 0.1, where
+#: Gaussian; the largest of each scene's 400 errors is 3.7–4.5 σ), but never wider than the
+#: recovery bounds (A 1 %, t 0.01 s, a′/A 0.01, c 0.5 %; A, t and a′/A twice that at ε = 0.1, where
 #: the 1 mm noise is 3 % of A and a′ = 3 mm): for a′/A and A at ε = 0.1 and 0.3, and t at 0.1, the
 #: must-show bound is the tighter and binds; elsewhere 3.5 σ does
 CAP = {0.1: dict(ratio=0.02, amplitude=0.02, arrival=0.02, celerity=0.005),

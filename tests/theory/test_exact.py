@@ -40,7 +40,7 @@ def test_matches_reference_table(table, row):
     r = table.iloc[row]
     s = solve(r.epsilon)
     assert s.spectral_tail < 1e-9
-    # the table is given to 12 decimals; the issue asks for 1e-6, we hold 1e-9
+    # the table is given to 12 decimals; 1e-6 is asked, we hold 1e-9
     for ours, theirs in ((s.froude, r.froude), (s.mass, r.mass), (s.kinetic_energy, r.kinetic_energy),
                          (s.potential_energy, r.potential_energy)):
         assert ours == pytest.approx(theirs, rel=1e-9, abs=2e-12)

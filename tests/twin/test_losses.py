@@ -141,6 +141,13 @@ def test_losses_none_is_the_inviscid_model(short_scene):
     assert 0.0 < 1.0 - float(walls["eta"][1].max()) / float(plain["eta"][1].max()) < 0.02
 
 
+def displaced_fraction(scene, ds) -> float:
+    """The volume the piston displaces, d S, over the still tank's water, d (L − X_p(0)), that volume_error
+    divides by: bounds on the water kept relative to d S, times this, bound volume_error."""
+    stroke = float(scene.trajectory.x_end - scene.trajectory.x_start)
+    return stroke / (float(ds.attrs["domain_length"]) - float(ds["paddle_x"][0]))
+
+
 def test_potential_with_walls_and_its_energy_budget(short_scene):
     """Energy + dissipated = piston work in the potential model with boundary layers."""
     from labwave.twin.potential import run_potential
@@ -148,7 +155,7 @@ def test_potential_with_walls_and_its_energy_budget(short_scene):
     ds = run_potential(short_scene, resolution=3.0, progress=False, losses="walls")
     assert ds.attrs["dissipated"] > 0
     assert abs(ds.attrs["energy_error"]) < 2e-3
-    assert abs(ds.attrs["volume_error"]) < 1e-3
+    assert abs(ds.attrs["volume_error"]) < 1e-3 * displaced_fraction(short_scene, ds)
 
 
 def test_leak_keeps_the_volume_and_lowers_the_wave(short_scene):
@@ -268,7 +275,7 @@ def test_potential_leak_keeps_the_volume_and_agrees_with_sgn(short_scene):
     pot = run_potential(gap, resolution=3.0, progress=False, leak=True)
     pot0 = run_potential(short_scene, resolution=3.0, progress=False)
     assert pot.attrs["leaked_volume"] < 0
-    assert abs(pot.attrs["volume_error"]) < 1e-3
+    assert abs(pot.attrs["volume_error"]) < 1e-3 * displaced_fraction(gap, pot)
     sgn = run_sgn(gap, resolution=4.0, progress=False, leak=True)
     sgn0 = run_sgn(short_scene, resolution=4.0, progress=False)
     loss_pot = 1.0 - float(pot["eta"][0].max()) / float(pot0["eta"][0].max())
