@@ -87,6 +87,7 @@ the gauges recorded until then (``.partial``).
 
 from __future__ import annotations
 
+import heapq
 import math
 import time as _time
 from dataclasses import dataclass
@@ -97,6 +98,7 @@ from scipy.linalg import lapack
 
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
+from labwave.twin import _potential_kernels as _kernels
 from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
@@ -200,6 +202,49 @@ def gregory_weights(nodes: int, corrections: int = 2) -> np.ndarray:
         w[:k + 1] += c
         w[-1:-k - 2:-1] += c
     return w
+
+def narrow_band_order(rows, cols, unknowns: int):
+    """An order of a sparse matrix's equations (rows) that narrows its band, the columns kept.
+
+    Each row must sit within ``kl`` below and ``ku`` above every column it holds. The smallest
+    half-width h = kl = ku for which such an order exists is found from the widest row up, each h
+    tried by the greedy interval assignment (positions in turn, each to the waiting row whose
+    window closes first), which finds an order whenever one exists. The σ-grid's wall rows and
+    the rows next to them hold one-sided stencils four columns wide; in the natural order they set
+    the band to 4 levels on either side, in this order it is about 3: LAPACK's banded LU takes
+    about a third less time.
+
+    Parameters
+    ----------
+    rows, cols : numpy.ndarray
+        Row and column of every entry (repeats allowed).
+    unknowns : int
+        Rows and columns of the square matrix.
+
+    Returns
+    -------
+    (numpy.ndarray, int, int)
+        The position of every row in the new order, and the band's kl and ku there.
+    """
+    first = np.full(unknowns, unknowns)
+    last = np.full(unknowns, -1)
+    np.minimum.at(first, rows, cols)
+    np.maximum.at(last, rows, cols)
+    natural = int(max(np.max(rows - cols), np.max(cols - rows)))
+    for h in range((int(np.max(last - first)) + 1) // 2, natural):
+        low, high = np.maximum(last - h, 0), np.minimum(first + h, unknowns - 1)
+        waiting, order, position, j = [], np.argsort(low, kind="stable"), np.empty(unknowns, dtype=int), 0
+        for pos in range(unknowns):
+            while j < unknowns and low[order[j]] <= pos:
+                heapq.heappush(waiting, (high[order[j]], order[j]))
+                j += 1
+            if not waiting or waiting[0][0] < pos:
+                break
+            position[heapq.heappop(waiting)[1]] = pos
+        else:
+            return position, int(np.max(position[rows] - cols)), int(np.max(cols - position[rows]))
+    return np.arange(unknowns), int(np.max(rows - cols)), int(np.max(cols - rows))
+
 
 class PotentialFlume:
     """The FNPF flume between a moving piston and a far wall (see the module docstring).
@@ -311,50 +356,51 @@ class PotentialFlume:
                 add(row, base + levels, self.dsig[k], 6)              # σ_xx Φ_σ
         rows, cols = np.concatenate(rows), np.concatenate(cols)
         self._weights, kinds = np.concatenate(weights), np.concatenate(kinds)
-        self.kl = int(np.max(rows - cols))
-        self.ku = int(np.max(cols - rows))
         self.unknowns = nx * nz
+        # the equations in the order that narrows the band (the unknowns keep theirs)
+        self._position, self.kl, self.ku = narrow_band_order(rows, cols, self.unknowns)
         band_rows = 2 * self.kl + self.ku + 1                         # LAPACK's LU storage
         # flat positions in the Fortran-ordered band (what dgbtrf reads without a copy)
-        self._flat = cols * band_rows + (self.kl + self.ku + rows - cols)
+        self._flat = cols * band_rows + (self.kl + self.ku + self._position[rows] - cols)
         self._coefficient = kinds * self.unknowns + rows              # into the (7, unknowns) table
         self._band_size = band_rows * self.unknowns
         self._band_shape = (band_rows, self.unknowns)
+        self._table = np.empty(7 * self.unknowns)
 
     def _factorise(self, eta, ell):
-        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (lu, pivots, geometry)."""
+        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (lu, pivots, geometry).
+
+        The band is filled by a compiled kernel (:func:`labwave.twin._potential_kernels.assemble`)
+        and factorised by LAPACK's dgbtrf; the geometry is D = d + η [m], η_x [-] and σ_x [1/m]
+        on every node and level.
+        """
         depth = self.depth + eta
         eta_x = self.d1 @ eta / ell
         eta_xx = self.d2 @ eta / ell ** 2
-        a = (eta_x / depth)[:, None]
-        sig = self.sigma[None, :]
-        s_x = -sig * a
-        s_xx = sig * (2.0 * a ** 2 - (eta_xx / depth)[:, None])
-        coeff = np.empty((7, self.unknowns))
-        coeff[0] = 1.0
-        coeff[1] = 1.0 / ell
-        coeff[2] = s_x.ravel()
-        coeff[3] = 1.0 / ell ** 2
-        coeff[4] = (2.0 * s_x / ell).ravel()
-        coeff[5] = (s_x ** 2 + 1.0 / depth[:, None] ** 2).ravel()
-        coeff[6] = s_xx.ravel()
-        values = self._weights * coeff.ravel().take(self._coefficient)
-        band = np.bincount(self._flat, weights=values, minlength=self._band_size).reshape(
-            self._band_shape, order="F")
-        lu, piv, info = lapack.dgbtrf(band, self.kl, self.ku, overwrite_ab=True)
+        a = eta_x / depth
+        band = np.empty(self._band_size)
+        _kernels.assemble(band, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+                          a, eta_xx / depth, depth, float(ell))
+        lu, piv, info = lapack.dgbtrf(band.reshape(self._band_shape, order="F"), self.kl, self.ku,
+                                      overwrite_ab=True)
         if info != 0:
             raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
-        return lu, piv, (depth, eta_x, s_x)
+        return lu, piv, (depth, eta_x, -self.sigma[None, :] * a[:, None])
 
-    def _solve(self, lu, piv, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
-        """Φ on the grid, shape (nodes, levels), for surface values and the x-derivatives at the walls."""
-        nz = self.levels
+    def _rhs(self, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
+        """Right-hand side for surface values and the x-derivatives at the walls, shape (unknowns,),
+        in the band's order of the equations."""
+        nz, position = self.levels, self._position
         rhs = np.zeros(self.unknowns)
-        rhs[nz - 1::nz] = surface
-        rhs[1:nz - 1] = wall_paddle
-        rhs[self.unknowns - nz + 1:self.unknowns - 1] = wall_far
+        rhs[position[nz - 1::nz]] = surface
+        rhs[position[1:nz - 1]] = wall_paddle
+        rhs[position[self.unknowns - nz + 1:self.unknowns - 1]] = wall_far
+        return rhs
+
+    def _solve(self, lu, piv, rhs) -> np.ndarray:
+        """Φ on the grid, shape (columns, nodes, levels), for right-hand sides ``rhs`` (unknowns, columns)."""
         phi, info = lapack.dgbtrs(lu, self.kl, self.ku, rhs, piv)
-        return phi.reshape(self.nodes, nz)
+        return phi.T.reshape(rhs.shape[1], self.nodes, self.levels)
 
     # ---- the evolution ------------------------------------------------------------
     def _uptake(self, phi, phis_x, face_u, eta_x, depth) -> np.ndarray:
@@ -392,11 +438,11 @@ class PotentialFlume:
             face_u = u_p + q / depth[0]
         grid_speed = (1.0 - self.xi) * u_p
         phis_x = self.d1 @ phis / ell
-        phi = self._solve(lu, piv, phis, face_u)
+        # the potential, and the response to a unit face velocity for the face's flux correction
+        phi, phi_unit = self._solve(lu, piv, np.stack((self._rhs(phis, face_u), self._rhs(0.0, 1.0)), axis=1))
         eta_t = self._uptake(phi, phis_x, face_u, eta_x, depth)       # at fixed x
-        # the face's flux correction (module docstring): the response to a unit face velocity,
-        # scaled so that the surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
-        phi_unit = self._solve(lu, piv, 0.0, 1.0)
+        # the face's flux correction (module docstring): the unit response scaled so that the
+        # surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
         uptake_unit = self._uptake(phi_unit, np.zeros(self.nodes), 1.0, eta_x, depth)
         inflow = u_p * float(self.quad_x @ depth) + q
         correction = ((inflow - ell * float(self.quad_x @ (eta_t + grid_speed * eta_x)))
@@ -438,7 +484,7 @@ class PotentialFlume:
                 extra.update(u_bed=u_bed, u_mean=u_mean)
         w_p = phi_s[0] / depth[0]                                     # φ_z on the face
         phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
-        phi_t = self._solve(lu, piv, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])
+        phi_t = self._solve(lu, piv, self._rhs(phi_t_surface, a_p + u_p * phi_zz_p[1:-1])[:, None])[0]
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = (u_p + correction) * depth[0] * float(self.quad_z @ pressure)
