@@ -60,3 +60,17 @@ def assemble(band, flat, coefficient, weights, table, sigma, a, b, depth, ell):
     band[:] = 0.0
     for e in range(flat.size):
         band[flat[e]] += weights[e] * table[coefficient[e]]
+
+
+@njit
+def csr_product(data, indices, indptr, x, out):
+    """``out`` = A ``x`` for the CSR matrix A (``data``, ``indices``, ``indptr``) and ``x`` of shape
+    (columns of A, m), summed in the order scipy's CSR product sums (the same values to the last bit)."""
+    for r in range(indptr.size - 1):
+        for j in range(x.shape[1]):
+            out[r, j] = 0.0
+        for p in range(indptr[r], indptr[r + 1]):
+            v = data[p]
+            c = indices[p]
+            for j in range(x.shape[1]):
+                out[r, j] += v * x[c, j]

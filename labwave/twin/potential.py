@@ -286,6 +286,7 @@ class PotentialFlume:
         self.sigma, self.dsig, self.quad_z = chebyshev(self.levels)
         self.dsig2 = self.dsig @ self.dsig
         self._pattern()
+        self._paddle_cache = {}
         self.t = 0.0
         self.steps = 0
         self.eta = np.zeros(self.nodes)
@@ -375,8 +376,8 @@ class PotentialFlume:
         on every node and level.
         """
         depth = self.depth + eta
-        eta_x = self.d1 @ eta / ell
-        eta_xx = self.d2 @ eta / ell ** 2
+        eta_x = self._derivative(self.d1, eta) / ell
+        eta_xx = self._derivative(self.d2, eta) / ell ** 2
         a = eta_x / depth
         band = np.empty(self._band_size)
         _kernels.assemble(band, self._flat, self._coefficient, self._weights, self._table, self.sigma,
@@ -386,6 +387,16 @@ class PotentialFlume:
         if info != 0:
             raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
         return lu, piv, (depth, eta_x, -self.sigma[None, :] * a[:, None])
+
+    @staticmethod
+    def _derivative(matrix, values) -> np.ndarray:
+        """``matrix @ values`` for the CSR ξ-derivatives (:attr:`d1`, :attr:`d2`) by a compiled product
+        (:func:`labwave.twin._potential_kernels.csr_product`), without scipy's dispatch per call."""
+        values = np.asarray(values, dtype=float)
+        columns = values.reshape(values.shape[0], -1)
+        out = np.empty((matrix.shape[0], columns.shape[1]))
+        _kernels.csr_product(matrix.data, matrix.indices, matrix.indptr, columns, out)
+        return out.reshape((matrix.shape[0],) + values.shape[1:])
 
     def _rhs(self, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
         """Right-hand side for surface values and the x-derivatives at the walls, shape (unknowns,),
@@ -427,9 +438,7 @@ class PotentialFlume:
             flux correction [m/s]) for the diagnostics;
             with losses also ``aux_rates`` (d/dt of ``aux``), ``dissipation`` [W/m] and ``leak`` q [m²/s].
         """
-        xp = float(self.paddle.position(t))
-        u_p = float(self.paddle.velocity(t))
-        a_p = float(self.paddle.acceleration(t))
+        xp, u_p, a_p = self._paddle_at(t)
         ell = self.length - xp
         lu, piv, (depth, eta_x, s_x) = self._factorise(eta, ell)
         face_u, q = u_p, 0.0
@@ -437,9 +446,12 @@ class PotentialFlume:
             q = self.leak.discharge(float(eta[0]), aux[2])
             face_u = u_p + q / depth[0]
         grid_speed = (1.0 - self.xi) * u_p
-        phis_x = self.d1 @ phis / ell
+        phis_x = self._derivative(self.d1, phis) / ell
         # the potential, and the response to a unit face velocity for the face's flux correction
-        phi, phi_unit = self._solve(lu, piv, np.stack((self._rhs(phis, face_u), self._rhs(0.0, 1.0)), axis=1))
+        rhs = np.empty((self.unknowns, 2), order="F")                 # LAPACK's layout: no copy
+        rhs[:, 0] = self._rhs(phis, face_u)
+        rhs[:, 1] = self._rhs(0.0, 1.0)
+        phi, phi_unit = self._solve(lu, piv, rhs)
         eta_t = self._uptake(phi, phis_x, face_u, eta_x, depth)       # at fixed x
         # the face's flux correction (module docstring): the unit response scaled so that the
         # surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
@@ -466,7 +478,7 @@ class PotentialFlume:
             dz = dzm = aux[0]
             dissipation = 0.0
             if bl is not None:
-                u_field = (self.d1 @ phi) / ell + s_x * phi_s         # φ_x on every node and level
+                u_field = self._derivative(self.d1, phi) / ell + s_x * phi_s         # φ_x on every node and level
                 u_bed, u_mean = u_field[:, 0], u_field @ self.quad_z
                 force = (bl.stress(u_bed, aux[0]) + 2.0 * depth / bl.width * bl.stress(u_mean, aux[1])) / depth
                 psi = np.concatenate(([0.0], np.cumsum(0.5 * (force[1:] + force[:-1])))) * (ell * self.dxi)
@@ -475,8 +487,8 @@ class PotentialFlume:
                 dz = bl.memory_rate(u_bed, aux[0])
                 dzm = bl.memory_rate(u_mean, aux[1])
                 if u_p != 0.0:
-                    dz += grid_speed[:, None] * (self.d1 @ aux[0]) / ell
-                    dzm += grid_speed[:, None] * (self.d1 @ aux[1]) / ell
+                    dz += grid_speed[:, None] * self._derivative(self.d1, aux[0]) / ell
+                    dzm += grid_speed[:, None] * self._derivative(self.d1, aux[1]) / ell
                 dissipation = self.rho * ell * float(self.quad_x @ (force * depth * u_mean))
             deb = self.leak.back_rate(q, aux[2], xp, u_p) if self.leak is not None else 0.0
             extra = dict(aux_rates=(dz, dzm, deb), dissipation=dissipation, leak=q)
@@ -524,6 +536,17 @@ class PotentialFlume:
         xp = float(self.paddle.position(self.t))
         return xp + self.xi[i] * (self.length - xp)
 
+    def _paddle_at(self, t: float):
+        """The piston's position [m], velocity [m/s] and acceleration [m/s²] at ``t`` [s], kept for the
+        few times a step asks for again."""
+        known = self._paddle_cache.get(t)
+        if known is None:
+            if len(self._paddle_cache) > 8:
+                self._paddle_cache.clear()
+            known = self._paddle_cache[t] = (float(self.paddle.position(t)), float(self.paddle.velocity(t)),
+                                             float(self.paddle.acceleration(t)))
+        return known
+
     def current_rates(self):
         """The rates of the present state (cached between a step's end and the next step's start)."""
         if self._rates is None:
@@ -544,7 +567,7 @@ class PotentialFlume:
         d = self.depth
 
         def ell(tt):
-            return self.length - float(self.paddle.position(tt))
+            return self.length - self._paddle_at(tt)[0]
 
         column = ell(t) * (d + eta)
         times = (t, t + 0.5 * dt, t + 0.5 * dt, t + dt)
@@ -563,7 +586,7 @@ class PotentialFlume:
                     a = None if aux is None else tuple(aux[j] + f * prev[3]["aux_rates"][j] for j in range(3))
                     k = self.rates(times[s], e, phis + f * prev[1], a)
                 ks.append(k)
-                column_rates.append(ell(times[s]) * k[0] - float(self.paddle.velocity(times[s])) * (d + e))
+                column_rates.append(ell(times[s]) * k[0] - self._paddle_at(times[s])[1] * (d + e))
             self.eta = (column + rk(column_rates)) / ell(t + dt) - d
             self.phis = phis + rk([k[1] for k in ks])
             self.work += rk([k[2] for k in ks])
@@ -600,7 +623,7 @@ class PotentialFlume:
     # ---- diagnostics ----------------------------------------------------------------
     def volume(self) -> float:
         """∫η dx over the tank [m²]."""
-        ell = self.length - float(self.paddle.position(self.t))
+        ell = self.length - self._paddle_at(self.t)[0]
         return ell * float(self.quad_x @ self.eta)
 
     def energy(self) -> float:
@@ -610,7 +633,7 @@ class PotentialFlume:
         surface = ell * float(self.quad_x @ (self.phis * fields["eta_t_x"]))
         face = fields["u_face"] * fields["depth"][0] * float(self.quad_z @ fields["phi_paddle"])
         kinetic = 0.5 * self.rho * (surface - face)
-        moved = float(self.paddle.position(self.t)) - self.x_paddle0
+        moved = self._paddle_at(self.t)[0] - self.x_paddle0
         potential = 0.5 * self.rho * self.g * (ell * float(self.quad_x @ self.eta ** 2) + self.depth ** 2 * moved)
         return kinetic + potential
 

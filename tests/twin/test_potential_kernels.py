@@ -60,3 +60,11 @@ def test_factorisation_solves_the_assembled_matrix():
     lu, piv, _ = flume._factorise(eta, ell)
     phi = flume._solve(lu, piv, rhs[:, None])[0]
     np.testing.assert_allclose(phi.ravel(), np.linalg.solve(dense, rhs), rtol=0, atol=1e-11)
+
+
+def test_compiled_derivatives_equal_scipys_products():
+    flume = PotentialFlume(6.0, 0.3, 41, 6, FixedWall(0.0))
+    rng = np.random.default_rng(3)
+    for values in (rng.normal(size=41), rng.normal(size=(41, 6)), rng.normal(size=(41, 2))):
+        for matrix in (flume.d1, flume.d2):
+            np.testing.assert_array_equal(flume._derivative(matrix, values), matrix @ values)
