@@ -28,8 +28,17 @@ vertical):
   long wave's vertical structure is a low-degree polynomial, so 8 levels are
   ample for the solitary wave and 10–12 for short waves, kd ≤ 2);
 * the transformed Laplace equation, with the two wall conditions and the bed
-  condition, is one banded matrix (unknowns ordered column by column),
-  factorised by LAPACK's banded LU at every Runge–Kutta stage;
+  condition, is one banded matrix (unknowns ordered column by column, the
+  equations in the order that narrows the band: :func:`narrow_band_order`, 25
+  on either side instead of 32 at 8 levels), filled by a compiled kernel
+  (:mod:`labwave.twin._potential_kernels`) and factorised by LAPACK's banded LU
+  (dgbtrf) at every Runge–Kutta stage; the potential and the unit face response
+  are one two-column back-substitution, φ_t a third. Keeping one LU for several
+  stages, as a preconditioner of defect correction or GMRES, does not pay here:
+  with the LU of one step before, defect correction gains a factor of only about
+  30 per iteration and GMRES needs 3–4 preconditioned iterations per system for
+  1e-10, so a stage's three systems would take more back-substitutions than one
+  factorisation costs (about nine);
 * classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most,
   not tied to the DAQ rate: gauges are read at the DAQ times by cubic Hermite
   interpolation in time (values and rates at the step ends) and 6-point
@@ -98,7 +107,6 @@ from scipy.linalg import lapack
 
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
-from labwave.twin import _potential_kernels as _kernels
 from labwave.twin.fd import crest, derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
 from labwave.twin.sizing import size_for_tolerance
@@ -285,6 +293,9 @@ class PotentialFlume:
         self.quad_x = gregory_weights(self.nodes) * self.dxi
         self.sigma, self.dsig, self.quad_z = chebyshev(self.levels)
         self.dsig2 = self.dsig @ self.dsig
+        from labwave.twin import _potential_kernels   # numba, loaded when a flume is built
+
+        self._kernels = _potential_kernels
         self._pattern()
         self._paddle_cache = {}
         self.t = 0.0
@@ -380,7 +391,7 @@ class PotentialFlume:
         eta_xx = self._derivative(self.d2, eta) / ell ** 2
         a = eta_x / depth
         band = np.empty(self._band_size)
-        _kernels.assemble(band, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+        self._kernels.assemble(band, self._flat, self._coefficient, self._weights, self._table, self.sigma,
                           a, eta_xx / depth, depth, float(ell))
         lu, piv, info = lapack.dgbtrf(band.reshape(self._band_shape, order="F"), self.kl, self.ku,
                                       overwrite_ab=True)
@@ -388,14 +399,13 @@ class PotentialFlume:
             raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
         return lu, piv, (depth, eta_x, -self.sigma[None, :] * a[:, None])
 
-    @staticmethod
-    def _derivative(matrix, values) -> np.ndarray:
+    def _derivative(self, matrix, values) -> np.ndarray:
         """``matrix @ values`` for the CSR ξ-derivatives (:attr:`d1`, :attr:`d2`) by a compiled product
         (:func:`labwave.twin._potential_kernels.csr_product`), without scipy's dispatch per call."""
         values = np.asarray(values, dtype=float)
         columns = values.reshape(values.shape[0], -1)
         out = np.empty((matrix.shape[0], columns.shape[1]))
-        _kernels.csr_product(matrix.data, matrix.indices, matrix.indptr, columns, out)
+        self._kernels.csr_product(matrix.data, matrix.indices, matrix.indptr, columns, out)
         return out.reshape((matrix.shape[0],) + values.shape[1:])
 
     def _rhs(self, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
