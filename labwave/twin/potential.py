@@ -49,8 +49,9 @@ solves of the boundary's size and careful corner treatment; conformal mapping
 with a moving wall (Akselsen 2025) is elegant but young. The σ-transform keeps
 the moving piston a coordinate line, reuses the SGN model's paddle-following
 grid and stencils, and with a spectral vertical the whole Laplace problem of
-the seed's scene is a banded system of a few thousand unknowns: a millisecond
-solve, so the seed's scene runs in about half a minute on two cores.
+the seed's scene is a banded system of a few thousand unknowns: a factorisation of
+about a millisecond, so the seed's scene runs in about 6 s at 1 % and 14 s at 1e-3 on two
+cores (``python -m benchmarks.potential_speed``).
 
 Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
 

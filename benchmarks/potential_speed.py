@@ -1,0 +1,132 @@
+"""The potential-flow model against the one of commit 736ef25, side by side, on the seed's scene.
+
+The seed's scene (Rayleigh by GM, d = 0.3 m, ε = 0.3, the bundled flume iitb_hr_wallingford;
+what ``labwave twin --theory rayleigh --method gm --depth 0.3 --epsilon 0.3`` runs), through
+:func:`labwave.twin.run.run_twin` with the potential model forced, at the default tolerance (1 %)
+and at 1e-3, sized as the twin sizes it. The reference model runs from a git worktree of commit
+736ef25 (made with ``git worktree add --detach`` where ``--old`` does not exist), each run in a
+fresh process with that tree first on ``sys.path``; this tree's runs are made the same way. The
+two alternate (old then new, then new then old, ...), and SGN runs once per round at its
+default tolerance. The compiled kernels are loaded before the timing starts.
+
+Prints, per run, the wall and CPU (process) time, the grid and steps, the crest at the last
+gauge (80 d) over A, the largest gauge difference from the old model's run of the same round
+and tolerance over A, and the process's peak resident memory (the whole Python process); then the old/new ratios of each round and the load (1-minute average,
+os.getloadavg) at each run. Writes docs/benchmarks/potential_speed.csv. Takes a few minutes
+on an idle 2-core machine (the old model at 1e-3 about 25 s a run).
+
+    python -m benchmarks.potential_speed [--rounds 2] [--old /tmp/potential_old]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmarks._common import REPO, SEED_DEPTH, SEED_EPSILON, SEED_FLUME, TIMINGS, parser, write_csv
+
+OLD_COMMIT = "736ef25"
+TOLERANCES = (1e-2, 1e-3)
+
+RUNNER = """
+import json, resource, sys, time
+import numpy as np
+from labwave.flume import load_flume
+from labwave.twin.fd import FixedWall
+from labwave.twin.potential import PotentialFlume
+from labwave.twin.run import run_twin
+from labwave.twin.scene import make_scene
+
+flume, depth, epsilon, tolerance, model, out = sys.argv[1:7]
+scene = make_scene(load_flume(flume), "rayleigh", "gm", float(depth), float(epsilon), tolerance=float(tolerance))
+PotentialFlume(3.0, 0.3, 25, 8, FixedWall(0.0)).rates(0.0, np.zeros(25), np.zeros(25))  # kernels loaded
+cpu, wall = time.process_time(), time.perf_counter()
+ds = run_twin(scene, model, progress=False)
+wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+np.save(out, ds.eta.values)
+print(json.dumps(dict(wall_s=wall, cpu_s=cpu, amplitude=scene.wave.amplitude, nodes=int(ds.attrs.get("nodes", 0)),
+                      levels=int(ds.attrs.get("levels", 0)), steps=int(ds.attrs.get("steps", 0)),
+                      resolution=float(ds.attrs["resolution"]), energy_error=float(ds.attrs.get("energy_error", "nan")),
+                      peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)))
+"""
+
+
+def old_tree(path: Path) -> Path:
+    """The worktree of :data:`OLD_COMMIT` at ``path``, made there when it does not exist."""
+    if not (path / "labwave" / "twin" / "potential.py").exists():
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", str(path), OLD_COMMIT], check=True)
+    return path
+
+
+def run_once(tree: Path, tolerance: float, model: str, out: Path) -> dict:
+    """One twin run in a fresh process importing labwave from ``tree``; its figures and gauges."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    load = os.getloadavg()[0]
+    done = subprocess.run([sys.executable, "-c", RUNNER, SEED_FLUME, str(SEED_DEPTH), str(SEED_EPSILON),
+                           str(tolerance), model, str(out)], cwd=tree, env=env, capture_output=True,
+                          text=True, check=False)
+    if done.returncode:
+        raise RuntimeError(f"{model} run in {tree} failed:\n{done.stderr}")
+    row = json.loads(done.stdout.strip().splitlines()[-1])
+    row["load_1min"] = load
+    row["eta"] = np.load(out)
+    return row
+
+
+def main(argv=None):
+    ap = parser(__doc__)
+    ap.add_argument("--rounds", type=int, default=2, help="rounds of (old, new) pairs at each tolerance")
+    ap.add_argument("--old", type=Path, default=Path("/tmp/potential_old"),
+                    help=f"worktree of commit {OLD_COMMIT} (made if missing)")
+    args = ap.parse_args(argv)
+    trees = {"old": old_tree(args.old.resolve()), "new": REPO}
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(args.rounds):
+            for tolerance in TOLERANCES:
+                runs = {}
+                for version in (("old", "new") if k % 2 == 0 else ("new", "old")):
+                    runs[version] = run_once(trees[version], tolerance, "potential", Path(tmp) / f"{version}.npy")
+                a = runs["old"]["amplitude"]
+                difference = float(np.nanmax(np.abs(runs["new"]["eta"] - runs["old"]["eta"]))) / a
+                for version in ("old", "new"):
+                    r = runs[version]
+                    rows.append(dict(round=k, model=f"potential_{version}", tolerance=tolerance,
+                                     wall_s=r["wall_s"], cpu_s=r["cpu_s"], nodes=r["nodes"], levels=r["levels"],
+                                     steps=r["steps"], crest_80d_over_a=float(np.nanmax(r["eta"][-1])) / a,
+                                     max_gauge_difference_over_a=difference if version == "new" else 0.0,
+                                     energy_error=r["energy_error"], peak_rss_mib=r["peak_rss_mib"],
+                                     load_1min=r["load_1min"]))
+                    print(f"round {k} tol {tolerance:g} {version}: wall {r['wall_s']:6.2f} s, cpu {r['cpu_s']:6.2f} s, "
+                          f"{r['nodes']} x {r['levels']}, {r['steps']} steps, A(80 d)/A {rows[-1]['crest_80d_over_a']:.6f}, "
+                          f"peak RSS {r['peak_rss_mib']:.0f} MiB, load {r['load_1min']:.1f}", flush=True)
+                print(f"round {k} tol {tolerance:g}: old/new wall {runs['old']['wall_s'] / runs['new']['wall_s']:.2f}, "
+                      f"cpu {runs['old']['cpu_s'] / runs['new']['cpu_s']:.2f}; max |new - old| / A = {difference:.2e}",
+                      flush=True)
+            r = run_once(REPO, 1e-2, "sgn", Path(tmp) / "sgn.npy")
+            rows.append(dict(round=k, model="sgn", tolerance=1e-2, wall_s=r["wall_s"], cpu_s=r["cpu_s"],
+                             nodes=r["nodes"], levels=0, steps=r["steps"],
+                             crest_80d_over_a=float(np.nanmax(r["eta"][-1])) / r["amplitude"],
+                             max_gauge_difference_over_a=float("nan"), energy_error=float("nan"),
+                             peak_rss_mib=r["peak_rss_mib"], load_1min=r["load_1min"]))
+            print(f"round {k} sgn at 1 %: wall {r['wall_s']:.2f} s, cpu {r['cpu_s']:.2f} s, load {r['load_1min']:.1f}",
+                  flush=True)
+    table = pd.DataFrame(rows)
+    for tolerance in TOLERANCES:
+        sel = table[table.tolerance == tolerance]
+        old, new = sel[sel.model == "potential_old"], sel[sel.model == "potential_new"]
+        print(f"tol {tolerance:g}: old/new wall ratio per round {np.round(old.wall_s.values / new.wall_s.values, 2)}, "
+              f"cpu {np.round(old.cpu_s.values / new.cpu_s.values, 2)}")
+    write_csv(table.round(dict(wall_s=3, cpu_s=3, crest_80d_over_a=6, peak_rss_mib=1, load_1min=2)),
+              TIMINGS / "potential_speed.csv")
+
+
+if __name__ == "__main__":
+    main()
