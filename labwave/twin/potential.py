@@ -28,9 +28,11 @@ vertical):
   long wave's vertical structure is a low-degree polynomial, so 8 levels are
   ample for the solitary wave and 10–12 for short waves, kd ≤ 2);
 * the transformed Laplace equation, with the two wall conditions and the bed
-  condition, is one banded matrix (unknowns ordered column by column, the
-  equations in the order that narrows the band: :func:`narrow_band_order`, 25
-  on either side instead of 32 at 8 levels), filled by a compiled kernel
+  condition, is one banded matrix (unknowns ordered column by column); the
+  surface's Φ is given and the bed's follows from the levels above it (the bed
+  row), so both are taken out and the matrix solved holds the inner levels only
+  (6 of 8: 2 022 unknowns and 24 diagonals on either side on the seed's grid,
+  against 2 696 and 32), filled by a compiled kernel
   (:mod:`labwave.twin._potential_kernels`) and factorised by LAPACK's banded LU
   (dgbtrf) at every Runge–Kutta stage; the potential and the unit face response
   are one two-column back-substitution, φ_t a third. Keeping one LU for several
@@ -38,7 +40,7 @@ vertical):
   with the LU of one step before, defect correction gains a factor of only about
   30 per iteration and GMRES needs 3–4 preconditioned iterations per system for
   1e-10, so a stage's three systems would take more back-substitutions than one
-  factorisation costs (about nine);
+  factorisation costs (about eight);
 * classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most,
   not tied to the DAQ rate: gauges are read at the DAQ times by cubic Hermite
   interpolation in time (values and rates at the step ends) and 6-point
@@ -97,7 +99,6 @@ the gauges recorded until then (``.partial``).
 
 from __future__ import annotations
 
-import heapq
 import math
 import time as _time
 from dataclasses import dataclass
@@ -212,49 +213,6 @@ def gregory_weights(nodes: int, corrections: int = 2) -> np.ndarray:
         w[-1:-k - 2:-1] += c
     return w
 
-def narrow_band_order(rows, cols, unknowns: int):
-    """An order of a sparse matrix's equations (rows) that narrows its band, the columns kept.
-
-    Each row must sit within ``kl`` below and ``ku`` above every column it holds. The smallest
-    half-width h = kl = ku for which such an order exists is found from the widest row up, each h
-    tried by the greedy interval assignment (positions in turn, each to the waiting row whose
-    window closes first), which finds an order whenever one exists. The σ-grid's wall rows and
-    the rows next to them hold one-sided stencils four columns wide; in the natural order they set
-    the band to 4 levels on either side, in this order it is about 3: LAPACK's banded LU takes
-    about a third less time.
-
-    Parameters
-    ----------
-    rows, cols : numpy.ndarray
-        Row and column of every entry (repeats allowed).
-    unknowns : int
-        Rows and columns of the square matrix.
-
-    Returns
-    -------
-    (numpy.ndarray, int, int)
-        The position of every row in the new order, and the band's kl and ku there.
-    """
-    first = np.full(unknowns, unknowns)
-    last = np.full(unknowns, -1)
-    np.minimum.at(first, rows, cols)
-    np.maximum.at(last, rows, cols)
-    natural = int(max(np.max(rows - cols), np.max(cols - rows)))
-    for h in range((int(np.max(last - first)) + 1) // 2, natural):
-        low, high = np.maximum(last - h, 0), np.minimum(first + h, unknowns - 1)
-        waiting, order, position, j = [], np.argsort(low, kind="stable"), np.empty(unknowns, dtype=int), 0
-        for pos in range(unknowns):
-            while j < unknowns and low[order[j]] <= pos:
-                heapq.heappush(waiting, (high[order[j]], order[j]))
-                j += 1
-            if not waiting or waiting[0][0] < pos:
-                break
-            position[heapq.heappop(waiting)[1]] = pos
-        else:
-            return position, int(np.max(position[rows] - cols)), int(np.max(cols - position[rows]))
-    return np.arange(unknowns), int(np.max(rows - cols)), int(np.max(cols - rows))
-
-
 class PotentialFlume:
     """The FNPF flume between a moving piston and a far wall (see the module docstring).
 
@@ -368,37 +326,71 @@ class PotentialFlume:
                 add(row, base + levels, self.dsig2[k], 5)             # (σ_x² + 1/D²) Φ_σσ
                 add(row, base + levels, self.dsig[k], 6)              # σ_xx Φ_σ
         rows, cols = np.concatenate(rows), np.concatenate(cols)
-        self._weights, kinds = np.concatenate(weights), np.concatenate(kinds)
+        weights, kinds = np.concatenate(weights), np.concatenate(kinds)
         self.unknowns = nx * nz
-        # the equations in the order that narrows the band (the unknowns keep theirs)
-        self._position, self.kl, self.ku = narrow_band_order(rows, cols, self.unknowns)
+        self._entries = (rows, cols, weights, kinds)                   # the whole system (tests)
+        # The surface's Φ is given and the bed's follows from the levels above it (the bed row,
+        # Σ_k D_0k Φ_k = 0, with the same D in every column), so both are taken out: the system
+        # solved holds the inner levels 1 … nz − 2 only. An entry on a bed unknown goes, times
+        # bed[k], to the inner levels of its column and to the surface; entries on the surface go
+        # to the coupling S, with the right-hand side b − S φ̃ (same sparsity, fewer unknowns).
+        inner = nz - 2
+        self._bed = -self.dsig[0, 1:] / self.dsig[0, 0]               # Φ_0 = Σ bed[k−1] Φ_k, k ≥ 1
+        level, col_level, col_node = rows % nz, cols % nz, cols // nz
+        kept = (level > 0) & (level < nz - 1)
+        reduced_row = (rows // nz) * inner + level - 1
+        bed = kept & (col_level == 0)
+        parts = [(kept & (col_level > 0) & (col_level < nz - 1), col_node * inner + col_level - 1, 1.0, "band"),
+                 (kept & (col_level == nz - 1), col_node, 1.0, "coupling"),
+                 (bed, col_node, self._bed[nz - 2], "coupling")]
+        parts += [(bed, col_node * inner + k - 1, self._bed[k - 1], "band") for k in range(1, nz - 1)]
+        lists = {"band": ([], [], [], []), "coupling": ([], [], [], [])}   # entry, row, column, weight
+        for mask, col, factor, destination in parts:
+            e = np.flatnonzero(mask)
+            for store, values in zip(lists[destination], (e, reduced_row[e], col[e], weights[e] * factor)):
+                store.append(values)
+        band_e, band_r, band_c, band_w = (np.concatenate(x) for x in lists["band"])
+        cup_e, cup_r, cup_c, cup_w = (np.concatenate(x) for x in lists["coupling"])
+        self.reduced = nx * inner
+        self.kl = int(np.max(band_r - band_c))                        # 4 columns' inner levels
+        self.ku = int(np.max(band_c - band_r))
         band_rows = 2 * self.kl + self.ku + 1                         # LAPACK's LU storage
-        # flat positions in the Fortran-ordered band (what dgbtrf reads without a copy)
-        self._flat = cols * band_rows + (self.kl + self.ku + self._position[rows] - cols)
-        self._coefficient = kinds * self.unknowns + rows              # into the (7, unknowns) table
-        self._band_size = band_rows * self.unknowns
-        self._band_shape = (band_rows, self.unknowns)
+        self._band_size = band_rows * self.reduced
+        self._band_shape = (band_rows, self.reduced)
+        # the coupling S (reduced equations × nodes) as CSR, its values after the band's
+        keys, slot = np.unique(cup_r * nx + cup_c, return_inverse=True)
+        self._coupling_indices = (keys % nx).astype(np.int64)
+        self._coupling_indptr = np.searchsorted(keys // nx, np.arange(self.reduced + 1)).astype(np.int64)
+        self._buffer_size = self._band_size + keys.size
+        # per entry: flat position in the buffer (band Fortran-ordered, as dgbtrf reads it), weight
+        # and index kind · unknowns + row into the (7, unknowns) coefficient table
+        self._flat = np.concatenate((band_c * band_rows + (self.kl + self.ku + band_r - band_c),
+                                     self._band_size + slot.ravel()))
+        self._weights = np.concatenate((band_w, cup_w))
+        entry = np.concatenate((band_e, cup_e))
+        self._coefficient = kinds[entry] * self.unknowns + rows[entry]
         self._table = np.empty(7 * self.unknowns)
 
     def _factorise(self, eta, ell):
-        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (lu, pivots, geometry).
+        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (factors, geometry).
 
-        The band is filled by a compiled kernel (:func:`labwave.twin._potential_kernels.assemble`)
-        and factorised by LAPACK's dgbtrf; the geometry is D = d + η [m], η_x [-] and σ_x [1/m]
-        on every node and level.
+        The band and the surface coupling are filled by a compiled kernel
+        (:func:`labwave.twin._potential_kernels.assemble`) and the band factorised by LAPACK's
+        dgbtrf; the factors are (lu, pivots, the coupling's values), the geometry D = d + η [m],
+        η_x [-] and σ_x [1/m] on every node and level.
         """
         depth = self.depth + eta
         eta_x = self._derivative(self.d1, eta) / ell
         eta_xx = self._derivative(self.d2, eta) / ell ** 2
         a = eta_x / depth
-        band = np.empty(self._band_size)
-        self._kernels.assemble(band, self._flat, self._coefficient, self._weights, self._table, self.sigma,
-                          a, eta_xx / depth, depth, float(ell))
-        lu, piv, info = lapack.dgbtrf(band.reshape(self._band_shape, order="F"), self.kl, self.ku,
-                                      overwrite_ab=True)
+        buffer = np.empty(self._buffer_size)
+        self._kernels.assemble(buffer, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+                               a, eta_xx / depth, depth, float(ell))
+        lu, piv, info = lapack.dgbtrf(buffer[:self._band_size].reshape(self._band_shape, order="F"),
+                                      self.kl, self.ku, overwrite_ab=True)
         if info != 0:
             raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
-        return lu, piv, (depth, eta_x, -self.sigma[None, :] * a[:, None])
+        return (lu, piv, buffer[self._band_size:]), (depth, eta_x, -self.sigma[None, :] * a[:, None])
 
     def _derivative(self, matrix, values) -> np.ndarray:
         """``matrix @ values`` for the CSR ξ-derivatives (:attr:`d1`, :attr:`d2`) by a compiled product
@@ -409,20 +401,30 @@ class PotentialFlume:
         self._kernels.csr_product(matrix.data, matrix.indices, matrix.indptr, columns, out)
         return out.reshape((matrix.shape[0],) + values.shape[1:])
 
-    def _rhs(self, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
-        """Right-hand side for surface values and the x-derivatives at the walls, shape (unknowns,),
-        in the band's order of the equations."""
-        nz, position = self.levels, self._position
-        rhs = np.zeros(self.unknowns)
-        rhs[position[nz - 1::nz]] = surface
-        rhs[position[1:nz - 1]] = wall_paddle
-        rhs[position[self.unknowns - nz + 1:self.unknowns - 1]] = wall_far
+    def _rhs(self, factors, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
+        """Right-hand side of the inner levels' system for the surface's Φ [m²/s] and the
+        x-derivatives at the walls (on the inner levels) [m/s]."""
+        inner = self.levels - 2
+        rhs = np.zeros(self.reduced)
+        rhs[:inner] = wall_paddle
+        rhs[self.reduced - inner:] = wall_far
+        surface = np.broadcast_to(np.asarray(surface, dtype=float), (self.nodes,))
+        if np.any(surface):
+            coupled = np.empty((self.reduced, 1))
+            self._kernels.csr_product(factors[2], self._coupling_indices, self._coupling_indptr,
+                                      np.ascontiguousarray(surface)[:, None], coupled)
+            rhs -= coupled[:, 0]
         return rhs
 
-    def _solve(self, lu, piv, rhs) -> np.ndarray:
-        """Φ on the grid, shape (columns, nodes, levels), for right-hand sides ``rhs`` (unknowns, columns)."""
-        phi, info = lapack.dgbtrs(lu, self.kl, self.ku, rhs, piv)
-        return phi.T.reshape(rhs.shape[1], self.nodes, self.levels)
+    def _solve(self, factors, rhs, surfaces) -> np.ndarray:
+        """Φ on the grid, shape (columns, nodes, levels), for right-hand sides ``rhs`` (reduced, columns)
+        (:meth:`_rhs`) and the surface values of each column."""
+        x, info = lapack.dgbtrs(factors[0], self.kl, self.ku, rhs, factors[1])
+        phi = np.empty((rhs.shape[1], self.nodes, self.levels))
+        phi[:, :, 1:-1] = x.T.reshape(rhs.shape[1], self.nodes, self.levels - 2)
+        phi[:, :, -1] = surfaces
+        phi[:, :, 0] = phi[:, :, 1:] @ self._bed
+        return phi
 
     # ---- the evolution ------------------------------------------------------------
     def _uptake(self, phi, phis_x, face_u, eta_x, depth) -> np.ndarray:
@@ -451,7 +453,7 @@ class PotentialFlume:
         """
         xp, u_p, a_p = self._paddle_at(t)
         ell = self.length - xp
-        lu, piv, (depth, eta_x, s_x) = self._factorise(eta, ell)
+        factors, (depth, eta_x, s_x) = self._factorise(eta, ell)
         face_u, q = u_p, 0.0
         if self.leak is not None:
             q = self.leak.discharge(float(eta[0]), aux[2])
@@ -459,10 +461,10 @@ class PotentialFlume:
         grid_speed = (1.0 - self.xi) * u_p
         phis_x = self._derivative(self.d1, phis) / ell
         # the potential, and the response to a unit face velocity for the face's flux correction
-        rhs = np.empty((self.unknowns, 2), order="F")                 # LAPACK's layout: no copy
-        rhs[:, 0] = self._rhs(phis, face_u)
-        rhs[:, 1] = self._rhs(0.0, 1.0)
-        phi, phi_unit = self._solve(lu, piv, rhs)
+        rhs = np.empty((self.reduced, 2), order="F")                  # LAPACK's layout: no copy
+        rhs[:, 0] = self._rhs(factors, phis, face_u)
+        rhs[:, 1] = self._rhs(factors, 0.0, 1.0)
+        phi, phi_unit = self._solve(factors, rhs, np.stack((phis, np.zeros(self.nodes))))
         eta_t = self._uptake(phi, phis_x, face_u, eta_x, depth)       # at fixed x
         # the face's flux correction (module docstring): the unit response scaled so that the
         # surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
@@ -507,7 +509,8 @@ class PotentialFlume:
                 extra.update(u_bed=u_bed, u_mean=u_mean)
         w_p = phi_s[0] / depth[0]                                     # φ_z on the face
         phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
-        phi_t = self._solve(lu, piv, self._rhs(phi_t_surface, a_p + u_p * phi_zz_p[1:-1])[:, None])[0]
+        phi_t = self._solve(factors, self._rhs(factors, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])[:, None],
+                            phi_t_surface[None, :])[0]
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = (u_p + correction) * depth[0] * float(self.quad_z @ pressure)

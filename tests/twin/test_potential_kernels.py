@@ -1,4 +1,5 @@
-"""The potential model's compiled assembly against the numpy path it replaced: the same band, bit for bit."""
+"""The potential model's compiled assembly against the numpy path it replaced (the same values, bit for
+bit), and its reduced banded solve against a dense solve of the whole collocated system."""
 
 import numpy as np
 import pytest
@@ -8,8 +9,8 @@ from labwave.twin.fd import FixedWall
 from labwave.twin.potential import PotentialFlume
 
 
-def numpy_band(flume, eta, ell):
-    """The Laplace matrix's band by a coefficient table, ``take`` and ``bincount`` (the numpy reference)."""
+def coefficient_table(flume, eta, ell):
+    """The seven coefficients of every unknown's row, shape (7 · unknowns,), by numpy."""
     depth = flume.depth + eta
     eta_x = flume.d1 @ eta / ell
     eta_xx = flume.d2 @ eta / ell ** 2
@@ -24,42 +25,55 @@ def numpy_band(flume, eta, ell):
     coeff[4] = (2.0 * s_x / ell).ravel()
     coeff[5] = (s_x ** 2 + 1.0 / depth[:, None] ** 2).ravel()
     coeff[6] = (sig * (2.0 * a ** 2 - (eta_xx / depth)[:, None])).ravel()
-    values = flume._weights * coeff.ravel().take(flume._coefficient)
-    return np.bincount(flume._flat, weights=values, minlength=flume._band_size)
+    return coeff.ravel()
+
+
+def numpy_buffer(flume, eta, ell):
+    """The band and the surface coupling by a coefficient table, ``take`` and ``bincount``."""
+    values = flume._weights * coefficient_table(flume, eta, ell).take(flume._coefficient)
+    return np.bincount(flume._flat, weights=values, minlength=flume._buffer_size)
+
+
+def surface_and_ell(flume):
+    x = flume.xi * 6.0
+    return 0.09 * np.exp(-((x - 2.1) / 0.5) ** 2) - 0.01 * np.sin(3.0 * x), 5.7
 
 
 @pytest.mark.parametrize("nodes, levels", [(41, 6), (97, 8)])
 def test_compiled_band_equals_the_numpy_band(nodes, levels):
     flume = PotentialFlume(6.0, 0.3, nodes, levels, FixedWall(0.0))
-    x = flume.xi * 6.0
-    eta = 0.09 * np.exp(-((x - 2.1) / 0.5) ** 2) - 0.01 * np.sin(3.0 * x)
-    ell = 5.7
-    band = np.full(flume._band_size, np.nan)                          # every value must be written
+    eta, ell = surface_and_ell(flume)
+    buffer = np.full(flume._buffer_size, np.nan)                      # every value must be written
     table = np.empty(7 * flume.unknowns)
     depth = flume.depth + eta
     a = flume.d1 @ eta / ell / depth
-    kernels.assemble(band, flume._flat, flume._coefficient, flume._weights, table, flume.sigma,
+    kernels.assemble(buffer, flume._flat, flume._coefficient, flume._weights, table, flume.sigma,
                      a, flume.d2 @ eta / ell ** 2 / depth, depth, ell)
-    reference = numpy_band(flume, eta, ell)
-    assert np.count_nonzero(reference) > 10 * flume.unknowns
-    np.testing.assert_array_equal(band, reference)
+    reference = numpy_buffer(flume, eta, ell)
+    assert np.count_nonzero(reference) > 10 * flume.reduced
+    np.testing.assert_array_equal(buffer, reference)
 
 
-def test_factorisation_solves_the_assembled_matrix():
-    """The LU and the solve against a dense solve of the numpy path's matrix (unpacked from the band)."""
-    flume = PotentialFlume(3.0, 0.3, 25, 6, FixedWall(0.0))
-    eta = 0.05 * np.cos(2.0 * np.pi * flume.xi)
-    ell = 3.0
-    band = numpy_band(flume, eta, ell).reshape(flume._band_shape, order="F")
-    n, kl, ku = flume.unknowns, flume.kl, flume.ku
-    dense = np.zeros((n, n))
-    for j in range(n):
-        for i in range(max(0, j - ku), min(n, j + kl + 1)):
-            dense[i, j] = band[kl + ku + i - j, j]
-    rhs = flume._rhs(np.sin(3.0 * flume.xi), 0.2, -0.1)
-    lu, piv, _ = flume._factorise(eta, ell)
-    phi = flume._solve(lu, piv, rhs[:, None])[0]
-    np.testing.assert_allclose(phi.ravel(), np.linalg.solve(dense, rhs), rtol=0, atol=1e-11)
+@pytest.mark.parametrize("nodes, levels", [(25, 6), (40, 8)])
+def test_reduced_solve_equals_a_dense_solve_of_the_whole_system(nodes, levels):
+    """Φ from the inner levels' banded LU (the surface's Φ given, the bed's from the bed row) against
+    numpy's dense solve of every collocation row (bed, surface, walls, interior) on all unknowns."""
+    flume = PotentialFlume(6.0, 0.3, nodes, levels, FixedWall(0.0))
+    eta, ell = surface_and_ell(flume)
+    rows, cols, weights, kinds = flume._entries
+    values = weights * coefficient_table(flume, eta, ell)[kinds * flume.unknowns + rows]
+    dense = np.zeros((flume.unknowns, flume.unknowns))
+    np.add.at(dense, (rows, cols), values)
+    surface = np.sin(3.0 * flume.xi)
+    paddle = np.linspace(0.1, 0.3, levels - 2)
+    rhs = np.zeros(flume.unknowns)
+    rhs[levels - 1::levels] = surface
+    rhs[1:levels - 1] = paddle
+    rhs[flume.unknowns - levels + 1:flume.unknowns - 1] = -0.1
+    exact = np.linalg.solve(dense, rhs).reshape(nodes, levels)
+    factors, _ = flume._factorise(eta, ell)
+    phi = flume._solve(factors, flume._rhs(factors, surface, paddle, -0.1)[:, None], surface[None, :])[0]
+    np.testing.assert_allclose(phi, exact, rtol=0, atol=1e-11 * np.max(np.abs(exact)))
 
 
 def test_compiled_derivatives_equal_scipys_products():
