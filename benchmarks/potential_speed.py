@@ -11,9 +11,10 @@ default tolerance. The compiled kernels are loaded before the timing starts.
 
 Prints, per run, the wall and CPU (process) time, the grid and steps, the crest at the last
 gauge (80 d) over A, the largest gauge difference from the old model's run of the same round
-and tolerance over A, and the process's peak resident memory (the whole Python process); then the old/new ratios of each round and the load (1-minute average,
-os.getloadavg) at each run. Writes docs/benchmarks/potential_speed.csv. Takes a few minutes
-on an idle 2-core machine (the old model at 1e-3 about 25 s a run).
+and tolerance over A, and the process's peak resident memory (the whole Python process); then
+the old/new ratios of each round and the load (1-minute average, os.getloadavg) at each run.
+Writes docs/benchmarks/potential_speed.csv. Takes a few minutes on an idle 2-core machine (the
+old model at 1e-3 about 20 s a run).
 
     python -m benchmarks.potential_speed [--rounds 2] [--old /tmp/potential_old]
 """

@@ -52,7 +52,7 @@ with a moving wall (Akselsen 2025) is elegant but young. The σ-transform keeps
 the moving piston a coordinate line, reuses the SGN model's paddle-following
 grid and stencils, and with a spectral vertical the whole Laplace problem of
 the seed's scene is a banded system of a few thousand unknowns: a factorisation of
-about a millisecond, so the seed's scene runs in about 6 s at 1 % and 14 s at 1e-3 on two
+about a millisecond, so the seed's scene runs in about 5 s at 1 % and 13 s at 1e-3 on two
 cores (``python -m benchmarks.potential_speed``).
 
 Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
@@ -290,7 +290,8 @@ class PotentialFlume:
 
     # ---- the Laplace problem ------------------------------------------------------
     def _pattern(self) -> None:
-        """Sparsity of the banded Laplace matrix and, per entry, its weight and which coefficient scales it.
+        """Sparsity of the Laplace matrix and, per entry, its weight and which coefficient scales it; then
+        the inner levels' banded system and the surface coupling that the entries are summed into.
 
         Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx.
         """
@@ -491,7 +492,7 @@ class PotentialFlume:
             dz = dzm = aux[0]
             dissipation = 0.0
             if bl is not None:
-                u_field = self._derivative(self.d1, phi) / ell + s_x * phi_s         # φ_x on every node and level
+                u_field = self._derivative(self.d1, phi) / ell + s_x * phi_s  # φ_x on every node and level
                 u_bed, u_mean = u_field[:, 0], u_field @ self.quad_z
                 force = (bl.stress(u_bed, aux[0]) + 2.0 * depth / bl.width * bl.stress(u_mean, aux[1])) / depth
                 psi = np.concatenate(([0.0], np.cumsum(0.5 * (force[1:] + force[:-1])))) * (ell * self.dxi)
