@@ -28,8 +28,19 @@ vertical):
   long wave's vertical structure is a low-degree polynomial, so 8 levels are
   ample for the solitary wave and 10–12 for short waves, kd ≤ 2);
 * the transformed Laplace equation, with the two wall conditions and the bed
-  condition, is one banded matrix (unknowns ordered column by column),
-  factorised by LAPACK's banded LU at every Runge–Kutta stage;
+  condition, is one banded matrix (unknowns ordered column by column); the
+  surface's Φ is given and the bed's follows from the levels above it (the bed
+  row), so both are taken out and the matrix solved holds the inner levels only
+  (6 of 8: 2 022 unknowns and 24 diagonals on either side on the seed's grid,
+  against 2 696 and 32), filled by a compiled kernel
+  (:mod:`labwave.twin._potential_kernels`) and factorised by LAPACK's banded LU
+  (dgbtrf) at every Runge–Kutta stage; the potential and the unit face response
+  are one two-column back-substitution, φ_t a third. Keeping one LU for several
+  stages, as a preconditioner of defect correction or GMRES, does not pay here:
+  with the LU of one step before, defect correction gains a factor of only about
+  30 per iteration and GMRES needs 3–4 preconditioned iterations per system for
+  1e-10, so a stage's three systems would take more back-substitutions than one
+  factorisation costs (about eight);
 * classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most,
   not tied to the DAQ rate: gauges are read at the DAQ times by cubic Hermite
   interpolation in time (values and rates at the step ends) and 6-point
@@ -40,8 +51,9 @@ solves of the boundary's size and careful corner treatment; conformal mapping
 with a moving wall (Akselsen 2025) is elegant but young. The σ-transform keeps
 the moving piston a coordinate line, reuses the SGN model's paddle-following
 grid and stencils, and with a spectral vertical the whole Laplace problem of
-the seed's scene is a banded system of a few thousand unknowns: a millisecond
-solve, so the seed's scene runs in about half a minute on two cores.
+the seed's scene is a banded system of a few thousand unknowns: a factorisation of
+about a millisecond, so the seed's scene runs in about 5 s at 1 % and 13 s at 1e-3 on two
+cores (``python -m benchmarks.potential_speed``).
 
 Diagnostics, recorded at every DAQ sample (dataset variables over ``time``):
 
@@ -242,7 +254,11 @@ class PotentialFlume:
         self.quad_x = gregory_weights(self.nodes) * self.dxi
         self.sigma, self.dsig, self.quad_z = chebyshev(self.levels)
         self.dsig2 = self.dsig @ self.dsig
+        from labwave.twin import _potential_kernels   # numba, loaded when a flume is built
+
+        self._kernels = _potential_kernels
         self._pattern()
+        self._paddle_cache = {}
         self.t = 0.0
         self.steps = 0
         self.eta = np.zeros(self.nodes)
@@ -302,7 +318,8 @@ class PotentialFlume:
 
     # ---- the Laplace problem ------------------------------------------------------
     def _pattern(self) -> None:
-        """Sparsity of the banded Laplace matrix and, per entry, its weight and which coefficient scales it.
+        """Sparsity of the Laplace matrix and, per entry, its weight and which coefficient scales it; then
+        the inner levels' banded system and the surface coupling that the entries are summed into.
 
         Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx.
         """
@@ -338,51 +355,105 @@ class PotentialFlume:
                 add(row, base + levels, self.dsig2[k], 5)             # (σ_x² + 1/D²) Φ_σσ
                 add(row, base + levels, self.dsig[k], 6)              # σ_xx Φ_σ
         rows, cols = np.concatenate(rows), np.concatenate(cols)
-        self._weights, kinds = np.concatenate(weights), np.concatenate(kinds)
-        self.kl = int(np.max(rows - cols))
-        self.ku = int(np.max(cols - rows))
+        weights, kinds = np.concatenate(weights), np.concatenate(kinds)
         self.unknowns = nx * nz
+        self._entries = (rows, cols, weights, kinds)                   # the whole system (tests)
+        # The surface's Φ is given and the bed's follows from the levels above it (the bed row,
+        # Σ_k D_0k Φ_k = 0, with the same D in every column), so both are taken out: the system
+        # solved holds the inner levels 1 … nz − 2 only. An entry on a bed unknown goes, times
+        # bed[k], to the inner levels of its column and to the surface; entries on the surface go
+        # to the coupling S, with the right-hand side b − S φ̃ (same sparsity, fewer unknowns).
+        inner = nz - 2
+        self._bed = -self.dsig[0, 1:] / self.dsig[0, 0]               # Φ_0 = Σ bed[k−1] Φ_k, k ≥ 1
+        level, col_level, col_node = rows % nz, cols % nz, cols // nz
+        kept = (level > 0) & (level < nz - 1)
+        reduced_row = (rows // nz) * inner + level - 1
+        bed = kept & (col_level == 0)
+        parts = [(kept & (col_level > 0) & (col_level < nz - 1), col_node * inner + col_level - 1, 1.0, "band"),
+                 (kept & (col_level == nz - 1), col_node, 1.0, "coupling"),
+                 (bed, col_node, self._bed[nz - 2], "coupling")]
+        parts += [(bed, col_node * inner + k - 1, self._bed[k - 1], "band") for k in range(1, nz - 1)]
+        lists = {"band": ([], [], [], []), "coupling": ([], [], [], [])}   # entry, row, column, weight
+        for mask, col, factor, destination in parts:
+            e = np.flatnonzero(mask)
+            for store, values in zip(lists[destination], (e, reduced_row[e], col[e], weights[e] * factor)):
+                store.append(values)
+        band_e, band_r, band_c, band_w = (np.concatenate(x) for x in lists["band"])
+        cup_e, cup_r, cup_c, cup_w = (np.concatenate(x) for x in lists["coupling"])
+        self.reduced = nx * inner
+        self.kl = int(np.max(band_r - band_c))                        # 4 columns' inner levels
+        self.ku = int(np.max(band_c - band_r))
         band_rows = 2 * self.kl + self.ku + 1                         # LAPACK's LU storage
-        # flat positions in the Fortran-ordered band (what dgbtrf reads without a copy)
-        self._flat = cols * band_rows + (self.kl + self.ku + rows - cols)
-        self._coefficient = kinds * self.unknowns + rows              # into the (7, unknowns) table
-        self._band_size = band_rows * self.unknowns
-        self._band_shape = (band_rows, self.unknowns)
+        self._band_size = band_rows * self.reduced
+        self._band_shape = (band_rows, self.reduced)
+        # the coupling S (reduced equations × nodes) as CSR, its values after the band's
+        keys, slot = np.unique(cup_r * nx + cup_c, return_inverse=True)
+        self._coupling_indices = (keys % nx).astype(np.int64)
+        self._coupling_indptr = np.searchsorted(keys // nx, np.arange(self.reduced + 1)).astype(np.int64)
+        self._buffer_size = self._band_size + keys.size
+        # per entry: flat position in the buffer (band Fortran-ordered, as dgbtrf reads it), weight
+        # and index kind · unknowns + row into the (7, unknowns) coefficient table
+        self._flat = np.concatenate((band_c * band_rows + (self.kl + self.ku + band_r - band_c),
+                                     self._band_size + slot.ravel()))
+        self._weights = np.concatenate((band_w, cup_w))
+        entry = np.concatenate((band_e, cup_e))
+        self._coefficient = kinds[entry] * self.unknowns + rows[entry]
+        self._table = np.empty(7 * self.unknowns)
 
     def _factorise(self, eta, ell):
-        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (lu, pivots, geometry)."""
+        """LU of the Laplace matrix for surface ``eta`` [m] and tank length ℓ [m]; (factors, geometry).
+
+        The band and the surface coupling are filled by a compiled kernel
+        (:func:`labwave.twin._potential_kernels.assemble`) and the band factorised by LAPACK's
+        dgbtrf; the factors are (lu, pivots, the coupling's values), the geometry D = d + η [m],
+        η_x [-] and σ_x [1/m] on every node and level.
+        """
         depth = self.depth + eta
-        eta_x = self.d1 @ eta / ell
-        eta_xx = self.d2 @ eta / ell ** 2
-        a = (eta_x / depth)[:, None]
-        sig = self.sigma[None, :]
-        s_x = -sig * a
-        s_xx = sig * (2.0 * a ** 2 - (eta_xx / depth)[:, None])
-        coeff = np.empty((7, self.unknowns))
-        coeff[0] = 1.0
-        coeff[1] = 1.0 / ell
-        coeff[2] = s_x.ravel()
-        coeff[3] = 1.0 / ell ** 2
-        coeff[4] = (2.0 * s_x / ell).ravel()
-        coeff[5] = (s_x ** 2 + 1.0 / depth[:, None] ** 2).ravel()
-        coeff[6] = s_xx.ravel()
-        values = self._weights * coeff.ravel().take(self._coefficient)
-        band = np.bincount(self._flat, weights=values, minlength=self._band_size).reshape(
-            self._band_shape, order="F")
-        lu, piv, info = lapack.dgbtrf(band, self.kl, self.ku, overwrite_ab=True)
+        eta_x = self._derivative(self.d1, eta) / ell
+        eta_xx = self._derivative(self.d2, eta) / ell ** 2
+        a = eta_x / depth
+        buffer = np.empty(self._buffer_size)
+        self._kernels.assemble(buffer, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+                               a, eta_xx / depth, depth, float(ell))
+        lu, piv, info = lapack.dgbtrf(buffer[:self._band_size].reshape(self._band_shape, order="F"),
+                                      self.kl, self.ku, overwrite_ab=True)
         if info != 0:
             raise np.linalg.LinAlgError(f"singular Laplace matrix (dgbtrf info {info})")
-        return lu, piv, (depth, eta_x, s_x)
+        return (lu, piv, buffer[self._band_size:]), (depth, eta_x, -self.sigma[None, :] * a[:, None])
 
-    def _solve(self, lu, piv, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
-        """Φ on the grid, shape (nodes, levels), for surface values and the x-derivatives at the walls."""
-        nz = self.levels
-        rhs = np.zeros(self.unknowns)
-        rhs[nz - 1::nz] = surface
-        rhs[1:nz - 1] = wall_paddle
-        rhs[self.unknowns - nz + 1:self.unknowns - 1] = wall_far
-        phi, info = lapack.dgbtrs(lu, self.kl, self.ku, rhs, piv)
-        return phi.reshape(self.nodes, nz)
+    def _derivative(self, matrix, values) -> np.ndarray:
+        """``matrix @ values`` for the CSR ξ-derivatives (:attr:`d1`, :attr:`d2`) by a compiled product
+        (:func:`labwave.twin._potential_kernels.csr_product`), without scipy's dispatch per call."""
+        values = np.asarray(values, dtype=float)
+        columns = values.reshape(values.shape[0], -1)
+        out = np.empty((matrix.shape[0], columns.shape[1]))
+        self._kernels.csr_product(matrix.data, matrix.indices, matrix.indptr, columns, out)
+        return out.reshape((matrix.shape[0],) + values.shape[1:])
+
+    def _rhs(self, factors, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
+        """Right-hand side of the inner levels' system for the surface's Φ [m²/s] and the
+        x-derivatives at the walls (on the inner levels) [m/s]."""
+        inner = self.levels - 2
+        rhs = np.zeros(self.reduced)
+        rhs[:inner] = wall_paddle
+        rhs[self.reduced - inner:] = wall_far
+        surface = np.broadcast_to(np.asarray(surface, dtype=float), (self.nodes,))
+        if np.any(surface):
+            coupled = np.empty((self.reduced, 1))
+            self._kernels.csr_product(factors[2], self._coupling_indices, self._coupling_indptr,
+                                      np.ascontiguousarray(surface)[:, None], coupled)
+            rhs -= coupled[:, 0]
+        return rhs
+
+    def _solve(self, factors, rhs, surfaces) -> np.ndarray:
+        """Φ on the grid, shape (columns, nodes, levels), for right-hand sides ``rhs`` (reduced, columns)
+        (:meth:`_rhs`) and the surface values of each column."""
+        x, info = lapack.dgbtrs(factors[0], self.kl, self.ku, rhs, factors[1])
+        phi = np.empty((rhs.shape[1], self.nodes, self.levels))
+        phi[:, :, 1:-1] = x.T.reshape(rhs.shape[1], self.nodes, self.levels - 2)
+        phi[:, :, -1] = surfaces
+        phi[:, :, 0] = phi[:, :, 1:] @ self._bed
+        return phi
 
     # ---- the evolution ------------------------------------------------------------
     def _uptake(self, phi, phis_x, face_u, eta_x, depth) -> np.ndarray:
@@ -409,22 +480,23 @@ class PotentialFlume:
             flux correction [m/s]) for the diagnostics;
             with losses also ``aux_rates`` (d/dt of ``aux``), ``dissipation`` [W/m] and ``leak`` q [m²/s].
         """
-        xp = float(self.paddle.position(t))
-        u_p = float(self.paddle.velocity(t))
-        a_p = float(self.paddle.acceleration(t))
+        xp, u_p, a_p = self._paddle_at(t)
         ell = self.length - xp
-        lu, piv, (depth, eta_x, s_x) = self._factorise(eta, ell)
+        factors, (depth, eta_x, s_x) = self._factorise(eta, ell)
         face_u, q = u_p, 0.0
         if self.leak is not None:
             q = self.leak.discharge(float(eta[0]), aux[2])
             face_u = u_p + q / depth[0]
         grid_speed = (1.0 - self.xi) * u_p
-        phis_x = self.d1 @ phis / ell
-        phi = self._solve(lu, piv, phis, face_u)
+        phis_x = self._derivative(self.d1, phis) / ell
+        # the potential, and the response to a unit face velocity for the face's flux correction
+        rhs = np.empty((self.reduced, 2), order="F")                  # LAPACK's layout: no copy
+        rhs[:, 0] = self._rhs(factors, phis, face_u)
+        rhs[:, 1] = self._rhs(factors, 0.0, 1.0)
+        phi, phi_unit = self._solve(factors, rhs, np.stack((phis, np.zeros(self.nodes))))
         eta_t = self._uptake(phi, phis_x, face_u, eta_x, depth)       # at fixed x
-        # the face's flux correction (module docstring): the response to a unit face velocity,
-        # scaled so that the surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
-        phi_unit = self._solve(lu, piv, 0.0, 1.0)
+        # the face's flux correction (module docstring): the unit response scaled so that the
+        # surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ
         uptake_unit = self._uptake(phi_unit, np.zeros(self.nodes), 1.0, eta_x, depth)
         inflow = u_p * float(self.quad_x @ depth) + q
         correction = ((inflow - ell * float(self.quad_x @ (eta_t + grid_speed * eta_x)))
@@ -448,7 +520,7 @@ class PotentialFlume:
             dz = dzm = aux[0]
             dissipation = 0.0
             if bl is not None:
-                u_field = (self.d1 @ phi) / ell + s_x * phi_s         # φ_x on every node and level
+                u_field = self._derivative(self.d1, phi) / ell + s_x * phi_s  # φ_x on every node and level
                 u_bed, u_mean = u_field[:, 0], u_field @ self.quad_z
                 force = (bl.stress(u_bed, aux[0]) + 2.0 * depth / bl.width * bl.stress(u_mean, aux[1])) / depth
                 psi = np.concatenate(([0.0], np.cumsum(0.5 * (force[1:] + force[:-1])))) * (ell * self.dxi)
@@ -457,8 +529,8 @@ class PotentialFlume:
                 dz = bl.memory_rate(u_bed, aux[0])
                 dzm = bl.memory_rate(u_mean, aux[1])
                 if u_p != 0.0:
-                    dz += grid_speed[:, None] * (self.d1 @ aux[0]) / ell
-                    dzm += grid_speed[:, None] * (self.d1 @ aux[1]) / ell
+                    dz += grid_speed[:, None] * self._derivative(self.d1, aux[0]) / ell
+                    dzm += grid_speed[:, None] * self._derivative(self.d1, aux[1]) / ell
                 dissipation = self.rho * ell * float(self.quad_x @ (force * depth * u_mean))
             deb = self.leak.back_rate(q, aux[2], xp, u_p) if self.leak is not None else 0.0
             extra = dict(aux_rates=(dz, dzm, deb), dissipation=dissipation, leak=q)
@@ -466,7 +538,8 @@ class PotentialFlume:
                 extra.update(u_bed=u_bed, u_mean=u_mean)
         w_p = phi_s[0] / depth[0]                                     # φ_z on the face
         phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
-        phi_t = self._solve(lu, piv, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])
+        phi_t = self._solve(factors, self._rhs(factors, phi_t_surface, a_p + u_p * phi_zz_p[1:-1])[:, None],
+                            phi_t_surface[None, :])[0]
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t[0] + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = (u_p + correction) * depth[0] * float(self.quad_z @ pressure)
@@ -506,6 +579,17 @@ class PotentialFlume:
         xp = float(self.paddle.position(self.t))
         return xp + self.xi[i] * (self.length - xp)
 
+    def _paddle_at(self, t: float):
+        """The piston's position [m], velocity [m/s] and acceleration [m/s²] at ``t`` [s], kept for the
+        few times a step asks for again."""
+        known = self._paddle_cache.get(t)
+        if known is None:
+            if len(self._paddle_cache) > 8:
+                self._paddle_cache.clear()
+            known = self._paddle_cache[t] = (float(self.paddle.position(t)), float(self.paddle.velocity(t)),
+                                             float(self.paddle.acceleration(t)))
+        return known
+
     def current_rates(self):
         """The rates of the present state (cached between a step's end and the next step's start)."""
         if self._rates is None:
@@ -526,7 +610,7 @@ class PotentialFlume:
         d = self.depth
 
         def ell(tt):
-            return self.length - float(self.paddle.position(tt))
+            return self.length - self._paddle_at(tt)[0]
 
         column = ell(t) * (d + eta)
         times = (t, t + 0.5 * dt, t + 0.5 * dt, t + dt)
@@ -545,7 +629,7 @@ class PotentialFlume:
                     a = None if aux is None else tuple(aux[j] + f * prev[3]["aux_rates"][j] for j in range(3))
                     k = self.rates(times[s], e, phis + f * prev[1], a)
                 ks.append(k)
-                column_rates.append(ell(times[s]) * k[0] - float(self.paddle.velocity(times[s])) * (d + e))
+                column_rates.append(ell(times[s]) * k[0] - self._paddle_at(times[s])[1] * (d + e))
             self.eta = (column + rk(column_rates)) / ell(t + dt) - d
             self.phis = phis + rk([k[1] for k in ks])
             self.work += rk([k[2] for k in ks])
@@ -582,7 +666,7 @@ class PotentialFlume:
     # ---- diagnostics ----------------------------------------------------------------
     def volume(self) -> float:
         """∫η dx over the tank [m²]."""
-        ell = self.length - float(self.paddle.position(self.t))
+        ell = self.length - self._paddle_at(self.t)[0]
         return ell * float(self.quad_x @ self.eta)
 
     def energy(self) -> float:
@@ -592,7 +676,7 @@ class PotentialFlume:
         surface = ell * float(self.quad_x @ (self.phis * fields["eta_t_x"]))
         face = fields["u_face"] * fields["depth"][0] * float(self.quad_z @ fields["phi_paddle"])
         kinetic = 0.5 * self.rho * (surface - face)
-        moved = float(self.paddle.position(self.t)) - self.x_paddle0
+        moved = self._paddle_at(self.t)[0] - self.x_paddle0
         potential = 0.5 * self.rho * self.g * (ell * float(self.quad_x @ self.eta ** 2) + self.depth ** 2 * moved)
         return kinetic + potential
 
