@@ -40,6 +40,8 @@ two models report has one name and one meaning in both:
   the paddle (``leaked_volume``, 0 without a leak), over the still tank's water at the
   start, d (L − X_p(0)) per unit width; each model integrates with its own quadrature.
   SPH reports none.
+* ``complete`` = 0 and ``failure`` (the error's text) on the gauges recorded until a run
+  stopped (the :class:`~labwave.errors.SimulationError`'s ``partial``), every model.
 """
 
 from __future__ import annotations

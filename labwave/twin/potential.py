@@ -886,7 +886,7 @@ def run_potential(scene, resolution: float | None = None, *, levels: int = DEFAU
             if bar is not None:
                 bar.update(1)
     except SimulationError as exc:
-        exc.partial = dataset(max(k_next - 1, 0), complete=0)
+        exc.partial = dataset(max(k_next - 1, 0), complete=0, failure=str(exc))
         raise
     finally:
         if bar is not None:

@@ -499,7 +499,7 @@ def run_sgn(scene, resolution: float | None = None, *, cfl: float = DEFAULT_CFL,
     try:
         flume.run(size.run_time, size.dt, every=per_sample, sample=sample, progress=progress, records=records)
     except SimulationError as exc:
-        exc.partial = dataset(complete=0)
+        exc.partial = dataset(complete=0, failure=str(exc))
         raise
     if flume.leak is not None:
         return dataset(volume_error=float((flume.volume() - flume.leaked) / volume0 - 1.0),

@@ -158,7 +158,7 @@ def test_a_breaking_shove_stops_with_step_time_cause_and_the_gauges_so_far(short
     assert err.step > 0 and 0.0 < err.time < scene.run_time
     assert any(cause in str(err) for cause in ("overturning", "bed", "highest", "finite", "singular"))
     partial = validate_gauge_dataset(err.partial)
-    assert partial.attrs["complete"] == 0 and partial.sizes["time"] >= 1
+    assert partial.attrs["complete"] == 0 and partial.attrs["failure"] == str(info.value) and partial.sizes["time"] >= 1
 
 
 def test_potential_is_registered_between_sgn_and_sph(short_scene):

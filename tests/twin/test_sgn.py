@@ -156,4 +156,4 @@ def test_divergence_is_reported_with_the_partial_record(flume):
         run_sgn(scene, resolution=3, cfl=100.0, progress=False)
     partial = validate_gauge_dataset(info.value.partial)
     assert 0 < partial.sizes["time"] < scene.run_time * scene.sample_rate
-    assert info.value.step > 0 and partial.attrs["complete"] == 0
+    assert info.value.step > 0 and partial.attrs["complete"] == 0 and partial.attrs["failure"] == str(info.value)

@@ -110,6 +110,7 @@ def test_time_step_above_cfl_is_detected(tiny_scene):
     assert any(c in str(e) for c in ("NaN", "density", "left the tank"))
     validate_gauge_dataset(e.partial)
     assert e.partial.sizes["time"] >= 1 and float(e.partial["time"][-1]) <= e.time
+    assert e.partial.attrs["complete"] == 0 and e.partial.attrs["failure"] == str(e)
 
 
 def test_too_few_particles_over_the_depth_is_refused(tiny_scene):

@@ -562,7 +562,7 @@ def run_sph(scene, resolution=None, *, progress=True, checkpoint_path=None, resu
             try:
                 sim.advance_to(times[k])
             except SimulationError as err:
-                err.partial = dataset(k - 1, failed=str(err))
+                err.partial = dataset(k - 1, complete=0, failure=str(err))
                 raise
             eta[:, k] = sim.surface(scene.gauge_x) - scene.depth
             if bar is not None:
