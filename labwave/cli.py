@@ -50,6 +50,12 @@ _JSON = _shared_option("--json", action="store_true", help="print the results as
 _FORCE = _shared_option("--force", action="store_true", help="overwrite existing output files")
 _PROGRESS = _shared_option("--progress", action=argparse.BooleanOptionalAction, default=None,
                            help="show a progress bar on stderr (default: only when stderr is a terminal)")
+_FROM_GAUGE = argparse.ArgumentParser(add_help=False)
+_FROM_GAUGE.add_argument("--from-gauge", metavar="RUN.nc", default=None,
+                         help="drive the paddle so that the wave reproduces this lab run's record at --gauge "
+                              "(a GaugeDataset netCDF; --epsilon, --theory and --method are then not used)")
+_FROM_GAUGE.add_argument("--gauge", default=None,
+                         help="with --from-gauge: the gauge to reproduce (default: the one nearest the paddle)")
 
 
 # ---- verbs: one function pair per verb, listed in VERBS; keep them thin ------
@@ -65,8 +71,9 @@ def _wave_options(p, *, epsilon_required=True) -> None:
 
 
 def _add_drive(sub) -> None:
-    p = sub.add_parser("drive", help="build, check and export a paddle drive programme", parents=[_JSON, _FORCE])
-    _wave_options(p)
+    p = sub.add_parser("drive", help="build, check and export a paddle drive programme",
+                       parents=[_JSON, _FORCE, _FROM_GAUGE])
+    _wave_options(p, epsilon_required=False)
     p.add_argument("--output", required=True, help="drive file to write")
     p.add_argument("--plot", help="also write a PNG of the programme")
     p.set_defaults(func=_run_drive)
@@ -86,6 +93,9 @@ def _run_drive(args) -> int:
     for path in (args.output, args.plot):
         if path:
             check_writable(path, force=args.force)
+    if args.from_gauge:
+        return _drive_from_gauge(args, flume)
+    _need_epsilon(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
         wave = get_theory(args.theory).from_epsilon(depth, args.epsilon).check()
@@ -108,6 +118,42 @@ def _run_drive(args) -> int:
               f"{summary['samples']} samples at {summary['controller_rate_hz']:g} Hz; "
               f"largest feasible ε here {summary['max_feasible_epsilon']:.3f}")
     return 0
+
+
+def _need_epsilon(args) -> None:
+    from labwave.errors import ConfigError
+
+    if args.epsilon is None:
+        raise ConfigError("--epsilon is required (or pass --from-gauge RUN.nc)")
+
+
+def _drive_from_gauge(args, flume) -> int:
+    from labwave.plots import plot_programme, save_figure
+    from labwave.tuning.from_gauge import drive_from_gauge
+    from labwave.wavemaker import write_drive_file
+
+    found = drive_from_gauge(args.from_gauge, flume, gauge=args.gauge)
+    if args.plot:
+        save_figure(plot_programme(found.programme), args.plot, force=args.force)
+    write_drive_file(found.programme, args.output, force=args.force, notes=found.header_notes())
+    summary = {**found.programme.summary(), **found.as_dict(), "output": str(args.output), "plot": args.plot}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(_from_gauge_note(found))
+        print(f"{args.output}: S = {found.trajectory.stroke * 1e3:.1f} mm, peak {summary['peak_velocity_m_s']:.3f} "
+              f"m/s, {summary['peak_acceleration_m_s2']:.3f} m/s², {summary['samples']} samples at "
+              f"{summary['controller_rate_hz']:g} Hz (within the flume's limits)")
+    return 0
+
+
+def _from_gauge_note(found) -> str:
+    runs = ", ".join(f"{e:.2%}" for e in found.errors)
+    state = "within" if found.converged else "NOT within"
+    return (f"{found.path}: gauge {found.gauge} (x = {found.x:g} m), crest {found.amplitude * 1e3:.2f} mm at "
+            f"{found.arrival:.3f} s; {found.model} twin at {found.resolution:g}: RMS of twin − lab over the pulse "
+            f"{runs} of the crest after each run ({state} the tolerance; {found.raw_error:.2%} against the "
+            f"unsmoothed record)")
 
 
 def _add_envelope(sub) -> None:
@@ -192,8 +238,8 @@ def _run_figures(args) -> int:
 
 def _add_twin(sub) -> None:
     p = sub.add_parser("twin", help=f"run the numerical twin (a model chosen from the scene: "
-                                    f"{', '.join(MODELS)})", parents=[_JSON, _FORCE, _PROGRESS])
-    _wave_options(p)
+                                    f"{', '.join(MODELS)})", parents=[_JSON, _FORCE, _PROGRESS, _FROM_GAUGE])
+    _wave_options(p, epsilon_required=False)
     p.add_argument("--ny", type=float, default=None,
                    help="resolution: SPH particles over the depth, SGN cells per depth, potential "
                         "points per depth (default: the coarsest that meets --tolerance)")
@@ -232,6 +278,9 @@ def _run_twin(args) -> int:
         if not args.output:
             raise ConfigError("--output is required (or pass --dry-run)")
         check_writable(args.output, force=args.force)
+    if args.from_gauge:
+        return _twin_from_gauge(args, flume)
+    _need_epsilon(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
         scene = make_scene(flume, args.theory, args.method, depth, args.epsilon, gap=args.gap,
@@ -275,6 +324,30 @@ def _run_twin(args) -> int:
               f"{other['steps']} steps ({other['cost']}{error})")
     if not args.dry_run:
         print(f"{args.output}: {summary['steps']} steps in {summary['wall_s']:.2f} s wall")
+    return 0
+
+
+def _twin_from_gauge(args, flume) -> int:
+    from labwave.errors import ConfigError
+    from labwave.gauges.ingest import write_gauge_dataset
+    from labwave.tuning.from_gauge import twin_from_gauge
+
+    if args.dry_run or args.gap or args.drive or args.resume:
+        raise ConfigError("--from-gauge runs the twin on the lab run's own scene: --dry-run, --gap, --drive "
+                          "and --resume do not apply to it")
+    from labwave.tuning.from_gauge import DEFAULT_MODEL
+
+    ds, found = twin_from_gauge(args.from_gauge, flume, gauge=args.gauge, model=args.model or DEFAULT_MODEL,
+                                resolution=args.ny,
+                                losses=args.losses)
+    write_gauge_dataset(ds, args.output, force=args.force, history=args.command_line)
+    summary = {**found.as_dict(), "output": args.output, "wall_s": float(ds.attrs.get("wall_s", float("nan")))}
+    if args.json:
+        _print_json(summary)
+    else:
+        print(_from_gauge_note(found))
+        print(f"{args.output}: the run's gauges {', '.join(str(g) for g in ds['gauge'].values)} on its time axis "
+              f"({summary['wall_s']:.2f} s wall for the full run)")
     return 0
 
 

@@ -4,7 +4,8 @@
 slope, then secant on the lab's own); :mod:`~labwave.tuning.shape` — tuned drives, a
 theory's stroke times a smooth correction; :mod:`~labwave.tuning.lab` — a synthetic
 lab for showing the loop; :mod:`~labwave.tuning.optimise` — the paddle motion with the
-purest wave in the potential twin. The layer sits above the twin and the analysis
+purest wave in the potential twin; :mod:`~labwave.tuning.from_gauge` — the paddle motion
+whose wave reproduces a lab record at one gauge (a twin driven by a measured gauge). The layer sits above the twin and the analysis
 and calls both; nothing below it imports it.
 """
 
@@ -19,9 +20,10 @@ from labwave.tuning.correct import (
     twin_sensitivity,
     write_correction,
 )
+from labwave.tuning.from_gauge import GaugeDrive, drive_from_gauge, twin_from_gauge
 from labwave.tuning.lab import synthetic_lab
 from labwave.tuning.shape import shaped_trajectory, tuned_programme, tuned_trajectory
 
-__all__ = ["Correction", "GaugePulse", "Sensitivity", "TunedDrive", "correct_drive", "gauge_pulse",
-           "read_tuned_drive", "shaped_trajectory", "synthetic_lab", "tuned_programme", "tuned_trajectory",
-           "twin_sensitivity", "write_correction"]
+__all__ = ["Correction", "GaugeDrive", "GaugePulse", "Sensitivity", "TunedDrive", "correct_drive",
+           "drive_from_gauge", "gauge_pulse", "read_tuned_drive", "shaped_trajectory", "synthetic_lab", "tuned_programme", "tuned_trajectory",
+           "twin_from_gauge", "twin_sensitivity", "write_correction"]

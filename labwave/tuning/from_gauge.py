@@ -1,0 +1,374 @@
+"""A twin driven by a measured gauge: the paddle motion whose wave reproduces a lab record at one gauge.
+
+The lab measured a wave at a gauge (default the first, nearest the paddle); the twin is
+to make that wave and carry it on to the other gauges, which are then its prediction.
+The paddle motion is found in two stages:
+
+* **Goring's inversion of the record.** A wave of permanent form travelling at c is
+  η(x, t) = η_g(t + (x_g − x)/c) near the gauge at x_g, so the wave at the paddle
+  (x = X(t)) is the record carried back by the travel time, η_g(t + (x_g − X(t))/c), and
+  the paddle's speed is Goring's dX/dt = c η/(d + η) of it. c is the theory's celerity
+  (``theory``, default Rayleigh's √(g (d + A))) of the recorded crest A. The record is
+  first low-passed (:func:`smoothed_record`): the gauge's noise, carried into the paddle's
+  speed, would be integrated into its position; the pulse's own spectrum lies well below
+  the cut-off.
+* **correction in the twin.** The twin runs that motion on a scene cut to the gauge; the
+  difference lab − twin there, carried back to the paddle by the same travel time, is
+  added to the paddle's wave and the motion is inverted again, until the twin's record at
+  the gauge matches the lab's (smoothed) record within ``tolerance`` RMS of its crest over
+  the pulse's window, or ``max_iterations`` twin runs have been made.
+
+The time origin is the lab's paddle trigger throughout (``time`` of a GaugeDataset,
+:mod:`labwave.gauges.timeaxis`): the stroke phase starts at the trigger, holding its start
+position until the wave's front reaches the paddle, and :func:`twin_from_gauge`'s dataset is
+sampled on the lab run's own time axis, so ``labwave compare`` overlays the two unshifted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+from scipy import signal
+
+from labwave.analysis.measures import masked_eta
+from labwave.errors import ConfigError, IngestError
+from labwave.flume import load_flume
+from labwave.gauges.stacking import select_run
+from labwave.theory import get_theory
+from labwave.tuning.correct import _as_dataset, gauge_pulse
+from labwave.wavemaker import build_programme, check_limits
+from labwave.wavemaker.trajectory import Trajectory
+
+DEFAULT_THEORY = "rayleigh"
+"""Theory of the celerity c that carries the record back to the paddle, and of the scene's sizing."""
+
+DEFAULT_MODEL = "sgn"
+"""Twin model of the correction and of the prediction. SGN: a run of the cut scene takes seconds, and
+the correction converges with it (0.9 % RMS at the third run on data_samples' ε = 0.3 record). On the
+potential model (the chooser's pick at 1 %, at its sized 2 points per depth) the same correction did
+not converge: 2.2, 2.9, 4.3, 6.0 % RMS in four runs, its error growing in short trailing waves that
+the record carried back at the long waves' celerity cannot correct (docs/lab_loop.md)."""
+
+DEFAULT_MAX_ITERATIONS = 4
+"""Twin runs of the correction at most (the first is the plain inversion's) [-]."""
+
+DEFAULT_TOLERANCE = 0.01
+"""RMS of twin − lab at the gauge over the pulse's window, relative to the crest, that ends the correction [-]."""
+
+CUTOFF_PER_WINDOW = 10.0
+"""Low-pass cut-off of the record: this many cycles per pulse half-window (half-length / c) [-].
+A sech² pulse's spectrum has fallen below 1e-4 of its peak at about 6 of them."""
+
+WINDOW_HALF_LENGTHS = (1.0, 1.0)
+"""The pulse's window at the gauge: from this many half-lengths (to 1e-4 A) before the crest to
+that many after it, in time at c [-]; the match is measured over it and the motion spans it."""
+
+NODES_PER_SECOND = 1000
+"""Nodes of the inverted trajectory per second of stroke [1/s]."""
+
+
+def smoothed_record(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
+    """``y`` with its NaN samples filled linearly and low-passed at ``cutoff`` [Hz] (zero phase).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times [s], uniformly spaced.
+    y : numpy.ndarray
+        The record [m]; NaN where masked.
+    cutoff : float
+        Cut-off frequency [Hz] (capped at 0.8 of the Nyquist frequency).
+    """
+    good = np.isfinite(y)
+    filled = np.interp(t, t[good], y[good])
+    rate = 1.0 / float(np.median(np.diff(t)))
+    wn = min(cutoff / (0.5 * rate), 0.8)
+    sos = signal.butter(4, wn, output="sos")
+    return signal.sosfiltfilt(sos, filled)
+
+
+def invert_record(t: np.ndarray, eta_g, x_gauge: float, celerity: float, depth: float, t_end: float,
+                  wave, method: str = "gm") -> Trajectory:
+    """Goring's inversion: the stroke phase, from the trigger to ``t_end`` [s], that makes ``eta_g`` at ``x_gauge``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times of the record [s from the trigger].
+    eta_g : numpy.ndarray
+        The wave at the gauge [m] (smooth; zero outside the pulse's window).
+    x_gauge : float
+        The gauge's distance from mid-stroke [m].
+    celerity : float
+        c [m/s].
+    depth : float
+        d [m].
+    t_end : float
+        End of the stroke phase [s from the trigger].
+    wave : SolitaryWave
+        The wave the trajectory stands for (its ``wave`` attribute: the drive file's header).
+
+    Returns
+    -------
+    Trajectory
+        Centred on mid-stroke: X(0) = −X(t_end).
+    """
+    n = max(int(math.ceil(t_end * NODES_PER_SECOND)) + 1, 3)
+    tt = np.linspace(0.0, t_end, n)
+    dt = tt[1] - tt[0]
+
+    def speed(time, x):
+        eta = np.interp(time + (x_gauge - x) / celerity, t, eta_g, left=0.0, right=0.0)
+        return celerity * eta / (depth + eta)
+
+    x0 = 0.0
+    for _ in range(2):  # the second pass starts from minus half the first's travel
+        x = np.empty(n)
+        x[0] = x0
+        for i in range(n - 1):  # midpoint rule
+            k1 = speed(tt[i], x[i])
+            x[i + 1] = x[i] + dt * speed(tt[i] + 0.5 * dt, x[i] + 0.5 * dt * k1)
+        x0 = x0 - 0.5 * (x[-1] + x[0])
+    u = speed(tt, x)
+    a = np.gradient(u, tt)
+    return Trajectory(wave=wave, method=method, stroke=float(x[-1] - x[0]), tau=float(t_end),
+                      t=tt, x=x, u=u, a=a)
+
+
+@dataclass(frozen=True)
+class GaugeDrive:
+    """The paddle motion found from a gauge record, and how well the twin reproduces the record.
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+        The stroke phase, t [s] from the lab's trigger.
+    programme : Programme
+        The full programme of that stroke (limit-checked).
+    gauge : str
+    x : float
+        The gauge's distance from mid-stroke [m].
+    amplitude : float
+        The record's crest at the gauge [m].
+    arrival : float
+        Its crest time [s from the trigger].
+    celerity : float
+        c used to carry the record to the paddle [m/s].
+    cutoff : float
+        The record's low-pass cut-off [Hz].
+    window : tuple of float
+        The pulse's window at the gauge [s], over which the match is measured.
+    errors : tuple of float
+        RMS of twin − lab (smoothed) over the window, relative to the crest, after each twin run [-].
+    raw_error : float
+        The same for the last run against the unsmoothed record (the gauge noise included) [-].
+    model : str
+    resolution : float
+    converged : bool
+        The last error is within the tolerance.
+    scene : Scene
+        The cut scene (the one gauge) of the last run.
+    twin : xarray.Dataset
+        The last twin run at the gauge.
+    path : str
+        The run's file ('' when given as a dataset).
+    """
+
+    trajectory: Trajectory = field(repr=False)
+    programme: object = field(repr=False)
+    gauge: str
+    x: float
+    amplitude: float
+    arrival: float
+    celerity: float
+    cutoff: float
+    window: tuple
+    errors: tuple
+    raw_error: float
+    model: str
+    resolution: float
+    converged: bool
+    scene: object = field(repr=False)
+    twin: xr.Dataset = field(repr=False)
+    path: str = ""
+
+    def header_notes(self) -> dict:
+        """Drive-file header lines that say where the motion came from."""
+        return {"from_gauge_file": self.path or "(dataset)", "from_gauge": self.gauge,
+                "from_gauge_x_m": f"{self.x:.6g}", "from_gauge_amplitude_m": f"{self.amplitude:.6g}",
+                "from_gauge_rms_error": f"{self.errors[-1]:.4g}",
+                "from_gauge_twin": f"{self.model} at {self.resolution:g}"}
+
+    def as_dict(self) -> dict:
+        """The figures (SI units) for --json."""
+        return {"file": self.path, "gauge": self.gauge, "gauge_x_m": self.x, "amplitude_m": self.amplitude,
+                "arrival_s": self.arrival, "celerity_m_s": self.celerity, "cutoff_hz": self.cutoff,
+                "window_s": list(self.window), "rms_errors": list(self.errors), "raw_rms_error": self.raw_error,
+                "model": self.model, "resolution": self.resolution, "converged": self.converged,
+                "stroke_m": self.trajectory.stroke, "peak_velocity_m_s": self.trajectory.peak_velocity}
+
+
+def _check_flume(ds: xr.Dataset, flume, where: str):
+    name = str(ds.attrs.get("flume", ""))
+    if name and name != flume.name:
+        raise IngestError(f"the run was recorded on the flume {name!r}, not on {flume.name!r} (the profile "
+                          f"given): a twin of another flume cannot reproduce it", path=where)
+
+
+def _twin_at(scene, model, resolution, losses):
+    from labwave.twin import run_twin
+
+    return run_twin(scene, model, progress=False, resolution=resolution, losses=losses)
+
+
+def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEORY, model=DEFAULT_MODEL,
+                     resolution=None, tolerance: float = DEFAULT_TOLERANCE,
+                     max_iterations: int = DEFAULT_MAX_ITERATIONS, losses=None) -> GaugeDrive:
+    """The paddle motion whose wave, in the twin, reproduces the record at one gauge of a lab run.
+
+    Parameters
+    ----------
+    recording : xarray.Dataset or path
+        The lab run (a GaugeDataset or its netCDF file); of a stacked dataset, the first run.
+    flume : Flume or str
+        The flume the run was made on (refused when the run names another).
+    gauge : str, optional
+        The gauge to reproduce (default the one nearest the paddle).
+    theory : str
+        Theory of the celerity that carries the record to the paddle (and of the scene's sizing).
+    model : str, optional
+        Twin model of the correction runs (default :data:`DEFAULT_MODEL`; None: the twin's choice
+        for the cut scene).
+    resolution : float, optional
+        Their resolution (default sized by the twin at the scene's 1 % tolerance).
+    tolerance : float
+        RMS match wanted at the gauge, relative to the crest [-].
+    max_iterations : int
+        Twin runs at most.
+    losses : {'walls', 'none'}, optional
+        The twin's boundary layers (default walls where the flume has a width).
+
+    Returns
+    -------
+    GaugeDrive
+        ``converged`` says whether the match reached ``tolerance``; ``errors`` how close each run got.
+
+    Raises
+    ------
+    IngestError
+        No clear pulse at the gauge, or a run recorded on another flume (naming the file).
+    ConfigError
+        No such gauge in the run (naming the file and its gauges).
+    LimitError
+        The motion passes one of the flume's limits.
+    """
+    from labwave.twin import make_scene
+
+    if isinstance(flume, str):
+        flume = load_flume(flume)
+    ds, where = _as_dataset(recording)
+    where = where or "the run"
+    ds = select_run(ds, 0)
+    _check_flume(ds, flume, where)
+    if max_iterations < 1:
+        raise ConfigError(f"max_iterations = {max_iterations} must be at least 1")
+    pulse = gauge_pulse(ds, gauge=gauge, target_amplitude=0.0, path=where)
+    k = [str(g) for g in ds["gauge"].values].index(pulse.gauge)
+    depth = float(ds.attrs["depth"])
+    t = np.asarray(ds["time"].values, dtype=float)
+    raw = np.asarray(masked_eta(ds).isel(gauge=k).values, dtype=float)
+
+    wave_g = get_theory(theory).from_epsilon(depth, pulse.amplitude / depth)
+    c = float(wave_g.celerity)
+    span = wave_g.half_length / c
+    cutoff = CUTOFF_PER_WINDOW / span
+    lab = smoothed_record(t, raw, cutoff)
+    w0, w1 = pulse.arrival - WINDOW_HALF_LENGTHS[0] * span, pulse.arrival + WINDOW_HALF_LENGTHS[1] * span
+    # the paddle's wave is the record in the window, tapered to zero over its last fifth
+    taper = np.clip((w1 - t) / (0.2 * (w1 - w0)), 0.0, 1.0)
+    taper = np.where(t < w0, 0.0, 0.5 - 0.5 * np.cos(np.pi * taper))
+    t_end = w1 - pulse.x / c
+    if t_end <= 0:
+        raise IngestError(f"gauge {pulse.gauge}: the pulse's window ends at {w1:.2f} s, before its wave could "
+                          f"have left the paddle (x = {pulse.x:g} m at c = {c:.3f} m/s): is the trigger right?",
+                          path=where)
+    inside = (t >= w0) & (t <= w1)
+    # the scene: the wave of the recorded crest (sizes the tank and run), cut to this gauge
+    scene = make_scene(flume, theory, "gm", depth, pulse.amplitude / depth, gauges=[(pulse.gauge, pulse.x)])
+    target = lab * taper
+    eta_p = target.copy()
+    errors, traj, twin, raw_error = [], None, None, math.nan
+    for _ in range(int(max_iterations)):
+        traj = invert_record(t, eta_p, pulse.x, c, depth, t_end, scene.wave)
+        scene = dataclasses.replace(scene, trajectory=traj, tolerance=scene.tolerance)
+        twin = _twin_at(scene, model, resolution, losses)
+        sim = np.interp(t, twin["time"].values, np.asarray(twin["eta"].values[0], dtype=float),
+                        left=0.0, right=np.nan)
+        diff = lab - sim
+        errors.append(float(np.sqrt(np.nanmean(diff[inside] ** 2)) / pulse.amplitude))
+        raw_error = float(np.sqrt(np.nanmean((raw - sim)[inside] ** 2)) / pulse.amplitude)
+        if errors[-1] <= tolerance:
+            break
+        eta_p = eta_p + smoothed_record(t, diff, cutoff) * taper
+    programme = check_limits(build_programme(flume, scene.wave, "gm", trajectory=traj))
+    return GaugeDrive(trajectory=traj, programme=programme, gauge=pulse.gauge, x=pulse.x,
+                      amplitude=pulse.amplitude, arrival=pulse.arrival, celerity=c, cutoff=cutoff,
+                      window=(float(w0), float(w1)), errors=tuple(errors), raw_error=raw_error,
+                      model=str(twin.attrs.get("model", model)), resolution=float(twin.attrs.get("resolution",
+                                                                                                  math.nan)),
+                      converged=errors[-1] <= tolerance, scene=scene, twin=twin, path=where)
+
+
+def on_time_axis(twin: xr.Dataset, time) -> xr.Dataset:
+    """``twin`` resampled on the lab's ``time`` [s from the trigger]: still water (its first sample) before
+    the trigger, NaN past its end."""
+    time = np.asarray(time, dtype=float)
+    out = twin.interp(time=time)
+    before = time < float(twin["time"].values[0])
+    for name, var in twin.data_vars.items():
+        if "time" in var.dims:
+            first = twin[name].isel(time=0)
+            out[name] = out[name].where(~xr.DataArray(before, dims="time", coords={"time": time}), first)
+            out[name] = out[name].astype(var.dtype) if var.dtype.kind == "f" else out[name]
+    out.attrs = dict(twin.attrs)
+    return out
+
+
+def twin_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEORY, model=DEFAULT_MODEL,
+                    resolution=None, tolerance: float = DEFAULT_TOLERANCE,
+                    max_iterations: int = DEFAULT_MAX_ITERATIONS, losses=None) -> tuple[xr.Dataset, GaugeDrive]:
+    """The twin of a lab run, driven so that it reproduces the record at one gauge; the others are its prediction.
+
+    Finds the motion (:func:`drive_from_gauge`, whose parameters these are), then runs it on the
+    scene of all the run's gauges with the same model and resolution, and samples the result on
+    the run's own time axis (still water before the trigger).
+
+    Returns
+    -------
+    (xarray.Dataset, GaugeDrive)
+        The twin's GaugeDataset (attributes ``from_gauge``, ``from_gauge_file``,
+        ``from_gauge_rms_error`` added) and the motion found.
+    """
+    ds, where = _as_dataset(recording)
+    if isinstance(flume, str):
+        flume = load_flume(flume)
+    found = drive_from_gauge(ds, flume, gauge=gauge, theory=theory, model=model, resolution=resolution,
+                             tolerance=tolerance, max_iterations=max_iterations, losses=losses)
+    run = select_run(ds, 0)
+    t = np.asarray(run["time"].values, dtype=float)
+    names = [str(g) for g in run["gauge"].values]
+    xs = [float(v) for v in run["x"].values]
+    scene = dataclasses.replace(found.scene, gauge_names=tuple(names), gauge_x=np.asarray(xs))
+    # run until the lab's record ends (or the scene's own length, if longer)
+    tail = (float(t[-1]) - scene.run_time) * scene.wave.celerity / scene.wave.half_length
+    if tail > 0:
+        scene = dataclasses.replace(scene, tail_lengths=scene.tail_lengths + tail)
+    twin = _twin_at(scene, found.model, found.resolution, losses)
+    out = on_time_axis(twin, t)
+    out.attrs.update(from_gauge=found.gauge, from_gauge_file=where or found.path,
+                     from_gauge_rms_error=found.errors[-1], from_gauge_iterations=len(found.errors))
+    return out, found
