@@ -149,7 +149,7 @@ def _drive_from_gauge(args, flume) -> int:
 
 def _from_gauge_note(found) -> str:
     runs = ", ".join(f"{e:.2%}" for e in found.errors)
-    state = "within" if found.converged else "NOT within"
+    state = "within" if found.converged else f"NOT within; the best, {found.error:.2%}, is kept"
     return (f"{found.path}: gauge {found.gauge} (x = {found.x:g} m), crest {found.amplitude * 1e3:.2f} mm at "
             f"{found.arrival:.3f} s; {found.model} twin at {found.resolution:g}: RMS of twin − lab over the pulse "
             f"{runs} of the crest after each run ({state} the tolerance; {found.raw_error:.2%} against the "

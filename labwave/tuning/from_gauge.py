@@ -163,9 +163,12 @@ class GaugeDrive:
     window : tuple of float
         The pulse's window at the gauge [s], over which the match is measured.
     errors : tuple of float
-        RMS of twin − lab (smoothed) over the window, relative to the crest, after each twin run [-].
+        RMS of twin − lab (smoothed) over the window, relative to the crest, after each twin run [-]
+        (the correction stops at the tolerance, or at the first run that does no better than the best).
+    error : float
+        The best of them: that of the motion returned [-].
     raw_error : float
-        The same for the last run against the unsmoothed record (the gauge noise included) [-].
+        The same for that run against the unsmoothed record (the gauge noise included) [-].
     model : str
     resolution : float
     converged : bool
@@ -188,6 +191,7 @@ class GaugeDrive:
     cutoff: float
     window: tuple
     errors: tuple
+    error: float
     raw_error: float
     model: str
     resolution: float
@@ -200,14 +204,15 @@ class GaugeDrive:
         """Drive-file header lines that say where the motion came from."""
         return {"from_gauge_file": self.path or "(dataset)", "from_gauge": self.gauge,
                 "from_gauge_x_m": f"{self.x:.6g}", "from_gauge_amplitude_m": f"{self.amplitude:.6g}",
-                "from_gauge_rms_error": f"{self.errors[-1]:.4g}",
+                "from_gauge_rms_error": f"{self.error:.4g}",
                 "from_gauge_twin": f"{self.model} at {self.resolution:g}"}
 
     def as_dict(self) -> dict:
         """The figures (SI units) for --json."""
         return {"file": self.path, "gauge": self.gauge, "gauge_x_m": self.x, "amplitude_m": self.amplitude,
                 "arrival_s": self.arrival, "celerity_m_s": self.celerity, "cutoff_hz": self.cutoff,
-                "window_s": list(self.window), "rms_errors": list(self.errors), "raw_rms_error": self.raw_error,
+                "window_s": list(self.window), "rms_errors": list(self.errors), "rms_error": self.error,
+                "raw_rms_error": self.raw_error,
                 "model": self.model, "resolution": self.resolution, "converged": self.converged,
                 "stroke_m": self.trajectory.stroke, "peak_velocity_m_s": self.trajectory.peak_velocity}
 
@@ -227,7 +232,7 @@ def _twin_at(scene, model, resolution, losses):
 
 def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEORY, model=DEFAULT_MODEL,
                      resolution=None, tolerance: float = DEFAULT_TOLERANCE,
-                     max_iterations: int = DEFAULT_MAX_ITERATIONS, losses=None) -> GaugeDrive:
+                     max_iterations: int = DEFAULT_MAX_ITERATIONS, losses=None, path=None) -> GaugeDrive:
     """The paddle motion whose wave, in the twin, reproduces the record at one gauge of a lab run.
 
     Parameters
@@ -251,11 +256,14 @@ def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEO
         Twin runs at most.
     losses : {'walls', 'none'}, optional
         The twin's boundary layers (default walls where the flume has a width).
+    path : str, optional
+        The run's file, for messages (default: ``recording`` where it is a path).
 
     Returns
     -------
     GaugeDrive
-        ``converged`` says whether the match reached ``tolerance``; ``errors`` how close each run got.
+        ``converged`` says whether the match reached ``tolerance``; ``errors`` how close each run got;
+        the motion is the best run's.
 
     Raises
     ------
@@ -271,7 +279,7 @@ def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEO
     if isinstance(flume, str):
         flume = load_flume(flume)
     ds, where = _as_dataset(recording)
-    where = where or "the run"
+    where = str(path) if path is not None else (where or "the run")
     ds = select_run(ds, 0)
     _check_flume(ds, flume, where)
     if max_iterations < 1:
@@ -301,26 +309,30 @@ def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEO
     scene = make_scene(flume, theory, "gm", depth, pulse.amplitude / depth, gauges=[(pulse.gauge, pulse.x)])
     target = lab * taper
     eta_p = target.copy()
-    errors, traj, twin, raw_error = [], None, None, math.nan
+    errors, best = [], None
     for _ in range(int(max_iterations)):
         traj = invert_record(t, eta_p, pulse.x, c, depth, t_end, scene.wave)
-        scene = dataclasses.replace(scene, trajectory=traj, tolerance=scene.tolerance)
+        scene = dataclasses.replace(scene, trajectory=traj)
         twin = _twin_at(scene, model, resolution, losses)
         sim = np.interp(t, twin["time"].values, np.asarray(twin["eta"].values[0], dtype=float),
                         left=0.0, right=np.nan)
         diff = lab - sim
         errors.append(float(np.sqrt(np.nanmean(diff[inside] ** 2)) / pulse.amplitude))
+        if best is not None and errors[-1] >= best[0]:
+            break  # the correction no longer helps: keep the best run
         raw_error = float(np.sqrt(np.nanmean((raw - sim)[inside] ** 2)) / pulse.amplitude)
+        best = (errors[-1], traj, scene, twin, raw_error)
         if errors[-1] <= tolerance:
             break
         eta_p = eta_p + smoothed_record(t, diff, cutoff) * taper
+    error, traj, scene, twin, raw_error = best
     programme = check_limits(build_programme(flume, scene.wave, "gm", trajectory=traj))
     return GaugeDrive(trajectory=traj, programme=programme, gauge=pulse.gauge, x=pulse.x,
                       amplitude=pulse.amplitude, arrival=pulse.arrival, celerity=c, cutoff=cutoff,
-                      window=(float(w0), float(w1)), errors=tuple(errors), raw_error=raw_error,
-                      model=str(twin.attrs.get("model", model)), resolution=float(twin.attrs.get("resolution",
-                                                                                                  math.nan)),
-                      converged=errors[-1] <= tolerance, scene=scene, twin=twin, path=where)
+                      window=(float(w0), float(w1)), errors=tuple(errors), error=error, raw_error=raw_error,
+                      model=str(twin.attrs.get("model", model)),
+                      resolution=float(twin.attrs.get("resolution", math.nan)),
+                      converged=error <= tolerance, scene=scene, twin=twin, path=where)
 
 
 def on_time_axis(twin: xr.Dataset, time) -> xr.Dataset:
@@ -357,7 +369,7 @@ def twin_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEOR
     if isinstance(flume, str):
         flume = load_flume(flume)
     found = drive_from_gauge(ds, flume, gauge=gauge, theory=theory, model=model, resolution=resolution,
-                             tolerance=tolerance, max_iterations=max_iterations, losses=losses)
+                             tolerance=tolerance, max_iterations=max_iterations, losses=losses, path=where)
     run = select_run(ds, 0)
     t = np.asarray(run["time"].values, dtype=float)
     names = [str(g) for g in run["gauge"].values]
@@ -369,6 +381,6 @@ def twin_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEOR
         scene = dataclasses.replace(scene, tail_lengths=scene.tail_lengths + tail)
     twin = _twin_at(scene, found.model, found.resolution, losses)
     out = on_time_axis(twin, t)
-    out.attrs.update(from_gauge=found.gauge, from_gauge_file=where or found.path,
-                     from_gauge_rms_error=found.errors[-1], from_gauge_iterations=len(found.errors))
+    out.attrs.update(from_gauge=found.gauge, from_gauge_file=found.path,
+                     from_gauge_rms_error=found.error, from_gauge_iterations=len(found.errors))
     return out, found

@@ -5,7 +5,9 @@ a calibration offset and dropouts, with known truths (data_samples/truth.json): 
 driven from WG1's record and its WG2–WG4 are compared with the truth there. The truth's
 amplitude decays by Keulegan's eq. 32; the twin's wall losses lose less than that law
 (docs/twin.md, 0.62 of it over 80 d for SGN at ε = 0.3), so the bound on the amplitude is
-the 1 % of the issue, and it holds with that difference inside it.
+the 1 % of the issue, and it holds with that difference inside it (measured −0.34, +0.03,
++0.53 % at WG2–WG4). The other samples are benchmarks/studies/from_gauge_study.py's
+(docs/lab_loop.md): they do not all meet these bounds.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ def _truth(truth, key):
 def test_the_twin_reproduces_wg1_and_shares_the_runs_time_axis(run03, twin03):
     twin, found = twin03
     assert found.gauge == "WG1" and found.converged
-    assert found.errors[-1] <= 0.01
+    assert found.error <= 0.01 and found.error == found.errors[-1]
     assert len(found.errors) <= 4
     # the same samples as the lab's: compare overlays them without a shift
     assert np.array_equal(twin["time"].values, run03["time"].values)
@@ -72,7 +74,8 @@ def test_the_twin_from_wg1_predicts_wg2_to_wg4(twin03, truth03):
     a_true = _truth(truth03, "amplitude")
     np.testing.assert_array_less(np.abs(amplitude[1:] / a_true[1:] - 1.0), 0.01)
     t_true = _truth(truth03, "arrival")
-    # arrival from the trigger within 0.3 % at SGN's 2 cells per depth (0.29 % at WG4 measured)
+    # arrival from the trigger: within 0.3 %, not the issue's 0.2 % (measured +0.15, +0.21, +0.29 %): the
+    # twin's crest slows as its wall losses lower it, the synthetic truth's travels at one celerity
     np.testing.assert_array_less(np.abs(arrival[1:] / t_true[1:] - 1.0), 0.003)
 
 
@@ -124,5 +127,11 @@ def test_cli_twin_and_drive_from_gauge(run03, tmp_path, capsys):
     assert main(["drive", "--flume", "iitb_hr_wallingford", "--from-gauge", str(other),
                  "--output", str(tmp_path / "d2.csv")]) == 2
     assert "other.nc" in capsys.readouterr().err
+    assert main(["twin", "--flume", "iitb_hr_wallingford", "--from-gauge", str(other), "--gauge", "WG9",
+                 "--output", str(tmp_path / "t2.nc")]) == 2
+    assert "other.nc: the run was recorded on the flume 'another_flume'" in capsys.readouterr().err
+    assert main(["twin", "--flume", "iitb_hr_wallingford", "--from-gauge", str(path), "--gauge", "WG9",
+                 "--output", str(tmp_path / "t3.nc")]) == 2
+    assert "run.nc: no gauge 'WG9'" in capsys.readouterr().err
     assert main(["drive", "--output", str(tmp_path / "d3.csv")]) == 2
     assert "--epsilon is required" in capsys.readouterr().err
