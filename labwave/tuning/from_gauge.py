@@ -49,9 +49,10 @@ DEFAULT_THEORY = "rayleigh"
 DEFAULT_MODEL = "sgn"
 """Twin model of the correction and of the prediction. SGN: a run of the cut scene takes seconds, and
 the correction converges with it (0.9 % RMS at the third run on data_samples' ε = 0.3 record). On the
-potential model (the chooser's pick at 1 %, at its sized 2 points per depth) the same correction did
-not converge: 2.2, 2.9, 4.3, 6.0 % RMS in four runs, its error growing in short trailing waves that
-the record carried back at the long waves' celerity cannot correct (docs/lab_loop.md)."""
+potential model (the chooser's pick at 1 %) the same correction makes the match worse: 2.2 → 2.9 % RMS
+at its sized 2 points per depth, 2.3 → 3.1 % at 4 (run on regardless: 2.2, 2.9, 4.3, 6.0 %), its error
+growing in short trailing waves that the record carried back at the long waves' celerity cannot
+correct (docs/lab_loop.md)."""
 
 DEFAULT_MAX_ITERATIONS = 4
 """Twin runs of the correction at most (the first is the plain inversion's) [-]."""
