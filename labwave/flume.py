@@ -173,6 +173,10 @@ class Flume:
     back_length : float or None
         Length of the water behind the piston at the stroke's start [m] (optional
         ``wavemaker.back_length``; None: the twin's default reservoir, :mod:`labwave.twin.losses`).
+    bed : tuple of (float, float)
+        The optional ``tank.bed``: points (x [m] from mid-stroke, bed height above the bed at the
+        paddle [m]), x increasing from 0, linear between them and flat beyond the last; empty for a
+        flat bed. See :meth:`bed_height`.
     readers : tuple
         The profile's optional ``[readers.tdms]`` / ``[readers.mat]`` tables (:data:`READER_MAP_KEYS`),
         frozen as ``((reader, ((key, value), ...)), ...)`` with a table value as its own tuple of
@@ -204,6 +208,40 @@ class Flume:
     kinematic_viscosity: float | None = None
     side_gap: float = 0.0
     back_length: float | None = None
+    bed: tuple = ()
+
+    @property
+    def flat_bed(self) -> bool:
+        """Whether the bed is flat: no ``tank.bed``, or one whose every point is at height 0."""
+        return all(z == 0.0 for _, z in self.bed)
+
+    def bed_height(self, x) -> np.ndarray:
+        """Bed height above the bed at the paddle [m] at distances ``x`` from mid-stroke [m]: linear between
+        the ``tank.bed`` points, their first height before the first point, flat beyond the last (0 for a
+        flat bed)."""
+        x = np.asarray(x, dtype=float)
+        if not self.bed:
+            return np.zeros_like(x)
+        xs, zs = zip(*self.bed)
+        return np.interp(x, xs, zs)
+
+    def check_bed(self, depth: float) -> None:
+        """Refuse a gauge over dry bed, and a bed that rises to or above still water of ``depth`` [m] at the
+        paddle; the message names the profile, the gauge or the point's x, the bed's height and the depth.
+
+        Raises
+        ------
+        ConfigError
+        """
+        for g in self.gauges:
+            z = float(self.bed_height(g.position))
+            if z >= depth:
+                raise ConfigError(f"{self.source}: gauge {g.name} at x = {g.position:g} m stands on dry bed (the bed "
+                                  f"is {z:g} m high there, the still water {depth:g} m deep at the paddle)")
+        for x, z in self.bed:
+            if z >= depth:
+                raise ConfigError(f"{self.source}: key 'tank.bed': the bed at x = {x:g} m is {z:g} m high, at or "
+                                  f"above the still water ({depth:g} m deep at the paddle)")
 
     @property
     def viscosity(self) -> float:
@@ -261,7 +299,7 @@ _SCHEMA = {
 }
 # optional keys: section -> key -> dimension ("temperature": degC or K)
 _OPTIONAL = {
-    "tank": {"water_temperature": "temperature", "kinematic_viscosity": "diffusivity"},
+    "tank": {"water_temperature": "temperature", "kinematic_viscosity": "diffusivity", "bed": "bed"},
     "wavemaker": {"side_gap": "length", "back_length": "length"},
 }
 # keys that may be zero (a programme with no hold, a linear move with sharp corners)
@@ -394,6 +432,30 @@ def available_flumes() -> list[str]:
     return sorted(p.stem for p in profiles_dir().glob("*.toml"))
 
 
+def _bed_points(raw, where: str) -> tuple:
+    """``tank.bed`` as ((x [m], z [m]), ...): pairs of lengths with units, the first at x = 0 with z = 0
+    (the bed at the paddle), x strictly increasing; ConfigError naming the point otherwise."""
+    key = "tank.bed"
+    if not isinstance(raw, list) or not raw:
+        raise ConfigError(f"{where}: key '{key}' must be a list of [x, height] points, e.g. "
+                          f"[[\"0 m\", \"0 m\"], [\"10 m\", \"0.2 m\"]], got {raw!r}")
+    points = []
+    for i, point in enumerate(raw):
+        if not isinstance(point, list) or len(point) != 2:
+            raise ConfigError(f"{where}: key '{key}[{i}]' = {point!r} must be a pair [x, height]")
+        x = parse_quantity(point[0], "length", where=where, key=f"{key}[{i}] x", allow_zero=True)
+        z = parse_quantity(point[1], "length", where=where, key=f"{key}[{i}] height", allow_zero=True,
+                           allow_negative=True)
+        if points and x <= points[-1][0]:
+            raise ConfigError(f"{where}: key '{key}[{i}]': x = {x:g} m does not follow the previous point's "
+                              f"x = {points[-1][0]:g} m (the points' x must increase)")
+        points.append((x, z))
+    if points[0] != (0.0, 0.0):
+        raise ConfigError(f"{where}: key '{key}[0]' = ({points[0][0]:g} m, {points[0][1]:g} m): the first point is "
+                          f"the bed at mid-stroke, [\"0 m\", \"0 m\"] (heights are above the bed at the paddle)")
+    return tuple(points)
+
+
 def _kind(value) -> str:
     """What a TOML value is, for an error message."""
     if isinstance(value, dict):
@@ -467,6 +529,9 @@ def load_flume(name_or_path) -> Flume:
         for key, dim in _OPTIONAL.get(section, {}).items():
             if key in table:
                 full = f"{section}.{key}"
+                if dim == "bed":
+                    values[full] = _bed_points(table[key], where)
+                    continue
                 values[full] = (parse_temperature(table[key], where=where, key=full) if dim == "temperature"
                                 else parse_quantity(table[key], dim, where=where, key=full,
                                                     allow_zero=full in _MAY_BE_ZERO))
@@ -518,12 +583,16 @@ def load_flume(name_or_path) -> Flume:
     if values["tank.default_depth"] >= values["tank.height"]:
         raise ConfigError(f"{where}: key 'tank.default_depth' = {values['tank.default_depth']:g} m is not below "
                           f"tank.height = {values['tank.height']:g} m")
+    bed = values.get("tank.bed", ())
+    if bed and bed[-1][0] > values["tank.length"]:
+        raise ConfigError(f"{where}: key 'tank.bed': the point at x = {bed[-1][0]:g} m lies beyond the tank "
+                          f"(tank.length = {values['tank.length']:g} m)")
     if values["programme.ramp_blend"] * 2 > min(values["programme.ramp"], values["programme.retract"]):
         raise ConfigError(f"{where}: key 'programme.ramp_blend' is longer than half the ramp or retract")
     if "tank.water_temperature" in values and "tank.kinematic_viscosity" in values:
         raise ConfigError(f"{where}: give tank.water_temperature or tank.kinematic_viscosity, not both")
 
-    return Flume(
+    flume = Flume(
         name=values["name"], description=values["description"], source=where,
         length=values["tank.length"], width=values["tank.width"], height=values["tank.height"],
         default_depth=values["tank.default_depth"],
@@ -537,4 +606,6 @@ def load_flume(name_or_path) -> Flume:
         readers=_reader_maps(data.get("readers"), where, names),
         water_temperature=values.get("tank.water_temperature"),
         kinematic_viscosity=values.get("tank.kinematic_viscosity"),
-        side_gap=values.get("wavemaker.side_gap", 0.0), back_length=values.get("wavemaker.back_length"))
+        side_gap=values.get("wavemaker.side_gap", 0.0), back_length=values.get("wavemaker.back_length"),
+        bed=bed)
+    return flume

@@ -78,6 +78,7 @@ def test_units_convert_to_si(tmp_path):
     ('[[gauges]]\n', '[[gauge]]\nname = "WG0"\n\n[[gauges]]\n', "gauge", "gauges"),       # top level: array of tables
     ('[tank]\n', '[tank]\nlenght = "50 m"\n', "tank.lenght", "tank.length"),              # section: scalar
     ('[tank]\n', '[tank]\nwidths = ["1 m", "1 m"]\n', "tank.widths", "tank.width"),       # section: list
+    ('[tank]\n', '[tank]\nbedd = [["0 m", "0 m"]]\n', "tank.bedd", "tank.bed"),           # section: list
     ('[daq]\n', '[tank.heights]\nfront = "1 m"\n\n[daq]\n', "tank.heights", "tank.height"),            # section: table
     ('[daq]\n', '[tank.heights.front]\nleft = "1 m"\n\n[daq]\n', "tank.heights", "tank.height"),      # section: nested
     ('[daq]\n', '[[programme.ramps]]\nramp = "60 s"\n\n[daq]\n', "programme.ramps", "programme.ramp"),  # section: array
@@ -125,3 +126,43 @@ def test_reader_tables_keep_their_free_form_names_and_are_checked(tmp_path):
     path.write_text(PROFILE.read_text() + '\n[readers.mat]\n[readers.mat.channel]\na = "WG1"\n')
     with pytest.raises(ConfigError, match=r"unknown key 'readers.mat.channel' \(did you mean 'channels'\?\)"):
         load_flume(path)
+
+
+def _bed(tmp_path, points):
+    return _variant(tmp_path, 'default_depth = "0.3 m"\n', f'default_depth = "0.3 m"\nbed = {points}\n')
+
+
+def test_a_bed_loads_in_si_and_is_linear_between_its_points_and_flat_beyond(tmp_path):
+    flume = load_flume(_bed(tmp_path, '[["0 m", "0 m"], ["20 m", "0 m"], ["40 m", "250 mm"]]'))
+    assert flume.bed == ((0.0, 0.0), (20.0, 0.0), (40.0, 0.25)) and not flume.flat_bed
+    # a 1:80 slope from 20 m to 40 m: 0.125 m at 30 m, 0.25 m from 40 m on, 0 before the toe
+    assert list(flume.bed_height([-0.2, 10.0, 30.0, 40.0, 45.0])) == pytest.approx([0.0, 0.0, 0.125, 0.25, 0.25])
+    flat = load_flume(PROFILE)
+    assert flat.bed == () and flat.flat_bed and list(flat.bed_height([0.0, 30.0])) == [0.0, 0.0]
+
+
+@pytest.mark.parametrize("points,match", [
+    ('[["0 m", "0 m"], ["20 m", "0 m"], ["10 m", "0.1 m"]]', r"tank.bed\[2\]': x = 10 m does not follow the previous "
+                                                             r"point's x = 20 m"),
+    ('[["1 m", "0 m"], ["20 m", "0.1 m"]]', r"tank.bed\[0\]' = \(1 m, 0 m\): the first point is the bed at mid-stroke"),
+    ('[["0 m", "0 m"], ["20 m"]]', r"tank.bed\[1\]' = \['20 m'\] must be a pair"),
+    ('[["0 m", "0 m"], ["20 m", "0.1"]]', r"tank.bed\[1\] height' = '0.1' has no unit|tank.bed\[1\] height"),
+    ('[["0 m", "0 m"], ["60 m", "0.1 m"]]', r"tank.bed': the point at x = 60 m lies beyond the tank \(tank.length = 50 m\)"),
+    ('"flat"', r"tank.bed' must be a list of \[x, height\] points"),
+])
+def test_a_bad_bed_is_refused_naming_the_file_and_the_point(tmp_path, points, match):
+    path = _bed(tmp_path, points)
+    with pytest.raises(ConfigError, match=match) as err:
+        load_flume(path)
+    assert str(path) in str(err.value)
+
+
+def test_a_bed_above_the_water_or_a_gauge_on_dry_bed_is_refused_at_the_scenes_depth(tmp_path):
+    flume = load_flume(_bed(tmp_path, '[["0 m", "0 m"], ["20 m", "0 m"], ["40 m", "0.25 m"]]'))
+    flume.check_bed(0.3)                                 # the profile's own depth holds it
+    with pytest.raises(ConfigError, match=r"the bed at x = 40 m is 0.25 m high, at or above the still water "
+                                          r"\(0.2 m deep at the paddle\)"):
+        flume.check_bed(0.2)
+    gauge_on_the_slope = load_flume(_bed(tmp_path, '[["0 m", "0 m"], ["9 m", "0.1 m"], ["24 m", "0.29 m"]]'))
+    with pytest.raises(ConfigError, match=r"gauge WG3 at x = 15 m stands on dry bed \(the bed is 0.176 m high"):
+        gauge_on_the_slope.check_bed(0.17)

@@ -61,6 +61,7 @@ CAPABILITIES = {
     "breaking": "an overturning or breaking crest",
     "losses": "viscous boundary-layer losses on the bed and walls",
     "leak": "a gap at the paddle through the leak model (an orifice law calibrated against SPH), not its flow field",
+    "bed": "a bed that is not flat (the profile's tank.bed: a slope, a beach, a step)",
 }
 """What a scene may need of a model, and what each need means."""
 

@@ -143,6 +143,11 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
                              f"it: a 3-D flow that only the leak model holds (SPH is 2-D)")
     if flow_field:
         needs["flow_field"] = "the flow field under the surface was asked for: only a 2-D model has it"
+    bed = getattr(scene.flume, "bed", ())
+    if any(z != 0.0 for _, z in bed):
+        x, z = max(bed, key=lambda p: abs(p[1]))
+        needs["bed"] = (f"the profile's bed is not flat (tank.bed: {z:g} m at x = {x:g} m): the twin's models "
+                        f"are written for a flat bed, and none holds a sloping one yet")
     if eps >= BREAKING_EPSILON:
         needs["breaking"] = (f"breaking expected: ε = {eps:g} ≥ {BREAKING_EPSILON:.3f} (the highest solitary "
                              f"wave, ε = {HIGHEST_WAVE_EPSILON}, less the piston's {PISTON_OVERSHOOT:.1%} "

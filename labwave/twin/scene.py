@@ -131,6 +131,7 @@ def make_scene(flume: Flume, theory: str, method: str, depth: float, epsilon: fl
         raise ConfigError(f"gap = {gap} m must be ≥ 0 and below the depth {depth} m")
     if tolerance <= 0:
         raise ConfigError(f"tolerance = {tolerance} must be positive")
+    flume.check_bed(depth)
     wave = get_theory(theory).from_epsilon(depth, epsilon)
     trajectory = read_drive_file(drive).trajectory if drive is not None else stroke_trajectory(wave, method)
     if gauges is None:

@@ -16,6 +16,7 @@ from labwave.twin.run import (
     convergence_laws,
     plan_twin,
     run_twin,
+    scene_needs,
     size_for_tolerance,
 )
 from labwave.twin.scene import make_scene
@@ -215,3 +216,22 @@ def test_a_given_resolution_outside_the_measured_range_is_flagged_as_extrapolate
     coarse = plan_twin(seed_scene, "sgn", resolution=0.5 * beta_d / law["beta_dx_max"])
     fine = plan_twin(seed_scene, "sgn", resolution=2.0 * beta_d / law["beta_dx_min_fitted"])
     assert "extrapolation" in coarse.sizing and "extrapolation" in fine.sizing
+
+
+def test_a_sloping_bed_is_refused_by_every_model_and_checked_against_the_scenes_depth(flume):
+    """A profile's tank.bed that is not flat: no model holds it yet, so the chooser says so (and a
+    forced model too); a scene deeper than the bed's top is built, a shallower one is refused."""
+    import dataclasses
+
+    beach = dataclasses.replace(flume, bed=((0.0, 0.0), (20.0, 0.0), (40.0, 0.2)))
+    scene = make_scene(beach, "rayleigh", "gm", 0.3, 0.3)
+    assert "bed" in scene_needs(scene) and "0.2 m at x = 40 m" in scene_needs(scene)["bed"]
+    with pytest.raises(ConfigError, match="no twin model holds what this scene needs: the profile's bed is not flat"):
+        plan_twin(scene)
+    for model in ("sgn", "potential", "sph"):
+        with pytest.raises(ConfigError, match="bed"):
+            plan_twin(scene, model)
+    with pytest.raises(ConfigError, match=r"the bed at x = 40 m is 0.2 m high, at or above the still water"):
+        make_scene(beach, "rayleigh", "gm", 0.15, 0.3)
+    flat = dataclasses.replace(flume, bed=((0.0, 0.0), (40.0, 0.0)))     # points all at height 0: flat
+    assert "bed" not in scene_needs(make_scene(flat, "rayleigh", "gm", 0.3, 0.3))
