@@ -330,16 +330,13 @@ def _run_twin(args) -> int:
 def _twin_from_gauge(args, flume) -> int:
     from labwave.errors import ConfigError
     from labwave.gauges.ingest import write_gauge_dataset
-    from labwave.tuning.from_gauge import twin_from_gauge
+    from labwave.tuning.from_gauge import DEFAULT_MODEL, twin_from_gauge
 
     if args.dry_run or args.gap or args.drive or args.resume:
         raise ConfigError("--from-gauge runs the twin on the lab run's own scene: --dry-run, --gap, --drive "
                           "and --resume do not apply to it")
-    from labwave.tuning.from_gauge import DEFAULT_MODEL
-
     ds, found = twin_from_gauge(args.from_gauge, flume, gauge=args.gauge, model=args.model or DEFAULT_MODEL,
-                                resolution=args.ny,
-                                losses=args.losses)
+                                resolution=args.ny, losses=args.losses)
     write_gauge_dataset(ds, args.output, force=args.force, history=args.command_line)
     summary = {**found.as_dict(), "output": args.output, "wall_s": float(ds.attrs.get("wall_s", float("nan")))}
     if args.json:

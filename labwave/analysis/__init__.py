@@ -18,5 +18,6 @@ from labwave.analysis.repeatability import repeatability, with_repeatability
 __all__ = [
     "AnalysisResult", "MainPulse", "TrailingWave", "analyse", "celerity_from_crests",
     "celerity_from_xcorr", "crest", "exact_celerity", "format_report", "main_pulse", "noise_level",
-    "profile_rms", "repeatability", "tail_ratio", "theory_at_gauge", "trailing_wave", "with_repeatability", "write_table", "xcorr_lag",
+    "profile_rms", "repeatability", "tail_ratio", "theory_at_gauge", "trailing_wave", "with_repeatability",
+    "write_table", "xcorr_lag",
 ]

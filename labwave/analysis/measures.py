@@ -30,7 +30,7 @@ from labwave.analysis.pulse import main_pulse, trailing_wave
 from labwave.constants import WATER_KINEMATIC_VISCOSITY
 from labwave.errors import ConfigError, LabwaveWarning
 from labwave.gauges.schema import QUALITY_FLAGS, validate_gauge_dataset
-from labwave.gauges.stacking import run_attribute, select_run
+from labwave.gauges.stacking import run_attribute, run_names, select_run
 from labwave.theory import THEORIES, get_theory
 
 #: quality bits that take a sample out of the analysis (missing is NaN already)
@@ -222,7 +222,7 @@ def analyse(ds: xr.Dataset, *, theory: str | None = None, width: float | None = 
     if theory is not None:
         get_theory(theory)  # refuse an unknown name early, listing the valid ones
     depth = float(ds.attrs["depth"])
-    runs = list(ds["run"].values) if "run" in ds["eta"].dims else [str(ds.attrs.get("run", "run"))]
+    runs = run_names(ds)
     t = ds["time"].values
     x = ds["x"].values
     names = [str(g) for g in ds["gauge"].values]

@@ -108,6 +108,14 @@ def run_attribute(ds: xr.Dataset, key: str, run: int = 0, default=None):
     return ds.attrs.get(key, default)
 
 
+def run_names(ds: xr.Dataset) -> list[str]:
+    """The names of the runs of a GaugeDataset: its ``run`` coordinate when stacked, else one name (its
+    ``run`` attribute, or 'run')."""
+    if "run" in ds["eta"].dims:
+        return [str(r) for r in ds["run"].values]
+    return [str(ds.attrs.get("run", "run"))]
+
+
 def select_run(ds: xr.Dataset, run: int = 0) -> xr.Dataset:
     """Run ``run`` of a stacked GaugeDataset as a GaugeDataset of one run.
 

@@ -41,7 +41,7 @@ import xarray as xr
 
 from labwave import __version__
 from labwave.errors import LabwaveError, LabwaveWarning
-from labwave.gauges.stacking import select_run
+from labwave.gauges.stacking import run_names, select_run
 
 #: relative tolerance within which a twin's ε is the run's
 EPSILON_MATCH = 1e-6
@@ -142,13 +142,6 @@ def load(item, default_name: str):
     from labwave.gauges.netcdf import open_gauge_dataset
 
     return open_gauge_dataset(item), Path(item).name
-
-
-def runs_of(ds: xr.Dataset) -> list[str]:
-    """The run names of ``ds`` (one, its ``run`` attribute or 'run', without a ``run`` dimension)."""
-    if "run" in ds["eta"].dims:
-        return [str(r) for r in ds["run"].values]
-    return [str(ds.attrs.get("run", "run"))]
 
 
 def _condition(ds: xr.Dataset) -> tuple:
@@ -344,7 +337,7 @@ def quality_table(name: str, ds: xr.Dataset) -> Table | None:
     from labwave.gauges.schema import QUALITY_FLAGS
 
     flags = [str(f) for f in ds["flag"].values] if "flag" in ds.coords else list(QUALITY_FLAGS)
-    runs = runs_of(ds)
+    runs = run_names(ds)
     stacked = "run" in ds["eta"].dims
     rows = []
     for r, run in enumerate(runs):
@@ -383,7 +376,7 @@ def provenance(ds: xr.Dataset) -> list:
     listed run by run."""
     from labwave.gauges.stacking import run_attribute
 
-    runs = runs_of(ds)
+    runs = run_names(ds)
     pairs = []
     for key, label in _PROVENANCE_KEYS:
         values = [run_attribute(ds, key, r, None) for r in range(len(runs))]
@@ -448,7 +441,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
                         generated=now.strftime("%Y-%m-%d %H:%M UTC"), labwave_version=__version__)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
-        runs = runs_of(lab)
+        runs = run_names(lab)
         singles = [select_run(lab, r) for r in range(len(runs))]
         conds = [_condition(s) for s in singles]
         distinct, members = [], []   # the run's conditions, and the indices of the runs of each
@@ -548,7 +541,7 @@ def report_context(run, twins=(), *, drive=None, theory: str | None = None, titl
             if q is not None:
                 ctx.quality_tables.append(q)
             ctx.provenance.append((name, provenance(ds)))
-            for r, run_name in enumerate(runs_of(ds)):
+            for r, run_name in enumerate(run_names(ds)):
                 summary = str(run_attribute(ds, "quality_summary", r, "") or "")
                 if summary and summary != "all good":
                     notes.append(f"{name} run {run_name}: flagged samples: {summary}")

@@ -39,7 +39,7 @@ from labwave.constants import HIGHEST_WAVE_EPSILON
 from labwave.errors import ConfigError, IngestError, LimitError
 from labwave.flume import load_flume
 from labwave.gauges.netcdf import open_gauge_dataset
-from labwave.gauges.stacking import select_run
+from labwave.gauges.stacking import run_names, select_run
 from labwave.tuning.shape import format_coefficients, parse_coefficients, tuned_programme, tuned_trajectory
 from labwave.wavemaker import read_drive_file, violations, write_drive_file
 
@@ -244,8 +244,8 @@ def gauge_pulse(recording, *, gauge=None, x=None, target_amplitude: float, path=
     k = _pick_gauge(recording, gauge, x, where)
     name = str(recording["gauge"].values[k])
     gx = float(recording["x"].values[k])
-    n_runs = recording.sizes["run"] if "run" in recording["eta"].dims else 1
-    series = [masked_eta(select_run(recording, r)).isel(gauge=k).values for r in range(n_runs)]
+    series = [masked_eta(select_run(recording, r)).isel(gauge=k).values
+              for r in range(len(run_names(recording)))]
     t = np.asarray(recording["time"].values, dtype=float)
     amplitudes, first = [], None
     for r, y in enumerate(series):

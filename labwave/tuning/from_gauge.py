@@ -173,7 +173,7 @@ class GaugeDrive:
     model : str
     resolution : float
     converged : bool
-        The last error is within the tolerance.
+        The best error (that of the motion returned) is within the tolerance.
     scene : Scene
         The cut scene (the one gauge) of the last run.
     twin : xarray.Dataset

@@ -108,7 +108,6 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import lapack
 
-from labwave.analysis.pulse import crest
 from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.fd import derivative_matrix, lagrange_sample

@@ -53,10 +53,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy import integrate, sparse
+from scipy import integrate
 from scipy.linalg import solve_banded
 
-from labwave.analysis.pulse import crest
 from labwave.constants import GRAVITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.fd import FixedWall, derivative_matrix, lagrange_sample
