@@ -445,7 +445,7 @@ def _fingerprint(scene, options: SPHOptions, n_particles: int) -> str:
     opts.pop("until"), opts.pop("checkpoint_every")
     if opts["skin"] == SPHOptions.__dataclass_fields__["skin"].default:
         opts.pop("skin")                # kept out of the key at its default (older checkpoints match)
-    opts["cells_per_support"] = 2       # no longer an option; kept in the key so that older checkpoints match
+    opts["cells_per_support"] = 2       # not an option: in the key so that checkpoints that carry it match
     key = dict(opts=opts, depth=scene.depth, eps=scene.wave.epsilon, theory=scene.wave.name,
                method=scene.method, gauge_x=[float(v) for v in scene.gauge_x], gap=scene.gap,
                n=n_particles)
