@@ -78,6 +78,12 @@ WINDOW_HALF_LENGTHS = (1.0, 1.0)
 """The pulse's window at the gauge: from this many half-lengths (to 1e-4 A) before the crest to
 that many after it, in time at c [-]; the match is measured over it and the motion spans it."""
 
+TAPER_FRACTION = 0.2
+"""After the pulse's window the record aimed at tapers to zero over this fraction of the window's length [-]:
+the whole window is aimed at, so that the match measured over it can reach the record there (a record whose
+first trailing trough lies at the window's end, data_samples' ε = 0.1 one, 10 % of the crest deep, otherwise
+keeps 1.9 % RMS of the crest out of reach over a taper inside the window)."""
+
 WINDOW_MARGIN = 0.5
 """Over a bed, the correction's runs end this long after the pulse's window at the gauge [s]."""
 
@@ -440,10 +446,11 @@ def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEO
     cutoff = CUTOFF_PER_WINDOW / span
     lab = smoothed_record(t, raw, cutoff)
     w0, w1 = pulse.arrival - WINDOW_HALF_LENGTHS[0] * span, pulse.arrival + WINDOW_HALF_LENGTHS[1] * span
-    # the paddle's wave is the record in the window, tapered to zero over its last fifth
-    taper = np.clip((w1 - t) / (0.2 * (w1 - w0)), 0.0, 1.0)
+    # the paddle's wave is the record in the window, then tapered to zero after it
+    w_aim = w1 + TAPER_FRACTION * (w1 - w0)
+    taper = np.clip((w_aim - t) / (TAPER_FRACTION * (w1 - w0)), 0.0, 1.0)
     taper = np.where(t < w0, 0.0, 0.5 - 0.5 * np.cos(np.pi * taper))
-    t_end = w1 - pulse.x / c
+    t_end = w_aim - pulse.x / c
     if t_end <= 0:
         raise IngestError(f"gauge {pulse.gauge}: the pulse's window ends at {w1:.2f} s, before its wave could "
                           f"have left the paddle (x = {pulse.x:g} m at c = {c:.3f} m/s): is the trigger right?",

@@ -1,13 +1,14 @@
 """A twin driven by a measured gauge (labwave.tuning.from_gauge) on the bundled synthetic recordings.
 
-data_samples/rayleigh_gm_eps0.3.txt is a Rayleigh wave with Keulegan's damping, 1 mm noise,
-a calibration offset and dropouts, with known truths (data_samples/truth.json): the twin is
-driven from WG1's record and its WG2–WG4 are compared with the truth there. The truth's
-amplitude decays by Keulegan's eq. 32; the twin's wall losses lose less than that law
-(docs/twin.md, 0.62 of it over 80 d for SGN at ε = 0.3), so the bound on the amplitude is
-the 1 % of the issue, and it holds with that difference inside it (measured −0.31, −0.05,
-+0.48 % at WG2–WG4). The other samples are benchmarks/studies/from_gauge_study.py's
-(docs/lab_loop.md): they do not all meet these bounds.
+data_samples/ holds a theory's solitary wave with Keulegan's damping, 1 mm noise, a calibration
+offset and dropouts, with known truths (data_samples/truth.json) and the noise-free signal its
+generator rebuilds: the twin is driven from WG1's record and its WG1 is set against the noise-free
+signal, its WG2–WG4 against the truth there. The truth's crest keeps the theory's celerity of the
+paddle's amplitude while it decays; a real crest (and the twin's) slows as it decays and lags by its
+boundary layer's phase shift, which the damped KdV equation (labwave.twin.verification.damped_kdv, an
+independent solver of the same laminar layers) measures: the arrival is checked against the truth
+plus that lag (benchmarks/studies/from_gauge_flat.py, docs/validation/from_gauge_flat.md, which runs
+every sample with SGN and the potential model).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from labwave.analysis.pulse import main_pulse
 from labwave.cli import main
 from labwave.errors import ConfigError, IngestError, LabwaveWarning
 from labwave.gauges.ingest import read_gauge_file, write_gauge_dataset
+from benchmarks.studies.from_gauge_flat import clean_record, exact_model
 from labwave.tuning.from_gauge import DEFAULT_MAX_ITERATIONS, drive_from_gauge, twin_from_gauge
 from labwave.wavemaker import read_drive_file, violations
 
@@ -66,18 +68,82 @@ def test_the_twin_reproduces_wg1_and_shares_the_runs_time_axis(run03, twin03):
     assert found.trajectory.t[0] == 0.0
 
 
-def test_the_twin_from_wg1_predicts_wg2_to_wg4(twin03, truth03):
-    twin, _ = twin03
+def _crests(twin):
     t = twin["time"].values
-    pulses = [main_pulse(t, np.nan_to_num(twin["eta"].values[k])) for k in range(4)]
-    amplitude = np.array([p.amplitude for p in pulses])
-    arrival = np.array([p.arrival for p in pulses])
+    pulses = [main_pulse(t, np.nan_to_num(twin["eta"].values[k])) for k in range(twin.sizes["gauge"])]
+    return np.array([p.amplitude for p in pulses]), np.array([p.arrival for p in pulses])
+
+
+def _wg1_rms_against_noise_free(name, twin, found):
+    """RMS of the twin's WG1 − the generator's noise-free record over the pulse's window, over the crest [-]."""
+    t_clean, clean = clean_record(name)
+    t = twin["time"].values
+    assert np.allclose(t_clean, t)
+    inside = (t >= found.window[0]) & (t <= found.window[1])
+    return float(np.sqrt(np.mean((twin["eta"].values[0] - clean[:, 0])[inside] ** 2)) / found.amplitude)
+
+
+def _exact_lag(truth):
+    """What an exact model with the twin's laminar layers lags behind the truth's crest at each gauge [s]."""
+    x = _truth(truth, "x")
+    exact = exact_model(truth["amplitude"][0], x - x[0], truth["depth"], 1.0, truth["celerity"], truth["theory"])
+    return exact["layer_lag"] + exact["celerity_lag"]
+
+
+def test_the_twin_from_wg1_predicts_wg2_to_wg4(twin03, truth03):
+    twin, found = twin03
+    amplitude, arrival = _crests(twin)
     a_true = _truth(truth03, "amplitude")
+    # measured −0.50, −0.20, +0.33 %: within the issue's 1 %
     np.testing.assert_array_less(np.abs(amplitude[1:] / a_true[1:] - 1.0), 0.01)
+    # WG1's motion is the wave's to 0.41 % RMS (the noise-free record; 0.50 % against the smoothed one)
+    assert _wg1_rms_against_noise_free("rayleigh_gm_eps0.3.txt", twin, found) < 0.01
+    # arrival from the trigger, measured +0.19, +0.24, +0.31 % of the truth's; the truth's crest keeps one
+    # celerity, an exact model with the twin's layers arrives +0.10, +0.18, +0.29 % after it (damped KdV), past
+    # the issue's 0.2 % at WG4: against the truth plus that lag the twin is within +0.09, +0.06, +0.02 %
     t_true = _truth(truth03, "arrival")
-    # arrival from the trigger: within 0.3 %, not the issue's 0.2 % (measured +0.16, +0.21, +0.29 %): the
-    # twin's crest slows as its wall losses lower it, the synthetic truth's travels at one celerity
-    np.testing.assert_array_less(np.abs(arrival[1:] / t_true[1:] - 1.0), 0.003)
+    lag = _exact_lag(truth03)
+    assert lag[3] / t_true[3] > 0.002
+    np.testing.assert_array_less(np.abs(arrival[1:] / t_true[1:] - 1.0), 0.004)
+    np.testing.assert_array_less(np.abs((arrival[1:] - t_true[1:] - lag[1:]) / t_true[1:]), 0.001)
+
+
+def test_the_eps_0_1_record_is_matched_within_1_percent_at_wg1():
+    """The ε = 0.1 sample's first trailing trough (10 % of its crest) lies at the end of the pulse's window;
+    the whole window is aimed at, so the first guess matches it (measured 0.70 % RMS at the sized 1.5 cells
+    per depth, where a taper inside the window held it at 1.41 % at best), and the motion is the noise-free
+    wave's within 1 % (0.79 %) though the smoothed record's own noise is 0.86 % RMS of the crest."""
+    name = "rayleigh_gm_eps0.1.txt"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabwaveWarning)
+        run = read_gauge_file(SAMPLES / name, "iitb_hr_wallingford")
+    twin, found = twin_from_gauge(run, "iitb_hr_wallingford", **FAST)
+    assert found.converged and found.error <= 0.01
+    assert _wg1_rms_against_noise_free(name, twin, found) < 0.01
+    truth = json.loads((SAMPLES / "truth.json").read_text())[name]
+    amplitude, arrival = _crests(twin)
+    np.testing.assert_array_less(np.abs(amplitude[1:] / _truth(truth, "amplitude")[1:] - 1.0), 0.01)
+    t_true = _truth(truth, "arrival")
+    np.testing.assert_array_less(np.abs((arrival[1:] - t_true[1:] - _exact_lag(truth)[1:]) / t_true[1:]), 0.001)
+
+
+@pytest.mark.slow
+def test_the_potential_model_from_wg1_carries_fentons_wave():
+    """Fenton's solitary wave is the Euler equations': the potential model driven from WG1 predicts WG2–WG4
+    within 1 % of the truth (measured −0.14, +0.18, +0.65 %) and arrives with an exact lossy model (within
+    +0.02, +0.01, −0.01 % of the truth plus its lag); SGN, whose own solitary wave is Rayleigh's, is 3.6–3.8 %
+    low on it (docs/validation/from_gauge_flat.md)."""
+    name = "fenton_mmtm_eps0.3.txt"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LabwaveWarning)
+        run = read_gauge_file(SAMPLES / name, "iitb_hr_wallingford")
+    twin, found = twin_from_gauge(run, "iitb_hr_wallingford", model="potential", resolution=2)
+    assert found.converged
+    truth = json.loads((SAMPLES / "truth.json").read_text())[name]
+    amplitude, arrival = _crests(twin)
+    np.testing.assert_array_less(np.abs(amplitude[1:] / _truth(truth, "amplitude")[1:] - 1.0), 0.01)
+    t_true = _truth(truth, "arrival")
+    np.testing.assert_array_less(np.abs((arrival[1:] - t_true[1:] - _exact_lag(truth)[1:]) / t_true[1:]), 0.001)
 
 
 def _written(ds, tmp_path, name, **attrs):
