@@ -7,7 +7,8 @@ The paddle motion is found in two stages:
 * **the record carried to the paddle, and Goring's inversion.** The record is first low-passed
   (:func:`smoothed_record`): the gauge's noise, carried into the paddle's speed, would be
   integrated into its position; the pulse's own spectrum lies well below the cut-off. Its window
-  is carried from the gauge to mid-stroke as a wave travelling down the flume
+  (and a taper to zero after it, :data:`TAPER_FRACTION`) is carried from the gauge to mid-stroke as a
+  wave travelling down the flume
   (:func:`carry_record`), by one of :data:`CARRY_LAWS`: a spatial KdV equation whose solitary
   wave is Rayleigh's (SGN's) of the recorded crest, so that a wave of that permanent form is
   carried as a shift at its celerity and a narrower or wider pulse disperses; the same with SGN's
@@ -52,12 +53,17 @@ DEFAULT_THEORY = "rayleigh"
 """Theory of the celerity c that carries the record back to the paddle, and of the scene's sizing."""
 
 DEFAULT_MODEL = "sgn"
-"""Twin model of the correction and of the prediction. SGN: a run of the cut scene takes seconds, the
-carry laws are its own (its solitary wave, its dispersion), and the correction converges with it (0.92 %
-RMS at the third run on data_samples' ε = 0.3 record, 0.86 % on NTHMP BP5 case A's gauge 4). On the
-potential model (the chooser's pick at 1 %) the correction made the match worse when the record was
-carried at one celerity (2.2 → 2.9 % RMS at its sized 2 points per depth, 2.3 → 3.1 % at 4): not
-measured again with the dispersive carry (docs/lab_loop.md)."""
+"""Twin model of the search and of the prediction. SGN: its solitary wave is Rayleigh's and the carry laws are
+its own; it holds a bed (NTHMP BP5 case A's gauge 4 matched to 0.59 % RMS) and is robust to ε = 0.6. On
+data_samples' Rayleigh records it matches WG1 at the first run (0.46–0.70 % RMS) and predicts WG2–WG4 within
+1 % of the truth at ε = 0.1 and 0.3 (+1.59 % at ε = 0.6's WG4, where an exact model of the same laminar layers is
++1.05 %: the truth is Keulegan's law). The potential model (the chooser's pick on a flat bed: Euler's
+equations) matches WG1 within 1 % too with the dispersive carry (0.44–0.74 % at ε ≤ 0.3) and is the better
+prediction of a wave that is Euler's (Fenton's sample: −0.14 … +0.65 %, SGN −3.6 … −3.8 %), the worse of
+Rayleigh's (+3.9 … +5.4 % at ε = 0.3), and at ε = 0.6 its search does not converge (6.5 %, then its runs
+diverge; Fenton's ε = 0.6 wave too) and its prediction diverges at the paddle at t = 24 s: so it is not the
+default. ``model="potential"`` (``--model potential``) for a flat flume up to ε = 0.3;
+docs/validation/from_gauge_flat.md."""
 
 DEFAULT_MAX_ITERATIONS = 5
 """Twin runs at most, the first guesses' (one per carry law tried) and the correction's [-]."""
