@@ -145,7 +145,7 @@ def one_file(name, runs, truth, ny=None):
 
         figures = {"file": name, "model": found.model, "losses": losses, "resolution": found.resolution,
                    "wall_s": wall, "runs": len(found.errors), "carry": found.carry,
-                   "wg1_rms_per_run": " ".join(f"{e:.4f}" for e in found.errors),
+                   "wg1_rms_per_run": " ".join(f"{e:.4f}" for e in found.errors), "carries": " ".join(found.carries),
                    "wg1_rms_smoothed": rms(sim1, smooth), "wg1_rms_raw": rms(sim1, raw[0]),
                    "wg1_rms_clean": rms(sim1, clean[:, 0]), "noise_floor_smoothed": rms(smooth, clean[:, 0]),
                    "cutoff_hz": found.cutoff, "stopped": stopped}
@@ -188,41 +188,57 @@ def _pct(v, digits=2):
     return "" if v is None or not np.isfinite(v) else f"{100 * v:+.{digits}f}"
 
 
+def _met(value, bound):
+    return "met" if abs(value) <= bound else "**missed**"
+
+
 def markdown(frame: pd.DataFrame, command: str) -> str:
-    lines = ["# A flat flume driven from WG1: the twin's WG2–WG4 on data_samples/", "",
-             f"Measured by `{command}` (benchmarks/studies/from_gauge_flat.py; its docstring says how each "
-             "figure is made). The samples are synthetic (data_samples/README.md): a theory's solitary wave "
-             "decaying by Keulegan's eq. 32 while its crest keeps the theory's celerity of the paddle's "
-             "amplitude, with 1 mm noise, a 5 mm offset and 0.5 % dropouts. Errors relative, in %; arrival from "
-             "the paddle trigger. Issue 30 item 3 asks WG2–WG4 within 1 % in amplitude and 0.2 % in arrival.",
-             "", "## The WG1 match", "",
-             "RMS of twin − record over the pulse's window, relative to the crest [%]: per twin run of the "
-             "correction (the best kept), and the output's WG1 against the smoothed record, the raw record and "
-             "the noise-free record; the noise floor is the smoothed record against the noise-free one.", "",
-             "| file | model | losses | resolution | runs (per run RMS) | smoothed | raw | noise-free | noise floor "
-             "| wall [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
-    first = frame[frame["gauge"] == "WG1"] if "gauge" in frame else frame.iloc[0:0]
-    for _, r in first.iterrows():
-        per_run = ", ".join(f"{100 * float(e):.2f}" for e in str(r["wg1_rms_per_run"]).split())
+    """The study's tables (docs/validation/from_gauge_flat.md)."""
+    lines = ["# A flat flume driven from WG1: the twin's WG2–WG4 on data_samples/ (generated)", "",
+             f"Written by `{command}` (benchmarks/studies/from_gauge_flat.py; its docstring says how each figure "
+             "is made); the discussion is in docs/lab_loop.md (\"A twin driven by a measured gauge\"). The samples "
+             "are synthetic (data_samples/README.md): a theory's solitary wave decaying by Keulegan's eq. 32 while "
+             "its crest keeps the theory's celerity of the paddle's amplitude, with 1 mm noise, a 5 mm offset and "
+             "0.5 % dropouts. Issue 30 item 3 asks WG2–WG4 within 1 % in amplitude and 0.2 % in arrival, WG1 "
+             "matched within 1 % RMS of its crest.", "",
+             "## The WG1 match", "",
+             "RMS of twin − record over the pulse's window relative to the crest [%]: after each twin run of the "
+             "search (the carry law of each in brackets; the best run is kept), then the output's WG1 against the "
+             "smoothed record (what the search aims at), the raw record and the noise-free record (the "
+             "generator's signal); the noise floor is the smoothed record against the noise-free one.", "",
+             "| file | model | losses | resolution | per run | smoothed | raw | noise-free | noise floor | wall [s] "
+             "| note |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    has_gauge = frame["gauge"].notna() if "gauge" in frame else pd.Series(False, index=frame.index)
+    for _, r in frame[has_gauge & (frame.get("gauge") == "WG1")].iterrows():
+        per_run = ", ".join((f"{100 * float(e):.2f}" if np.isfinite(float(e)) else "stopped") + f" ({law})"
+                            for e, law in zip(str(r["wg1_rms_per_run"]).split(), str(r["carries"]).split()))
         lines.append(f"| {r['file']} | {r['model']} | {r['losses']} | {r['resolution']:g} | {per_run} "
                      f"| {100 * r['wg1_rms_smoothed']:.2f} | {100 * r['wg1_rms_raw']:.2f} "
-                     f"| {100 * r['wg1_rms_clean']:.2f} | {100 * r['noise_floor_smoothed']:.2f} | {r['wall_s']:.0f} |")
-    for _, r in frame[frame.get("stopped", "").astype(str) != ""].iterrows() if "stopped" in frame else []:
-        lines.append(f"| {r['file']} | {r['model']} | {r['losses']} | | stopped: {r['stopped']} | | | | | |")
+                     f"| {100 * r['wg1_rms_clean']:.2f} | {100 * r['noise_floor_smoothed']:.2f} | {r['wall_s']:.1f} "
+                     f"| {'the prediction stopped: ' + r['stopped'] if isinstance(r['stopped'], str) and r['stopped'] else ''} |")
+    for _, r in frame[~has_gauge].iterrows():
+        lines.append(f"| {r['file']} | {r['model']} | {r['losses']} | | | | | | | | stopped: {r['stopped']} |")
     lines += ["", "## WG2–WG4", "",
-              "Amplitude against the truth and against the record's own crest (labwave's analysis of the record); "
-              "arrival against the truth's and the record's crest times; the travel time from WG1 less the "
-              "truth's [ms], and what an exact model with the twin's laminar layers would show against the "
-              "truth (damped KdV from WG1, docstring) [ms] and as an arrival error [%].", "",
-              "| file | model | losses | gauge | A − truth | A − record | t − truth | t − record | travel − truth [ms] "
-              "| exact lossy model [ms] | exact lossy model [%] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    rest = frame[(frame["gauge"] != "WG1") & frame["gauge"].notna()] if "gauge" in frame else frame.iloc[0:0]
-    for _, r in rest.iterrows():
+              "Errors relative, in %; arrival from the paddle trigger. *A*: the twin's crest against the truth, "
+              "against the record's own crest (labwave's analysis of the record: main_pulse), and what an exact "
+              "model with the same losses shows against the truth (damped KdV from WG1's true amplitude: the "
+              "twin's laminar layers, none of its code; without losses, none). *t*: the crest time against the "
+              "truth's, the record's, what the exact model shows against the truth (its crest slows as it decays "
+              "and lags by its layer's phase shift; the truth's keeps one celerity), and the twin against the "
+              "truth plus that lag. Verdicts against the issue's bounds: A within 1 % of the truth, t within "
+              "0.2 % of the truth, and of the truth plus the exact model's lag.", "",
+              "| file | model | losses | gauge | A − truth | A − record | exact: A − truth | t − truth | t − record "
+              "| exact: t − truth | t − (truth + lag) | A 1 % | t 0.2 % | t 0.2 % with the lag |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for _, r in frame[has_gauge & (frame.get("gauge") != "WG1")].iterrows():
         lines.append(f"| {r['file']} | {r['model']} | {r['losses']} | {r['gauge']} "
                      f"| {_pct(r['amplitude_error_truth'])} | {_pct(r['amplitude_error_measured'])} "
+                     f"| {_pct(r['expected_amplitude_error_truth'])} "
                      f"| {_pct(r['arrival_error_truth'])} | {_pct(r['arrival_error_measured'])} "
-                     f"| {1e3 * r['travel_error_truth_s']:+.1f} | {1e3 * r['expected_lag_truth_s']:+.1f} "
-                     f"| {_pct(r['expected_arrival_error_truth'])} |")
+                     f"| {_pct(r['expected_arrival_error_truth'])} | {_pct(r['arrival_error_exact_model'])} "
+                     f"| {_met(r['amplitude_error_truth'], TARGETS['amplitude'])} "
+                     f"| {_met(r['arrival_error_truth'], TARGETS['arrival'])} "
+                     f"| {_met(r['arrival_error_exact_model'], TARGETS['arrival'])} |")
     return "\n".join(lines) + "\n"
 
 

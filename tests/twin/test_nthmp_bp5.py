@@ -85,9 +85,9 @@ def test_case_a_from_gauge_4_on_sgn():
     the pulse's window; the carry law that disperses the record back to the paddle is what converges: the
     permanent-form shift stalled at 2.7 %), and G4's first crest within 1 % and 0.1 s of the lab's. Against the lab
     at G5–G10 (docs/validation/nthmp_bp5.md): the first crests of G5, G6, G9 within the 5 % bound (measured
-    −2.6, +2.3, −0.1 %), and the RMS over the record below the linear solution's at every gauge (not half of it).
+    −2.7, +2.3, −0.1 %), and the RMS over the record below the linear solution's at every gauge (not half of it).
     Regression pins (the study's run, 8 cells per depth, bed layer; gauges at the lab's table): G7, G8 first crests
-    +3.2, +5.2 %, G10 −15.9 % (why: docs/validation/nthmp_bp5_hypotheses.md)."""
+    +3.3, +5.2 %, G10 −15.9 % (why: docs/validation/nthmp_bp5_hypotheses.md)."""
     rows, _, notes = study.run_case("a")
     by = {r["gauge"]: r for r in rows}
     assert notes["from_gauge_error"] <= 0.01 and notes["stop"] is None
@@ -117,8 +117,8 @@ def test_case_c_stops_where_the_lab_wave_breaks_and_hands_the_scene_to_sph():
 def test_case_a_with_three_times_the_laminar_stress_meets_the_maxima_at_g5_to_g8():
     """A loss fitted to one number of the lab's record (the laminar stress × 3 brings the reflected crest at G4 from
     +12 % to +4 % of the lab's, docs/validation/nthmp_bp5_hypotheses.md): the record maxima at G5–G8 are then
-    within the issue's 5 % of the LAB's (measured −3.1, +1.2, +1.3, −1.5 %) and at G5, G6, G8 within 0.1 s; the
-    reflected crests at G4–G8 within 5 % of the lab's. G9 (−8.2 %) and G10 (−19.1 %) are not."""
+    within the issue's 5 % of the LAB's (measured −3.2, +1.2, +1.3, −3.6 %) and at G5, G6, G8 within 0.1 s; the
+    reflected crests at G4–G8 within 5 % of the lab's. G9 (−8.3 %) and G10 (−19.1 %) are not."""
     rows, _, _ = study.run_case("a", stress_factor=3.0)
     by = {r["gauge"]: r for r in rows}
     for g in ("G5", "G6", "G7", "G8"):
