@@ -78,6 +78,9 @@ def _add_drive(sub) -> None:
     _wave_options(p, epsilon_required=False)
     p.add_argument("--output", required=True, help="drive file to write")
     p.add_argument("--plot", help="also write a PNG of the programme")
+    p.add_argument("--model", default=None,
+                   help="with --from-gauge: the twin model that finds the motion (default sgn; potential for a "
+                        "flat flume up to eps 0.3, docs/lab_loop.md)")
     p.set_defaults(func=_run_drive)
 
 
@@ -96,6 +99,11 @@ def _run_drive(args) -> int:
             check_writable(path, force=args.force)
     if args.from_gauge:
         return _drive_from_gauge(args, flume)
+    if args.model is not None:
+        from labwave.errors import ConfigError
+
+        raise ConfigError(f"--model {args.model}: it is the model that finds a --from-gauge drive; without "
+                          f"--from-gauge a drive is the theory's (--theory, --method)")
     _need_epsilon(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LabwaveWarning)
@@ -131,10 +139,10 @@ def _need_epsilon(args) -> None:
 
 def _drive_from_gauge(args, flume) -> int:
     from labwave.plots import plot_programme, save_figure
-    from labwave.tuning.from_gauge import drive_from_gauge
+    from labwave.tuning.from_gauge import DEFAULT_MODEL, drive_from_gauge
     from labwave.wavemaker import write_drive_file
 
-    found = drive_from_gauge(args.from_gauge, flume, gauge=args.gauge)
+    found = drive_from_gauge(args.from_gauge, flume, gauge=args.gauge, model=args.model or DEFAULT_MODEL)
     if args.plot:
         save_figure(plot_programme(found.programme), args.plot, force=args.force)
     write_drive_file(found.programme, args.output, force=args.force, notes=found.header_notes())

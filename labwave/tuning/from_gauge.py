@@ -54,14 +54,14 @@ DEFAULT_THEORY = "rayleigh"
 
 DEFAULT_MODEL = "sgn"
 """Twin model of the search and of the prediction. SGN: its solitary wave is Rayleigh's and the carry laws are
-its own; it holds a bed (NTHMP BP5 case A's gauge 4 matched to 0.59 % RMS) and is robust to ε = 0.6. On
+its own; it holds a bed (NTHMP BP5 case A's gauge 4 matched to 0.59 % RMS) and carries the ε = 0.6 sample. On
 data_samples' Rayleigh records it matches WG1 at the first run (0.46–0.70 % RMS) and predicts WG2–WG4 within
 1 % of the truth at ε = 0.1 and 0.3 (+1.59 % at ε = 0.6's WG4, where an exact model of the same laminar layers is
 +1.05 %: the truth is Keulegan's law). The potential model (the chooser's pick on a flat bed: Euler's
 equations) matches WG1 within 1 % too with the dispersive carry (0.44–0.74 % at ε ≤ 0.3) and is the better
 prediction of a wave that is Euler's (Fenton's sample: −0.14 … +0.65 %, SGN −3.6 … −3.8 %), the worse of
 Rayleigh's (+3.9 … +5.4 % at ε = 0.3), and at ε = 0.6 its search does not converge (6.5 %, then its runs
-diverge; Fenton's ε = 0.6 wave too) and its prediction diverges at the paddle at t = 24 s: so it is not the
+diverge) and its prediction diverges at the paddle at t = 24 s: so it is not the
 default. ``model="potential"`` (``--model potential``) for a flat flume up to ε = 0.3;
 docs/validation/from_gauge_flat.md."""
 

@@ -189,6 +189,16 @@ def test_cli_twin_and_drive_from_gauge(run03, tmp_path, capsys):
                  "--output", str(drive)]) == 0
     header = read_drive_file(drive).header
     assert header["from_gauge"] == "WG1" and header["from_gauge_file"].endswith("run.nc")
+    assert header["from_gauge_twin"].startswith("sgn at")
+    # the model that finds the motion: --model with --from-gauge, refused without it (nothing written)
+    assert main(["drive", "--flume", "iitb_hr_wallingford", "--from-gauge", str(path), "--model", "potential",
+                 "--output", str(tmp_path / "drive_potential.csv")]) == 0
+    assert read_drive_file(tmp_path / "drive_potential.csv").header["from_gauge_twin"].startswith("potential at")
+    capsys.readouterr()
+    assert main(["drive", "--flume", "iitb_hr_wallingford", "--epsilon", "0.3", "--model", "sgn",
+                 "--output", str(tmp_path / "d4.csv")]) == 2
+    assert "--model sgn: it is the model that finds a --from-gauge drive" in capsys.readouterr().err
+    assert not (tmp_path / "d4.csv").exists()
     # bad input through the CLI: one line on stderr naming the file, exit status 2
     other = _written(run03, tmp_path, "other.nc", flume="another_flume")
     assert main(["drive", "--flume", "iitb_hr_wallingford", "--from-gauge", str(other),

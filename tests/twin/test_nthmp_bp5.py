@@ -83,7 +83,7 @@ def test_the_linear_solution_misses_the_lab_by_the_published_figures():
 def test_case_a_from_gauge_4_on_sgn():
     """The twin driven from gauge 4 reproduces the lab's G4 record within the issue's 1 % RMS of its crest (over
     the pulse's window; the carry law that disperses the record back to the paddle is what converges: the
-    permanent-form shift stalled at 2.7 %), and G4's first crest within 1 % and 0.1 s of the lab's. Against the lab
+    permanent-form shift stalled at 2.8 %), and G4's first crest within 1 % and 0.1 s of the lab's. Against the lab
     at G5–G10 (docs/validation/nthmp_bp5.md): the first crests of G5, G6, G9 within the 5 % bound (measured
     −2.7, +2.3, −0.1 %), and the RMS over the record below the linear solution's at every gauge (not half of it).
     Regression pins (the study's run, 8 cells per depth, bed layer; gauges at the lab's table): G7, G8 first crests
