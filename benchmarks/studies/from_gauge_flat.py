@@ -1,6 +1,6 @@
 """A flat flume driven from WG1 (labwave.tuning.from_gauge) on data_samples/: WG2–WG4 against the files' truths.
 
-    nice python -m benchmarks.studies.from_gauge_flat --write      # ≈ 6 min on 2 shared cores
+    nice python -m benchmarks.studies.from_gauge_flat --write      # ≈ 3 min on 2 shared cores
     nice python -m benchmarks.studies.from_gauge_flat --runs sgn:walls --files rayleigh_gm_eps0.3.txt
 
 Each lab-text sample of data_samples/ (README.md there: a theory's solitary wave whose amplitude
