@@ -664,9 +664,13 @@ def _run_sweep(args) -> int:
 
 def _add_correct(sub) -> None:
     p = sub.add_parser("correct", help="correct a drive from a recorded run so that a gauge gets the target "
-                                       "amplitude (closed loop: Newton on the twin's slope, then secant)",
+                                       "amplitude (closed loop: Newton on the twin's slope, then secant); with no "
+                                       "run, on a calibrated profile, the first drive from the calibrated twin",
                        parents=[_JSON, _FORCE])
-    p.add_argument("run", help="the recorded run: a GaugeDataset netCDF (labwave ingest or labwave twin)")
+    p.add_argument("run", nargs="?", default=None,
+                   help="the recorded run: a GaugeDataset netCDF (labwave ingest or labwave twin); left out, the "
+                        "drive at which the calibrated twin of --flume (a profile with a [calibration]) gives the "
+                        "target, the loop's first drive, with no run behind it")
     p.add_argument("--drive", required=True, help="the drive file that made the run")
     p.add_argument("--output", required=True, help="corrected drive file to write")
     p.add_argument("--gauge", default=None, help="gauge name (default: the gauge nearest the paddle)")
@@ -685,9 +689,24 @@ def _add_correct(sub) -> None:
 
 
 def _run_correct(args) -> int:
-    from labwave.tuning import correct_drive, write_correction
+    from labwave.errors import ConfigError
+    from labwave.tuning import correct_drive, first_drive, write_correction, write_first_drive
 
     check_writable(args.output, force=args.force)
+    if args.run is None:
+        if args.newton:
+            raise ConfigError("--newton: no run given, so no step to take (the first drive from the calibrated twin "
+                              "needs none; give the run to correct from)")
+        first = first_drive(args.drive, gauge=args.gauge, x=args.x, target_amplitude=args.target_amplitude,
+                            flume=args.flume, model=args.model, resolution=args.ny,
+                            largest_feasible=args.largest_feasible)
+        write_first_drive(first, args.output, force=args.force)
+        if args.json:
+            _print_json({**first.as_dict(), "output": str(args.output)})
+        else:
+            print(first.note())
+            print(f"wrote {args.output}")
+        return 0
     result = correct_drive(args.run, args.drive, gauge=args.gauge, x=args.x, target_amplitude=args.target_amplitude,
                            flume=args.flume, model=args.model, resolution=args.ny, secant=not args.newton,
                            largest_feasible=args.largest_feasible)

@@ -11,19 +11,22 @@ and calls both; nothing below it imports it.
 
 from labwave.tuning.correct import (
     Correction,
+    FirstDrive,
     GaugePulse,
     Sensitivity,
     TunedDrive,
     correct_drive,
+    first_drive,
     gauge_pulse,
     read_tuned_drive,
     twin_sensitivity,
     write_correction,
+    write_first_drive,
 )
 from labwave.tuning.from_gauge import GaugeDrive, drive_from_gauge, twin_from_gauge
 from labwave.tuning.lab import synthetic_lab
 from labwave.tuning.shape import shaped_trajectory, tuned_programme, tuned_trajectory
 
-__all__ = ["Correction", "GaugeDrive", "GaugePulse", "Sensitivity", "TunedDrive", "correct_drive",
-           "drive_from_gauge", "gauge_pulse", "read_tuned_drive", "shaped_trajectory", "synthetic_lab", "tuned_programme", "tuned_trajectory",
-           "twin_from_gauge", "twin_sensitivity", "write_correction"]
+__all__ = ["Correction", "FirstDrive", "GaugeDrive", "GaugePulse", "Sensitivity", "TunedDrive", "correct_drive",
+           "drive_from_gauge", "first_drive", "gauge_pulse", "read_tuned_drive", "shaped_trajectory", "synthetic_lab", "tuned_programme", "tuned_trajectory",
+           "twin_from_gauge", "twin_sensitivity", "write_correction", "write_first_drive"]

@@ -16,6 +16,11 @@ amplitude at one gauge (default the first) becomes the target:
   amplitude measured of the drive it was corrected from; a run of the corrected drive,
   fed back in, gives the lab's own slope from those two runs, with no twin run.
 
+On a calibrated profile (its ``[calibration]``, ``labwave calibrate``) the loop may start one run earlier:
+:func:`first_drive` inverts the calibrated twin for the ε_drive that gives the target at the gauge, with no
+lab run, so that the lab's first run is off by the calibration's prediction error only, and the Newton step
+from that run shrinks what is left by the ratio of the twin's slope to the lab's.
+
 The corrected programme is limit-checked like any other: a correction that would pass
 the stroke, velocity or acceleration limit is refused with the limit named and the
 largest feasible correction offered (:class:`~labwave.errors.LimitError`), or written
@@ -176,8 +181,15 @@ class GaugePulse:
 
 
 def _pick_gauge(ds: xr.Dataset, gauge, x, where: str) -> int:
-    names = [str(g) for g in ds["gauge"].values]
-    xs = np.asarray(ds["x"].values, dtype=float)
+    return _pick_gauge_index([str(g) for g in ds["gauge"].values], np.asarray(ds["x"].values, dtype=float),
+                             float(ds.attrs["depth"]), gauge, x, where)
+
+
+def _pick_gauge_index(names, xs, depth: float, gauge, x, where: str) -> int:
+    """The index of gauge ``gauge`` (a name) or of the gauge nearest ``x`` [m] (within :data:`GAUGE_MATCH_DEPTHS`
+    depths ``depth`` [m]) among ``names`` at ``xs`` [m]; default the one nearest the paddle."""
+    names = [str(n) for n in names]
+    xs = np.asarray(xs, dtype=float)
     if gauge is not None and x is not None:
         raise ConfigError("give the gauge by name or by x, not both")
     if gauge is not None:
@@ -186,7 +198,6 @@ def _pick_gauge(ds: xr.Dataset, gauge, x, where: str) -> int:
         return names.index(str(gauge))
     if x is not None:
         k = int(np.argmin(np.abs(xs - float(x))))
-        depth = float(ds.attrs["depth"])
         if abs(xs[k] - float(x)) > GAUGE_MATCH_DEPTHS * depth:
             raise ConfigError(f"{where}: no gauge within {GAUGE_MATCH_DEPTHS:g} d = {GAUGE_MATCH_DEPTHS * depth:g} m "
                               f"of x = {float(x):g} m; its gauges are at "
@@ -497,6 +508,32 @@ def _as_dataset(recording):
     return open_gauge_dataset(recording), str(recording)
 
 
+def _limit_checked(drive: TunedDrive, wanted: float, amplitude_at, target: float, purpose: str,
+                   largest_feasible: bool):
+    """(ε_drive, clipped_from, programme): ``drive`` at ``wanted`` where its programme breaks no limit; else the
+    largest feasible ε_drive on the way from the drive's own (``largest_feasible``; ``clipped_from`` is then
+    ``wanted``, else NaN), or a :class:`LimitError` that offers it. ``amplitude_at(ε_drive)``: the amplitude
+    predicted there [m], against ``target`` [m]; ``purpose``: what the move is for, in the message."""
+    eps = drive.epsilon_drive
+    programme = drive.programme(wanted)
+    found = violations(programme)
+    if not found:
+        return wanted, math.nan, programme
+    best = largest_feasible_epsilon(drive, eps, wanted)
+    v = found[0]
+    if not math.isfinite(best) or not largest_feasible:
+        offer = (f"the largest feasible correction is ε_drive = {best:.5f}, predicted A = "
+                 f"{amplitude_at(best) * 1e3:.3f} mm ({amplitude_at(best) / target - 1:+.2%} of the target); "
+                 f"ask for it with --largest-feasible" if math.isfinite(best) else
+                 "the drive as it is already breaks a limit: no feasible correction")
+        raise LimitError(f"correction refused: ε_drive {eps:.5f} → {wanted:.5f} ({purpose}) breaks the {v['limit']} "
+                         f"limit: |{v['limit']}| = {abs(v['value']):.4g} {v['unit']} > {v['allowed']:.4g} "
+                         f"{v['unit']} at t = {v['time']:.2f} s in the {v['phase']} phase; {offer}",
+                         limit=v["limit"], value=v["value"], allowed=v["allowed"], time=v["time"],
+                         phase=v["phase"], max_feasible_epsilon=best)
+    return best, wanted, drive.programme(best)
+
+
 def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None, flume=None,
                   model=DEFAULT_MODEL, resolution=None, step: float = DEFAULT_STEP, secant: bool = True,
                   largest_feasible: bool = False) -> Correction:
@@ -563,26 +600,9 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
         raise ConfigError(f"the correction asks for ε_drive = {wanted:.4g}, outside (0, {HIGHEST_WAVE_EPSILON}): "
                           f"measured A = {pulse.amplitude * 1e3:.3f} mm at {pulse.gauge} against the target "
                           f"{target * 1e3:.3f} mm is more than one drive can correct")
-    programme = drive.programme(wanted)
-    found = violations(programme)
-    clipped = math.nan
-    if found:
-        best = largest_feasible_epsilon(drive, eps, wanted)
-        v = found[0]
-        if not math.isfinite(best) or not largest_feasible:
-            offer = (f"the largest feasible correction is ε_drive = {best:.5f}, predicted A = "
-                     f"{(pulse.amplitude + slope * (best - eps)) * 1e3:.3f} mm "
-                     f"({(pulse.amplitude + slope * (best - eps)) / target - 1:+.2%} of the target); "
-                     f"ask for it with --largest-feasible" if math.isfinite(best) else
-                     "the drive as it is already breaks a limit: no feasible correction")
-            raise LimitError(f"correction refused: ε_drive {eps:.5f} → {wanted:.5f} (to bring {pulse.gauge} from "
-                             f"{pulse.amplitude * 1e3:.3f} mm to {target * 1e3:.3f} mm) breaks the {v['limit']} "
-                             f"limit: |{v['limit']}| = {abs(v['value']):.4g} {v['unit']} > {v['allowed']:.4g} "
-                             f"{v['unit']} at t = {v['time']:.2f} s in the {v['phase']} phase; {offer}",
-                             limit=v["limit"], value=v["value"], allowed=v["allowed"], time=v["time"],
-                             phase=v["phase"], max_feasible_epsilon=best)
-        clipped, wanted = wanted, best
-        programme = drive.programme(wanted)
+    wanted, clipped, programme = _limit_checked(
+        drive, wanted, lambda e: pulse.amplitude + slope * (e - eps), target,
+        f"to bring {pulse.gauge} from {pulse.amplitude * 1e3:.3f} mm to {target * 1e3:.3f} mm", largest_feasible)
     predicted = pulse.amplitude + slope * (wanted - eps)
     return Correction(drive=drive, pulse=pulse, target_amplitude=target, epsilon_drive=float(wanted),
                       slope=float(slope), step=kind, predicted_amplitude=float(predicted),
@@ -593,3 +613,246 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
 def write_correction(correction: Correction, path, *, force: bool = False) -> Path:
     """Write the corrected drive file, its header carrying what the next step needs."""
     return write_drive_file(correction.programme, path, force=force, notes=correction.header_notes())
+
+
+INVERSION_TOLERANCE = 1e-4
+"""The calibrated twin's drive gives the target at the gauge in the twin within this fraction [-]: far below the
+calibration's own prediction error (0.1-1 % on the studies of docs/calibration.md)."""
+
+INVERSION_RUNS = 8
+"""Twin runs at most to find that drive (it takes 3-4: a first guess A ∝ ε_drive, then secant steps)."""
+
+
+@dataclass(frozen=True)
+class FirstDrive:
+    """The lab's first drive on a calibrated profile: the ε_drive at which the calibrated twin gives the target.
+
+    No lab run is behind it: the calibrated twin (the profile's ``[calibration]`` in the twin's scene) is inverted
+    for ε_drive, so the lab's first run of it is off by the calibration's prediction error only; a correction from
+    that run (:func:`correct_drive`, a Newton step on the twin's slope) is then the loop's first step.
+
+    Attributes
+    ----------
+    drive : TunedDrive
+        The drive it started from (its theory, method, shape and flume; the flume calibrated).
+    gauge : str
+    x : float
+        The gauge aimed at and its distance from mid-stroke [m].
+    target_amplitude : float
+        [m].
+    epsilon_drive : float
+        The drive's ε [-].
+    predicted_amplitude : float
+        The calibrated twin's amplitude at the gauge for it [m] (a twin run at ``epsilon_drive``).
+    slope : float
+        The twin's dA/dε_drive from its last two runs [m].
+    runs : tuple of (float, float)
+        Each twin run's ε_drive [-] and amplitude at the gauge [m], in order.
+    model : str
+    resolution : float
+    calibration : str
+        The profile's calibration (its summary line).
+    prediction_sigma : float
+        The relative standard deviation of the predicted amplitude at the gauge that the calibration's standard
+        errors carry (:meth:`labwave.flume.FlumeCalibration.prediction_uncertainty`) [-]; NaN where the
+        calibration's runs had no such gauge. A model error of the twin (another physics than the flume's) is
+        not in it.
+    margins : dict
+        Peak stroke, velocity and acceleration over the flume's limits [-].
+    clipped_from : float
+        The ε_drive found when the largest feasible one was taken instead (else NaN).
+    programme : Programme
+        The drive's programme (limit-checked).
+    wall_s : float
+        [s].
+    """
+
+    drive: TunedDrive
+    gauge: str
+    x: float
+    target_amplitude: float
+    epsilon_drive: float
+    predicted_amplitude: float
+    slope: float
+    runs: tuple
+    model: str
+    resolution: float
+    calibration: str
+    prediction_sigma: float
+    margins: dict
+    clipped_from: float = math.nan
+    programme: object = field(default=None, repr=False)
+    wall_s: float = math.nan
+
+    @property
+    def predicted_error(self) -> float:
+        """The calibrated twin's amplitude over the target, less one [-]."""
+        return self.predicted_amplitude / self.target_amplitude - 1.0
+
+    def header_notes(self) -> dict:
+        """The drive-file header lines: the target, the gauge and the twin's prediction (no lab run behind it,
+        so the next :func:`correct_drive` takes a Newton step)."""
+        d = self.drive
+        notes = {"target_amplitude_m": f"{self.target_amplitude:.6g}",
+                 "target_epsilon": f"{self.target_amplitude / d.depth:.6g}",
+                 "correction_iteration": "0", "correction_step": "calibrated twin",
+                 "correction_gauge": self.gauge, "correction_gauge_x_m": f"{self.x:.6g}",
+                 "correction_predicted_amplitude_m": f"{self.predicted_amplitude:.8g}",
+                 "correction_slope_m": f"{self.slope:.8g}",
+                 "correction_twin": f"{self.model} at {self.resolution:g}",
+                 "correction_calibration": self.calibration.replace("±", "+-")}
+        if math.isfinite(self.prediction_sigma):
+            notes["correction_prediction_sigma"] = f"{self.prediction_sigma:.4g}"
+        if d.coefficients:
+            notes["shape_coefficients"] = format_coefficients(d.coefficients)
+        if math.isfinite(self.clipped_from):
+            notes["correction_clipped_from_epsilon"] = f"{self.clipped_from:.6g}"
+        return notes
+
+    def as_dict(self) -> dict:
+        """The figures (SI units) for --json."""
+        return {"gauge": self.gauge, "gauge_x_m": self.x, "target_amplitude_m": self.target_amplitude,
+                "step": "calibrated twin", "epsilon_drive_before": self.drive.epsilon_drive,
+                "epsilon_drive": self.epsilon_drive, "predicted_amplitude_m": self.predicted_amplitude,
+                "predicted_error": self.predicted_error, "slope_m": self.slope,
+                "prediction_sigma": None if not math.isfinite(self.prediction_sigma) else self.prediction_sigma,
+                "iteration": 0, "limit_margins": self.margins,
+                "clipped_from_epsilon": None if not math.isfinite(self.clipped_from) else self.clipped_from,
+                "twin": {"model": self.model, "resolution": self.resolution,
+                         "epsilons": [e for e, _ in self.runs], "amplitudes_m": [a for _, a in self.runs]},
+                "calibration": self.calibration, "wall_s": self.wall_s}
+
+    def note(self) -> str:
+        """The lines a person reads before sending the first drive."""
+        A = self.target_amplitude
+        sigma = (f"; the calibration's standard errors put the run within ±{self.prediction_sigma:.2%} (1 SE) of "
+                 f"it, a model error of the twin not included" if math.isfinite(self.prediction_sigma) else
+                 "; the calibration's runs had no such gauge: no uncertainty from it")
+        lines = [f"no run given: the first drive from the calibrated twin ({self.calibration})",
+                 f"gauge {self.gauge} (x = {self.x:g} m): target A = {A * 1e3:.3f} mm",
+                 f"ε_drive {self.drive.epsilon_drive:.5f} → {self.epsilon_drive:.5f}: the calibrated twin "
+                 f"({self.model} at {self.resolution:g}, {len(self.runs)} runs in {self.wall_s:.1f} s) gives A = "
+                 f"{self.predicted_amplitude * 1e3:.3f} mm ({self.predicted_error:+.3%} of the target){sigma}",
+                 "limits used: " + ", ".join(f"{k} {v:.0%}" for k, v in self.margins.items()),
+                 "iteration 0 of the loop: run it, then correct from that run (a Newton step on the twin's slope)"]
+        if math.isfinite(self.clipped_from):
+            lines.insert(3, f"the twin asked for ε_drive = {self.clipped_from:.5f}, past a limit: the largest "
+                            f"feasible drive is taken")
+        return "\n".join(lines)
+
+
+def first_drive(drive, *, gauge=None, x=None, target_amplitude=None, flume=None, model=DEFAULT_MODEL,
+                resolution=None, step: float = DEFAULT_STEP, tolerance: float = INVERSION_TOLERANCE,
+                largest_feasible: bool = False) -> FirstDrive:
+    """The first drive on a calibrated profile, with no run: the ε_drive at which the calibrated twin gives
+    ``target_amplitude`` at the gauge.
+
+    The twin (the profile's calibrated servo gain, wall factor, leak and delay in its scene, cut to the gauge, as
+    :func:`twin_amplitude` runs it) is run at the drive's ε_drive, then at ε_drive × target/A (the amplitude taken
+    as proportional to the drive; at least ``step`` away), then by secant steps on its last two runs, until its
+    amplitude is within ``tolerance`` of the target (:data:`INVERSION_RUNS` runs at most).
+
+    Parameters
+    ----------
+    drive : TunedDrive or path
+        The drive file to start from (``labwave drive``'s, ``optimise``'s): its theory, method and shape are kept.
+    gauge, x
+        The gauge of the profile, by name or position x [m] (default the gauge nearest the paddle).
+    target_amplitude : float, optional
+        Amplitude wanted there [m] (default the drive's target A).
+    flume : Flume or str, optional
+        The calibrated profile (default: the drive file's).
+    model, resolution
+        The twin's model and resolution (default: the twin's choice for the cut scene, sized by it).
+    step : float
+        The least relative change of ε_drive between the first two runs [-].
+    tolerance : float
+        [-].
+    largest_feasible : bool
+        Where the drive found passes a limit, take the largest feasible one instead of refusing.
+
+    Returns
+    -------
+    FirstDrive
+
+    Raises
+    ------
+    ConfigError
+        A profile without a ``[calibration]`` (naming it: the first drive needs a calibrated twin); a twin whose
+        amplitude does not rise with ε_drive, or that does not reach the tolerance within the runs.
+    LimitError
+        The drive found passes a limit (unless ``largest_feasible``), with the largest feasible one offered.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(drive, TunedDrive):
+        drive = read_tuned_drive(drive, flume)
+    elif flume is not None:
+        drive = dataclasses.replace(drive, flume=load_flume(flume) if isinstance(flume, (str, Path)) else flume)
+    cal = getattr(drive.flume, "calibration", None)
+    if cal is None:
+        raise ConfigError(f"{drive.flume.source}: the profile has no [calibration], so there is no calibrated twin "
+                          f"to take the first drive from: give the run to correct from, or calibrate the profile "
+                          f"first (labwave calibrate)")
+    target = float(target_amplitude) if target_amplitude is not None else drive.target_amplitude
+    if not target > 0:
+        raise ConfigError(f"target amplitude {target:g} m must be positive")
+    if not 0.0 < step < 0.5:
+        raise ConfigError(f"step {step:g} must lie in (0, 0.5)")
+    f = drive.flume
+    k = _pick_gauge_index(f.gauge_names, f.gauge_positions, drive.depth, gauge, x, str(f.source))
+    name, gx = str(f.gauge_names[k]), float(f.gauge_positions[k])
+    top = HIGHEST_WAVE_EPSILON - 1e-3
+
+    def run(eps):
+        amplitude, ds = twin_amplitude(drive, eps, name, gx, model=model, resolution=resolution,
+                                       target_amplitude=target)
+        return float(amplitude), ds
+
+    eps = drive.epsilon_drive
+    a, ds = run(eps)
+    runs = [(eps, a)]
+    guess = eps * target / a if a > 0 else eps * (1.0 + step)
+    if abs(guess - eps) < step * eps:
+        guess = eps * (1.0 + step if target >= a else 1.0 - step)
+    nxt = min(guess, top)
+    slope = math.nan
+    while True:
+        if len(runs) >= INVERSION_RUNS:
+            raise ConfigError(f"the {ds.attrs.get('model', model)} twin did not reach the target {target * 1e3:.3f} mm "
+                              f"at {name} within {tolerance:.2%} in {INVERSION_RUNS} runs (last ε_drive "
+                              f"{runs[-1][0]:.5f}: A = {runs[-1][1] * 1e3:.3f} mm)")
+        a, ds = run(nxt)
+        runs.append((nxt, a))
+        (e0, a0), (e1, a1) = runs[-2], runs[-1]
+        slope = (a1 - a0) / (e1 - e0)
+        if not (math.isfinite(slope) and slope > 0):
+            raise ConfigError(f"the {ds.attrs.get('model', model)} twin gives no rising amplitude at {name} between "
+                              f"ε_drive = {e0:g} (A = {a0:.4g} m) and {e1:g} (A = {a1:.4g} m): no drive can be "
+                              f"found from it")
+        if abs(a1 / target - 1.0) <= tolerance:
+            break
+        nxt = e1 + (target - a1) / slope
+        if not 0.0 < nxt < top:
+            raise ConfigError(f"the calibrated twin asks for ε_drive = {nxt:.4g}, outside (0, {top:g}), to give "
+                              f"{target * 1e3:.3f} mm at {name}")
+    found, predicted = runs[-1]
+    sigma = math.nan
+    u = cal.prediction_uncertainty()
+    if name in u["gauges"]:
+        sigma = float(u["amplitude"][u["gauges"].index(name)])
+    wanted, clipped, programme = _limit_checked(
+        drive, found, lambda e: predicted + slope * (e - found), target,
+        f"where the calibrated twin gives {target * 1e3:.3f} mm at {name}", largest_feasible)
+    if math.isfinite(clipped):
+        predicted, ds = run(wanted)
+        runs.append((wanted, predicted))
+    return FirstDrive(drive=drive, gauge=name, x=gx, target_amplitude=target, epsilon_drive=float(wanted),
+                      predicted_amplitude=float(predicted), slope=float(slope), runs=tuple(runs),
+                      model=str(ds.attrs.get("model", model)), resolution=float(ds.attrs.get("resolution", math.nan)),
+                      calibration=cal.summary(), prediction_sigma=sigma, margins=limit_margins(programme),
+                      clipped_from=clipped, programme=programme, wall_s=time.perf_counter() - t0)
+
+
+def write_first_drive(first: FirstDrive, path, *, force: bool = False) -> Path:
+    """Write the first drive's file, its header carrying the target, the gauge and the twin's prediction."""
+    return write_drive_file(first.programme, path, force=force, notes=first.header_notes())

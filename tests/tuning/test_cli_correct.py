@@ -50,3 +50,32 @@ def test_correct_refuses_a_gauge_without_a_pulse(files, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no clear pulse at gauge WG4" in err and "run.nc" in err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_correct_without_a_run_takes_the_first_drive_from_the_calibrated_twin(files, gain_profile, tmp_path, capsys):
+    drive, _ = files
+    out = tmp_path / "drive1.csv"
+    assert main(["correct", "--drive", str(drive), "--flume", str(gain_profile), "--output", str(out),
+                 "--model", "sgn", "--ny", "2", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["step"] == "calibrated twin" and summary["iteration"] == 0
+    assert abs(summary["predicted_error"]) <= 1e-4
+    # a servo of 0.94 needs a larger drive than the theory's for the same wave
+    assert summary["epsilon_drive"] > 0.3 * 1.03
+    assert summary["prediction_sigma"] == pytest.approx(0.003, rel=1e-9)    # |d ln A/d gain| = 1 × SE 0.003
+    assert float(read_drive_file(out).header["epsilon"]) == pytest.approx(summary["epsilon_drive"], rel=1e-5)
+    assert main(["correct", "--drive", str(drive), "--flume", str(gain_profile), "--output", str(tmp_path / "n.csv"),
+                 "--model", "sgn", "--ny", "2"]) == 0
+    note = capsys.readouterr().out
+    assert "first drive from the calibrated twin" in note and "±0.30% (1 SE)" in note
+
+
+def test_correct_without_a_run_refuses_an_uncalibrated_profile(files, tmp_path, capsys):
+    drive, _ = files
+    out = tmp_path / "drive1.csv"
+    assert main(["correct", "--drive", str(drive), "--output", str(out), "--model", "sgn"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "no [calibration]" in err and "iitb_hr_wallingford" in err
+    assert main(["correct", "--drive", str(drive), "--output", str(out), "--newton"]) == 2
+    assert "--newton: no run given" in capsys.readouterr().err
+    assert not out.exists()
