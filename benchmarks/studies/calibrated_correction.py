@@ -1,8 +1,8 @@
 """One step of ``labwave correct`` with a calibrated profile, on a plant whose model is not the twin's.
 
-    nice python -m benchmarks.studies.calibrated_correction     # ≈ 1 min on 2 shared cores (1.5 min --plant-ny 4)
+    nice python -m benchmarks.studies.calibrated_correction     # ≈ 2 min on 2 shared cores
     nice python -m benchmarks.studies.calibrated_correction --twin potential --plant sgn \
-        --targets 0.2,0.45,0.6 --output calibrated_correction_potential_twin   # the chooser's twin, an SGN plant
+        --output calibrated_correction_potential_twin   # the chooser's twin, an SGN plant (≈ 10 min)
 
 The plant (the lab's water) is the potential model with a servo gain of 0.94 (``--plant-gain``),
 the bundled flume's gauges (10, 30, 50, 80 d), 0.5 mm gauge noise and 0.1 mm quantisation, as
@@ -11,17 +11,25 @@ its walls are laminar, it has no gap and no trigger delay. The twin is SGN (not 
 ``--twin potential --plant sgn`` swaps them: the twin is then the potential model, the one the
 chooser takes for these scenes at 1 % (checked and printed), and the plant SGN.
 
-1. **Calibrate** SGN's servo gain (``--fit``, default ``gain``) from the plant's runs of Rayleigh by
-   GM at ε = 0.1 and 0.3, d = 0.3 m (``labwave.tuning.calibrate`` at SGN, as ``labwave calibrate
-   --model sgn`` runs it) and write the calibrated profile (``calibrated_profile_text``, what the
-   CLI writes).
-2. For each target the calibration did not see (``--targets``, default ε = 0.2 and 0.45): the
-   theory's drive is run on the plant; ``correct_drive`` takes ONE Newton step from it with the
-   twin's slope dA/dε_drive from SGN — once on the calibrated profile (the calibrated SGN twin), once
-   on the bundled, uncalibrated one; each corrected drive is run on the plant; the amplitude error
-   at the correction gauge (WG1, 10 d) after that one step is the figure (target: within 0.5 %).
-   Beside it, the plant's own slope from the two plant runs (the secant) shows how far each twin's
-   slope was from the plant's, and the error one Newton step leaves by that slope,
+1. **Calibrate** the twin's servo gain (``--fit``, default ``gain``) from the plant's runs of Rayleigh
+   by GM at ε = 0.1 and 0.3, d = 0.3 m (``labwave.tuning.calibrate`` at the twin's model, as
+   ``labwave calibrate --model`` runs it): the runs a lab has before it asks for a new wave. Write the
+   calibrated profile (``calibrated_profile_text``, what the CLI writes).
+2. For each target the calibration did not see (``--targets``, default ε = 0.2, 0.45, 0.6: one between
+   the fitted ε, two past them), two starts:
+
+   * **theory drive** — the theory's drive is run on the plant; ``correct_drive`` takes ONE Newton
+     step from it with the twin's slope dA/dε_drive, once on the calibrated profile, once on the
+     bundled, uncalibrated one; each corrected drive is run on the plant;
+   * **calibrated twin** — ``first_drive`` (``labwave correct`` with no run) inverts the calibrated
+     twin for the ε_drive that gives the target at WG1, with no plant run; the plant runs it (the
+     lab's first run: off by the calibration's prediction error); ONE Newton step from that run
+     (``correct_drive``, the calibrated twin's slope); the corrected drive is run on the plant.
+
+   The amplitude error at the correction gauge (WG1, 10 d) on the plant's second run, after that
+   one step, is the figure (target: within 0.5 %); for the calibrated twin's start the first run's
+   error is the other. Beside them, the plant's own slope from its two runs (the secant) shows how
+   far the twin's slope was from the plant's, and the error one Newton step leaves by that slope,
    −(error before) × (plant slope / twin slope − 1) (``predicted_error_after``).
 
 Writes docs/validation/calibrated_correction.csv (``--output``) and .md (from every
@@ -39,7 +47,7 @@ import pandas as pd
 from benchmarks._common import VALIDATION, machine, parser, today, write_csv, write_text
 from benchmarks.studies.calibration_study import DEPTH, FLUME, NOISE, QUANTISATION, lab_runs
 from labwave.flume import CALIBRATION_PARAMETERS, calibrated_profile_text, load_flume
-from labwave.tuning import correct_drive, synthetic_lab, write_correction
+from labwave.tuning import correct_drive, first_drive, synthetic_lab, write_correction, write_first_drive
 from labwave.tuning.calibrate import calibrate
 
 TWIN = "sgn"
@@ -54,11 +62,22 @@ def plant_truth(gain: float) -> dict:
     return {"servo_gain": float(gain), "wall_stress_factor": 1.0, "gap": 0.0, "trigger_delay": 0.0}
 
 
-def plant_run(drive, truth, resolution, seed, plant=PLANT):
-    """The plant's record of ``drive`` (the bundled flume's gauges; the plant never reads a calibration)."""
+def plant_run(drive, truth, resolution, seed, plant=PLANT, *, noisy=True):
+    """The plant's record of ``drive`` (the bundled flume's gauges; the plant never reads a calibration); without
+    the gauges' noise and quantisation where not ``noisy``."""
     return synthetic_lab(drive, flume=FLUME, response=1.0, paddle_gain=truth["servo_gain"], gap=truth["gap"],
                          wall_stress_factor=truth["wall_stress_factor"], trigger_delay=truth["trigger_delay"],
-                         noise=NOISE, quantisation=QUANTISATION, resolution=resolution, model=plant, seed=seed)
+                         noise=NOISE if noisy else 0.0, quantisation=QUANTISATION if noisy else 0.0,
+                         resolution=resolution, model=plant, seed=seed)
+
+
+def noiseless_error(drive, truth, resolution, target: float, plant=PLANT) -> float:
+    """The plant's amplitude error at WG1 for ``drive`` with noiseless gauges [-]: the error itself, where the
+    noisy record's is the error a lab would measure (0.5 mm noise moves a pulse's crest by about 0.1 mm)."""
+    from labwave.tuning import gauge_pulse
+
+    ds = plant_run(drive, truth, resolution, seed=0, plant=plant, noisy=False)
+    return gauge_pulse(ds, gauge="WG1", target_amplitude=target).amplitude / target - 1.0
 
 
 def calibrated_profile(folder: Path, truth, *, fit="gain", fit_epsilons=(0.1, 0.3), plant_resolution=None,
@@ -97,10 +116,15 @@ def one_step(folder: Path, eps: float, truth, profiles: dict, *, plant_resolutio
         after = plant_run(corrected, truth, plant_resolution, seed=int(1000 * eps) + 1, plant=plant)
         # the corrected drive's plant run, fed back: the second correction's secant slope is the plant's own
         again = correct_drive(after, corrected, flume=profile, model=twin, resolution=twin_resolution)
-        row = dict(target_epsilon=eps, profile=label, gauge=c.pulse.gauge, target_amplitude=c.target_amplitude,
+        row = dict(target_epsilon=eps, start="theory drive", profile=label, gauge=c.pulse.gauge,
+                   target_amplitude=c.target_amplitude, twin_prediction_error=float("nan"),
+                   prediction_sigma=float("nan"), first_drive_runs=0, first_drive_wall_s=float("nan"),
                    plant_model=str(before.attrs.get("lab_model", plant)), twin_model=twin,
                    plant_resolution=float(before.attrs.get("resolution", float("nan"))),
                    error_before=c.measured_error, error_after_one_step=again.measured_error,
+                   error_before_noiseless=float("nan"),
+                   error_after_noiseless=noiseless_error(corrected, truth, plant_resolution, c.target_amplitude,
+                                                         plant),
                    within_target=abs(again.measured_error) <= TARGET, epsilon_drive_before=c.drive.epsilon_drive,
                    epsilon_drive_after=c.epsilon_drive, twin_slope_m=c.slope, plant_slope_m=again.slope,
                    slope_error=c.slope / again.slope - 1.0, slope_step=again.step,
@@ -108,12 +132,59 @@ def one_step(folder: Path, eps: float, truth, profiles: dict, *, plant_resolutio
                    slope_model=c.sensitivity.model, slope_resolution=c.sensitivity.resolution,
                    step_wall_s=step_s)
         rows.append(row)
-        log(f"ε = {eps:g}, {label} profile: before {row['error_before']:+.3%}, after one step "
-            f"{row['error_after_one_step']:+.3%} at {row['gauge']} (ε_drive {row['epsilon_drive_before']:.4f} → "
-            f"{row['epsilon_drive_after']:.4f}; slope {twin} {row['twin_slope_m'] * 1e3:.2f} mm, plant "
-            f"{row['plant_slope_m'] * 1e3:.2f} mm ({row['slope_error']:+.2%}); −e·(s_plant/s_twin − 1) = "
-            f"{row['predicted_error_after']:+.3%}; step {step_s:.1f} s)")
+        _log_row(row, twin, log)
+    if "calibrated" in profiles:
+        rows.append(twin_start(folder, eps, drive, truth, profiles["calibrated"], plant_resolution=plant_resolution,
+                               twin_resolution=twin_resolution, twin=twin, plant=plant))
     return rows
+
+
+def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_resolution=None,
+               twin_resolution=None, twin=TWIN, plant=PLANT) -> dict:
+    """The loop started from the calibrated twin: ``first_drive`` inverts the calibrated twin of ``profile`` for
+    the ε_drive that gives the target at WG1 (no plant run); the plant runs it (the lab's FIRST run, off by the
+    calibration's prediction error); ``correct_drive`` takes one Newton step from that run on the twin's slope;
+    the plant runs the corrected drive (the SECOND run: the error "after one step"). Returns the row."""
+    t0 = time.perf_counter()
+    first = first_drive(drive, flume=profile, model=twin, resolution=twin_resolution)
+    first_s = time.perf_counter() - t0
+    path = folder / f"target_{eps}_twin_0.csv"
+    write_first_drive(first, path, force=True)
+    run1 = plant_run(path, truth, plant_resolution, seed=int(1000 * eps) + 2, plant=plant)
+    t1 = time.perf_counter()
+    c = correct_drive(run1, path, flume=profile, model=twin, resolution=twin_resolution)
+    step_s = time.perf_counter() - t1
+    corrected = folder / f"target_{eps}_twin_1.csv"
+    write_correction(c, corrected, force=True)
+    run2 = plant_run(corrected, truth, plant_resolution, seed=int(1000 * eps) + 3, plant=plant)
+    again = correct_drive(run2, corrected, flume=profile, model=twin, resolution=twin_resolution)
+    row = dict(target_epsilon=eps, start="calibrated twin", profile="calibrated", gauge=c.pulse.gauge,
+               target_amplitude=c.target_amplitude, twin_prediction_error=first.predicted_error,
+               prediction_sigma=first.prediction_sigma, first_drive_runs=len(first.runs), first_drive_wall_s=first_s,
+               plant_model=str(run1.attrs.get("lab_model", plant)), twin_model=twin,
+               plant_resolution=float(run1.attrs.get("resolution", float("nan"))),
+               error_before=c.measured_error, error_after_one_step=again.measured_error,
+               error_before_noiseless=noiseless_error(path, truth, plant_resolution, c.target_amplitude, plant),
+               error_after_noiseless=noiseless_error(corrected, truth, plant_resolution, c.target_amplitude, plant),
+               within_target=abs(again.measured_error) <= TARGET, epsilon_drive_before=c.drive.epsilon_drive,
+               epsilon_drive_after=c.epsilon_drive, twin_slope_m=c.slope, plant_slope_m=again.slope,
+               slope_error=c.slope / again.slope - 1.0, slope_step=again.step,
+               predicted_error_after=-c.measured_error * (again.slope / c.slope - 1.0),
+               slope_model=c.sensitivity.model, slope_resolution=c.sensitivity.resolution, step_wall_s=step_s)
+    print(f"ε = {eps:g}, calibrated twin's drive (ε_drive {first.epsilon_drive:.4f}, {len(first.runs)} twin runs, "
+          f"{first_s:.1f} s; its twin {first.predicted_error:+.4%} of the target, the calibration's σ_A "
+          f"{first.prediction_sigma:.3%}): the plant's first run {row['error_before']:+.3%}")
+    _log_row(row, twin)
+    return row
+
+
+def _log_row(row: dict, twin: str, log=print) -> None:
+    log(f"ε = {row['target_epsilon']:g}, {row['start']}, {row['profile']} profile: before {row['error_before']:+.3%}, "
+        f"after one step {row['error_after_one_step']:+.3%} at {row['gauge']} (ε_drive "
+        f"{row['epsilon_drive_before']:.4f} → {row['epsilon_drive_after']:.4f}; slope {twin} "
+        f"{row['twin_slope_m'] * 1e3:.2f} mm, plant {row['plant_slope_m'] * 1e3:.2f} mm ({row['slope_error']:+.2%}); "
+        f"−e·(s_plant/s_twin − 1) = {row['predicted_error_after']:+.3%}; step {row['step_wall_s']:.1f} s; "
+        f"noiseless gauges: before {row['error_before_noiseless']:+.3%}, after {row['error_after_noiseless']:+.3%})")
 
 
 def _log_chooser(twin: str, epsilons=(0.1, 0.2, 0.3, 0.45, 0.6)) -> None:
@@ -133,7 +204,7 @@ def main(argv=None) -> int:
                                                 f"(default {TWIN})")
     p.add_argument("--plant", default=PLANT, help=f"the plant's model (default {PLANT})")
     p.add_argument("--fit", default="gain", help="the parameters calibrated (default gain)")
-    p.add_argument("--targets", default="0.2,0.45", help="targets' ε not in the calibration (comma-separated)")
+    p.add_argument("--targets", default="0.2,0.45,0.6", help="targets' ε not in the calibration (comma-separated)")
     p.add_argument("--plant-ny", type=float, default=None, help="the plant's resolution (default: sized at 1 %%)")
     p.add_argument("--ny", type=float, default=None, help="the twin's resolution (default: sized at 1 %%)")
     p.add_argument("--output", default="calibrated_correction",
@@ -165,8 +236,10 @@ def main(argv=None) -> int:
     frame["date"] = today()
     write_csv(frame, VALIDATION / f"{args.output}.csv")
     write_text(VALIDATION / "calibrated_correction.md", markdown())
-    ok = frame[frame.profile == "calibrated"].within_target
-    print(f"calibrated profile: {int(ok.sum())} of {len(ok)} targets within {TARGET:.1%} after one step")
+    for start in ("theory drive", "calibrated twin"):
+        ok = frame[(frame.profile == "calibrated") & (frame.start == start)].within_target
+        print(f"calibrated profile, from the {start}: {int(ok.sum())} of {len(ok)} targets within {TARGET:.1%} "
+              f"after one step")
     return 0
 
 
@@ -174,19 +247,29 @@ def markdown() -> str:
     """docs/validation/calibrated_correction.md from every calibrated_correction*.csv written so far."""
     lines = ["# `labwave correct` with a calibrated profile: one step on a plant of other physics", "",
              "Written by `benchmarks/studies/calibrated_correction.py` (its docstring says what it does); rerun",
-             "`nice python -m benchmarks.studies.calibrated_correction` (the plant sized by the chooser) and",
-             "`--plant-ny 4 --output calibrated_correction_plant4` (a finer plant) and `--targets 0.6 --output",
-             "calibrated_correction_eps06` (a target past the fitted ε), and `--twin potential --plant sgn",
-             "--targets 0.2,0.45,0.6 --output calibrated_correction_potential_twin` (the chooser's twin, the",
-             "potential model, on an SGN plant). The plant has a servo gain of 0.94, laminar walls, no gap,",
-             "no delay, the bundled flume's gauges with 0.5 mm noise and 0.1 mm quantisation; the twin is the",
-             "other model (each section names both). The plant slope is the secant of the plant's two runs",
-             "(before and after the step); the slope error is the twin's slope over it, less one; the",
-             "column −e·(s_plant/s_twin − 1) is the error one Newton step leaves by that slope ratio (with the",
-             "secant as the plant's slope it is an identity, not an independent check: it says the miss is",
-             "the slopes' ratio and nothing else).", ""]
+             "`nice python -m benchmarks.studies.calibrated_correction` (the SGN twin on a potential plant, each",
+             "run sized by the chooser) and `--twin potential --plant sgn --output",
+             "calibrated_correction_potential_twin` (the chooser's twin, the potential model, on an SGN plant);",
+             "`--plant-ny 4 --targets 0.2,0.45 --output calibrated_correction_plant4` (a finer plant). The plant",
+             "has a servo gain of 0.94, laminar walls, no gap, no delay, the bundled flume's gauges with 0.5 mm",
+             "noise and 0.1 mm quantisation; the twin is the other model (each section names both), its gain",
+             "calibrated on the plant's runs at ε = 0.1 and 0.3.", "",
+             "Two starts. **theory drive**: the theory's drive at the target is the lab's first run, and one",
+             "Newton step (the twin's slope) from it gives the second run. **calibrated twin**: the first drive",
+             "is the one the calibrated twin predicts gives the target (`labwave correct` with no run,",
+             "`first_drive`), so the plant's first run is off by the calibration's prediction error; one Newton",
+             "step from that run gives the second run. \"First run\" is the plant's error on the run the step",
+             "corrects, \"after one step\" on the run of the corrected drive (the second plant run in both",
+             "starts). σ_A is the calibration's standard errors carried to WG1 (the note's ±, no model error in",
+             "it). The plant slope is the secant of the plant's two runs; the slope error is the twin's slope",
+             "over it, less one; the column −e·(s_plant/s_twin − 1) is the error one Newton step leaves by that",
+             "slope ratio (with the secant as the plant's slope it is an identity, not an independent check: it",
+             "says the miss is the slopes' ratio and nothing else; where the step is small the secant carries",
+             "the gauges' noise).", ""]
     for path in sorted(VALIDATION.glob("calibrated_correction*.csv")):
         frame = pd.read_csv(path)
+        if "start" not in frame:
+            frame["start"] = "theory drive"
         r0 = frame.iloc[0]
         fitted = [c[len("calibrated_"):] for c in frame.columns
                   if c.startswith("calibrated_") and not c.endswith("_se")]
@@ -198,20 +281,32 @@ def markdown() -> str:
                   f"Calibration of {twin} on the plant's runs at ε = 0.1 and 0.3 (Rayleigh GM, d = 0.3 m): {fit_text} "
                   f"({r0.calibration_model} at {r0.calibration_resolution:g}, {r0.calibration_wall_s:.0f} s); the "
                   f"plant's gain is {r0.plant_gain:g}.", "",
-                  "| target ε | profile | error before | error after one step | −e·(s_plant/s_twin − 1) | "
-                  "ε_drive before → after | twin slope [mm] | plant slope [mm] | slope error |",
-                  "|---|---|---|---|---|---|---|---|---|"]
-        for _, r in frame.iterrows():
+                  "| target ε | start | profile | first run | after one step | noiseless gauges: first, after | "
+                  "−e·(s_plant/s_twin − 1) | σ_A | ε_drive first → after | twin slope [mm] | plant slope [mm] | "
+                  "slope error |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for _, r in frame.sort_values(["target_epsilon", "start"], kind="stable").iterrows():
             predicted = -r.error_before * (r.plant_slope_m / r.twin_slope_m - 1.0)
-            lines.append(f"| {r.target_epsilon:g} | {r.profile} | {r.error_before:+.3%} | "
-                         f"{r.error_after_one_step:+.3%} | {predicted:+.3%} | {r.epsilon_drive_before:.4f} → "
+            sigma = r.get("prediction_sigma", float("nan"))
+            quiet = ", ".join("–" if pd.isna(v) else f"{v:+.3%}"
+                              for v in (r.get("error_before_noiseless", float("nan")),
+                                        r.get("error_after_noiseless", float("nan"))))
+            lines.append(f"| {r.target_epsilon:g} | {r.start} | {r.profile} | {r.error_before:+.3%} | "
+                         f"{r.error_after_one_step:+.3%} | {quiet} | {predicted:+.3%} | "
+                         f"{'' if pd.isna(sigma) else f'{sigma:.3%}'} | {r.epsilon_drive_before:.4f} → "
                          f"{r.epsilon_drive_after:.4f} | {r.twin_slope_m * 1e3:.2f} | {r.plant_slope_m * 1e3:.2f} | "
                          f"{r.slope_error:+.2%} |")
-        cal = frame[frame.profile == "calibrated"]
-        lines += ["", f"Amplitude error at {r0.gauge} after one step, calibrated profile: "
-                  f"{', '.join(f'{e:+.3%} (ε {t:g})' for e, t in zip(cal.error_after_one_step, cal.target_epsilon))}"
-                  f"; {int(cal.within_target.sum())} of {len(cal)} within {TARGET:.1%}. "
-                  f"Run {r0.date} on {r0.machine}, {r0.study_wall_s:.0f} s in all.", ""]
+        lines.append("")
+        for start in ("theory drive", "calibrated twin"):
+            cal = frame[(frame.profile == "calibrated") & (frame.start == start)]
+            if not len(cal):
+                continue
+            first = (f"first run {', '.join(f'{e:+.3%}' for e in cal.error_before)}; " if start == "calibrated twin"
+                     else "")
+            lines.append(f"From the {start}, calibrated profile, at {r0.gauge}: {first}after one step "
+                         f"{', '.join(f'{e:+.3%} (ε {t:g})' for e, t in zip(cal.error_after_one_step, cal.target_epsilon))}"
+                         f"; {int(cal.within_target.sum())} of {len(cal)} within {TARGET:.1%}.")
+        lines += ["", f"Run {r0.date} on {r0.machine}, {r0.study_wall_s:.0f} s in all.", ""]
     return "\n".join(lines) + "\n"
 
 

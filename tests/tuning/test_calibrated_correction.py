@@ -3,8 +3,9 @@
 A small case of benchmarks/studies/calibrated_correction.py: the plant is the potential model at 2 points per
 depth with a servo gain of 0.94 and one gauge (WG1, 3 m), 0.5 mm noise and 0.1 mm quantisation; the twin is SGN
 at 2 cells per depth. SGN's gain is calibrated on the plant's runs at ε = 0.1 and 0.3, the calibrated profile is
-written, and one correction step from the theory's drive at ε = 0.2 (a target the calibration did not see) is
-judged by running the corrected drive on the plant. Every figure asserted is the plant's, not a stored number.
+written, and one correction step at ε = 0.2 (a target the calibration did not see) is judged by running the
+corrected drive on the plant: from the theory's drive, and from the calibrated twin's own drive for the target
+(``first_drive``, no plant run before it). Every figure asserted is the plant's, not a stored number.
 """
 
 from __future__ import annotations
@@ -13,7 +14,14 @@ import pytest
 
 from labwave.flume import calibrated_profile_text, load_flume
 from labwave.gauges.netcdf import write_gauge_dataset
-from labwave.tuning import correct_drive, synthetic_lab, tuned_programme, write_correction
+from labwave.tuning import (
+    correct_drive,
+    first_drive,
+    synthetic_lab,
+    tuned_programme,
+    write_correction,
+    write_first_drive,
+)
 from labwave.tuning.calibrate import calibrate
 from labwave.wavemaker import write_drive_file
 
@@ -63,3 +71,16 @@ def test_one_step_from_the_calibrated_twin_brings_the_plant_to_its_target(tmp_pa
     # the calibrated twin's slope against the plant's own (the secant of its two runs): within 5 %
     assert after.step == "secant"
     assert c.slope == pytest.approx(after.slope, rel=0.05)
+
+    # the calibrated twin's own drive for the target, with no plant run before it: the plant's first run of it is
+    # off by the calibration's prediction error only (the theory's drive was several percent short)
+    first = first_drive(drive, flume=profile, model="sgn", resolution=RES)
+    assert abs(first.predicted_error) <= 1e-4
+    drive0 = tmp_path / "drive_0.2_twin.csv"
+    write_first_drive(first, drive0)
+    step = correct_drive(_plant(drive0, seed=4), drive0, flume=profile, model="sgn", resolution=RES)
+    assert abs(step.measured_error) < 0.02 < abs(c.measured_error)
+    drive1 = tmp_path / "drive_0.2_twin_1.csv"
+    write_correction(step, drive1)
+    again = correct_drive(_plant(drive1, seed=5), drive1, flume=profile, model="sgn", resolution=RES)
+    assert abs(again.measured_error) <= 0.005, (step.measured_error, again.measured_error)
