@@ -1,8 +1,8 @@
 """One step of ``labwave correct`` with a calibrated profile, on a plant whose model is not the twin's.
 
-    nice python -m benchmarks.studies.calibrated_correction     # ≈ 2 min on 2 shared cores
+    nice python -m benchmarks.studies.calibrated_correction     # ≈ 6 min on 2 shared cores at load 3-4
     nice python -m benchmarks.studies.calibrated_correction --twin potential --plant sgn \
-        --output calibrated_correction_potential_twin   # the chooser's twin, an SGN plant (≈ 10 min)
+        --output calibrated_correction_potential_twin   # the chooser's twin, an SGN plant (≈ 3 min)
 
 The plant (the lab's water) is the potential model with a servo gain of 0.94 (``--plant-gain``),
 the bundled flume's gauges (10, 30, 50, 80 d), 0.5 mm gauge noise and 0.1 mm quantisation, as
@@ -12,7 +12,7 @@ its walls are laminar, it has no gap and no trigger delay. The twin is SGN (not 
 chooser takes for these scenes at 1 % (checked and printed), and the plant SGN.
 
 1. **Calibrate** the twin's servo gain (``--fit``, default ``gain``) from the plant's runs of Rayleigh
-   by GM at ε = 0.1 and 0.3, d = 0.3 m (``labwave.tuning.calibrate`` at the twin's model, as
+   by GM at ε = 0.1 and 0.3 (``--fit-epsilons``), d = 0.3 m (``labwave.tuning.calibrate`` at the twin's model, as
    ``labwave calibrate --model`` runs it): the runs a lab has before it asks for a new wave. Write the
    calibrated profile (``calibrated_profile_text``, what the CLI writes).
 2. For each target the calibration did not see (``--targets``, default ε = 0.2, 0.45, 0.6: one between
@@ -204,6 +204,8 @@ def main(argv=None) -> int:
                                                 f"(default {TWIN})")
     p.add_argument("--plant", default=PLANT, help=f"the plant's model (default {PLANT})")
     p.add_argument("--fit", default="gain", help="the parameters calibrated (default gain)")
+    p.add_argument("--fit-epsilons", default="0.1,0.3",
+                   help="the ε of the plant's runs the twin is calibrated on (comma-separated; default 0.1,0.3)")
     p.add_argument("--targets", default="0.2,0.45,0.6", help="targets' ε not in the calibration (comma-separated)")
     p.add_argument("--plant-ny", type=float, default=None, help="the plant's resolution (default: sized at 1 %%)")
     p.add_argument("--ny", type=float, default=None, help="the twin's resolution (default: sized at 1 %%)")
@@ -217,7 +219,9 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         _log_chooser(args.twin)
-        profile, cal = calibrated_profile(folder, truth, fit=args.fit, plant_resolution=args.plant_ny,
+        fit_epsilons = tuple(float(e) for e in args.fit_epsilons.split(","))
+        profile, cal = calibrated_profile(folder, truth, fit=args.fit, fit_epsilons=fit_epsilons,
+                                          plant_resolution=args.plant_ny,
                                           twin_resolution=args.ny, twin=args.twin, plant=args.plant)
         for eps in (float(e) for e in args.targets.split(",")):
             rows += one_step(folder, eps, truth, {"calibrated": str(profile), "uncalibrated": FLUME},
@@ -228,6 +232,7 @@ def main(argv=None) -> int:
         frame[f"calibrated_{n}"] = cal.values[CALIBRATION_PARAMETERS[n][0]]
         frame[f"calibrated_{n}_se"] = cal.standard_error(n)
     frame["plant_gain"] = args.plant_gain
+    frame["fit_epsilons"] = "+".join(f"{e:g}" for e in fit_epsilons)
     frame["calibration_model"] = cal.model
     frame["calibration_resolution"] = cal.resolution
     frame["calibration_wall_s"] = cal.wall_s
@@ -250,7 +255,9 @@ def markdown() -> str:
              "`nice python -m benchmarks.studies.calibrated_correction` (the SGN twin on a potential plant, each",
              "run sized by the chooser) and `--twin potential --plant sgn --output",
              "calibrated_correction_potential_twin` (the chooser's twin, the potential model, on an SGN plant);",
-             "`--plant-ny 4 --targets 0.2,0.45 --output calibrated_correction_plant4` (a finer plant). The plant",
+             "`--plant-ny 4 --targets 0.2,0.45 --output calibrated_correction_plant4` (a finer plant) and",
+             "`--twin potential --plant sgn --fit-epsilons 0.3,0.45 --targets 0.6 --output",
+             "calibrated_correction_potential_twin_fit0.3_0.45` (calibrated nearer the target). The plant",
              "has a servo gain of 0.94, laminar walls, no gap, no delay, the bundled flume's gauges with 0.5 mm",
              "noise and 0.1 mm quantisation; the twin is the other model (each section names both), its gain",
              "calibrated on the plant's runs at ε = 0.1 and 0.3.", "",
@@ -277,8 +284,9 @@ def markdown() -> str:
         ppd = ", ".join(f"{v:g}" for v in sorted(set(frame.plant_resolution)))
         plant = str(r0.plant_model) if "plant_model" in frame else PLANT
         twin = str(r0.twin_model) if "twin_model" in frame else TWIN
+        fitted_at = " and ".join(str(r0.fit_epsilons).split("+")) if "fit_epsilons" in frame else "0.1 and 0.3"
         lines += [f"## Plant {plant} at {ppd} points per depth, twin {twin} ({path.name})", "",
-                  f"Calibration of {twin} on the plant's runs at ε = 0.1 and 0.3 (Rayleigh GM, d = 0.3 m): {fit_text} "
+                  f"Calibration of {twin} on the plant's runs at ε = {fitted_at} (Rayleigh GM, d = 0.3 m): {fit_text} "
                   f"({r0.calibration_model} at {r0.calibration_resolution:g}, {r0.calibration_wall_s:.0f} s); the "
                   f"plant's gain is {r0.plant_gain:g}.", "",
                   "| target ε | start | profile | first run | after one step | noiseless gauges: first, after | "
