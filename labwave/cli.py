@@ -671,7 +671,8 @@ def _add_correct(sub) -> None:
                    help="the recorded run: a GaugeDataset netCDF (labwave ingest or labwave twin); left out, the "
                         "drive at which the calibrated twin of --flume (a profile with a [calibration]) gives the "
                         "target, the loop's first drive, with no run behind it")
-    p.add_argument("--drive", required=True, help="the drive file that made the run")
+    p.add_argument("--drive", required=True, help="the drive file that made the run (with no run: the drive to "
+                                                  "start from; its theory, method and shape are kept)")
     p.add_argument("--output", required=True, help="corrected drive file to write")
     p.add_argument("--gauge", default=None, help="gauge name (default: the gauge nearest the paddle)")
     p.add_argument("--x", type=float, default=None, help="or the gauge nearest this distance from mid-stroke [m]")

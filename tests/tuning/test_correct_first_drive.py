@@ -119,3 +119,25 @@ def test_an_uncalibrated_profile_has_no_first_drive(theory_drive):
 def test_the_first_drive_gauge_must_be_the_profiles(theory_drive, gain_profile):
     with pytest.raises(ConfigError, match="no gauge 'WG9'; its gauges are WG1"):
         first_drive(theory_drive, flume=gain_profile, gauge="WG9", model="sgn", resolution=RES)
+
+
+def test_a_first_drive_past_a_limit_is_refused_or_the_largest_feasible_taken(theory_drive, gain_profile, first):
+    from labwave.errors import LimitError
+    from labwave.wavemaker import violations
+
+    # R GM at ε = 0.3 peaks at 0.451 m/s; the 0.94 servo's drive (ε_drive ≈ 0.325) at 0.484 m/s, past 0.47 m/s
+    slow = dataclasses.replace(load_flume(gain_profile), max_velocity=0.47)
+    assert violations(first.drive.programme(first.epsilon_drive)) == []
+    with pytest.raises(LimitError, match="correction refused.*where the calibrated twin gives 90.000 mm at WG1.*"
+                                         "breaks the velocity limit.*largest feasible correction is ε_drive"):
+        first_drive(theory_drive, flume=slow, model="sgn", resolution=RES)
+    taken = first_drive(theory_drive, flume=slow, model="sgn", resolution=RES, largest_feasible=True)
+    assert taken.clipped_from == pytest.approx(first.epsilon_drive, rel=1e-12)
+    assert EPS < taken.epsilon_drive < first.epsilon_drive
+    assert not violations(taken.programme)
+    assert max(taken.margins.values()) == pytest.approx(1.0, abs=2e-3)
+    # its amplitude is the twin's own run at the clipped drive, short of the target
+    assert taken.runs[-1] == (taken.epsilon_drive, taken.predicted_amplitude)
+    assert taken.predicted_amplitude == pytest.approx(_twin_at(taken.epsilon_drive, servo_gain=KNOWN_GAIN), rel=1e-9)
+    assert taken.predicted_error < -0.01
+    assert "largest feasible drive is taken" in taken.note()
