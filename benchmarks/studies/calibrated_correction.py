@@ -24,7 +24,8 @@ chooser takes for these scenes at 1 % (checked and printed), and the plant SGN.
    * **calibrated twin** — ``first_drive`` (``labwave correct`` with no run) inverts the calibrated
      twin for the ε_drive that gives the target at WG1, with no plant run; the plant runs it (the
      lab's first run: off by the calibration's prediction error); ONE Newton step from that run
-     (``correct_drive``, the calibrated twin's slope); the corrected drive is run on the plant.
+     (``correct_drive``, the calibrated twin's slope); the corrected drive is run on the plant; then the
+     loop's next (secant) step from the plant's two runs, and its third run (``error_after_two_steps``).
 
    The amplitude error at the correction gauge (WG1, 10 d) on the plant's second run, after that
    one step, is the figure (target: within 0.5 %); for the calibrated twin's start the first run's
@@ -158,6 +159,11 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
     write_correction(c, corrected, force=True)
     run2 = plant_run(corrected, truth, plant_resolution, seed=int(1000 * eps) + 3, plant=plant)
     again = correct_drive(run2, corrected, flume=profile, model=twin, resolution=twin_resolution)
+    # the loop goes on: the secant step from the two plant runs, and the plant's third run
+    second = folder / f"target_{eps}_twin_2.csv"
+    write_correction(again, second, force=True)
+    run3 = plant_run(second, truth, plant_resolution, seed=int(1000 * eps) + 4, plant=plant)
+    third = correct_drive(run3, second, flume=profile, model=twin, resolution=twin_resolution)
     row = dict(target_epsilon=eps, start="calibrated twin", profile="calibrated", gauge=c.pulse.gauge,
                target_amplitude=c.target_amplitude, twin_prediction_error=first.predicted_error,
                prediction_sigma=first.prediction_sigma, first_drive_runs=len(first.runs), first_drive_wall_s=first_s,
@@ -166,6 +172,7 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
                error_before=c.measured_error, error_after_one_step=again.measured_error,
                error_before_noiseless=noiseless_error(path, truth, plant_resolution, c.target_amplitude, plant),
                error_after_noiseless=noiseless_error(corrected, truth, plant_resolution, c.target_amplitude, plant),
+               error_after_two_steps=third.measured_error, second_step=again.step,
                within_target=abs(again.measured_error) <= TARGET, epsilon_drive_before=c.drive.epsilon_drive,
                epsilon_drive_after=c.epsilon_drive, twin_slope_m=c.slope, plant_slope_m=again.slope,
                slope_error=c.slope / again.slope - 1.0, slope_step=again.step,
@@ -175,6 +182,7 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
           f"{first_s:.1f} s; its twin {first.predicted_error:+.4%} of the target, the calibration's σ_A "
           f"{first.prediction_sigma:.3%}): the plant's first run {row['error_before']:+.3%}")
     _log_row(row, twin)
+    print(f"ε = {eps:g}, calibrated twin: after a second ({again.step}) step {third.measured_error:+.3%}")
     return row
 
 
@@ -311,9 +319,11 @@ def markdown() -> str:
                 continue
             first = (f"first run {', '.join(f'{e:+.3%}' for e in cal.error_before)}; " if start == "calibrated twin"
                      else "")
-            lines.append(f"From the {start}, calibrated profile, at {r0.gauge}: {first}after one step "
-                         f"{', '.join(f'{e:+.3%} (ε {t:g})' for e, t in zip(cal.error_after_one_step, cal.target_epsilon))}"
-                         f"; {int(cal.within_target.sum())} of {len(cal)} within {TARGET:.1%}.")
+            two = (f"; after a second (secant) step {', '.join(f'{e:+.3%}' for e in cal.error_after_two_steps)}"
+                   if start == "calibrated twin" and "error_after_two_steps" in cal else "")
+            after = ", ".join(f"{e:+.3%} (ε {t:g})" for e, t in zip(cal.error_after_one_step, cal.target_epsilon))
+            lines.append(f"From the {start}, calibrated profile, at {r0.gauge}: {first}after one step {after}; "
+                         f"{int(cal.within_target.sum())} of {len(cal)} within {TARGET:.1%}{two}.")
         lines += ["", f"Run {r0.date} on {r0.machine}, {r0.study_wall_s:.0f} s in all.", ""]
     return "\n".join(lines) + "\n"
 
