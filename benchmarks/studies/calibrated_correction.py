@@ -268,7 +268,7 @@ def markdown() -> str:
              "calibrated_correction_potential_twin_fit0.3_0.45` (calibrated nearer the target). The plant",
              "has a servo gain of 0.94, laminar walls, no gap, no delay, the bundled flume's gauges with 0.5 mm",
              "noise and 0.1 mm quantisation; the twin is the other model (each section names both), its gain",
-             "calibrated on the plant's runs at ε = 0.1 and 0.3.", "",
+             "calibrated on the plant's runs at ε = 0.1 and 0.3 unless its section says otherwise.", "",
              "Two starts. **theory drive**: the theory's drive at the target is the lab's first run, and one",
              "Newton step (the twin's slope) from it gives the second run. **calibrated twin**: the first drive",
              "is the one the calibrated twin predicts gives the target (`labwave correct` with no run,",
