@@ -22,6 +22,8 @@ Compiled with ``cache=True`` (once, reused by later processes) and without ``fas
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -114,6 +116,89 @@ def fill(band, flat, coefficient, weights, table, sigma, eta, still_depth, ell, 
     assemble(band, flat, coefficient, weights, table, sigma, a, b, depth, ell)
 
 
+BED_KINDS = 8
+"""Coefficient kinds of a scene over a bed: :func:`assemble`'s seven and 7, h_x D / ((1 + h_x²) ℓ) [-], the
+bed row's Φ_ξ coefficient (:func:`assemble_bed`)."""
+
+
+@njit
+def bed_depth(bed_x, bed_jump, bed_sigma, still_depth, xp, ell, xi, h, h_x, h_xx):
+    """Still depth h = d − b [m], h_x [-] and h_xx [1/m] on the nodes x = X_p + ξ ℓ of the bed b(x) =
+    Σ_k Δs_k R_σk(x − x_k), the profile's kinks x_k (``bed_x``) with slope jumps Δs_k (``bed_jump``)
+    rounded by Gaussians of width σ_k (``bed_sigma``) [m]: :class:`labwave.twin.sgn.SmoothBed`'s bed,
+    R_σ(y) = y Φ(y/σ) + σ φ(y/σ), R' = Φ(y/σ), R'' = φ(y/σ)/σ (Φ by erfc)."""
+    for i in range(xi.size):
+        x = xp + xi[i] * ell
+        b = 0.0
+        bx = 0.0
+        bxx = 0.0
+        for k in range(bed_x.size):
+            sig = bed_sigma[k]
+            y = (x - bed_x[k]) / sig
+            cdf = 0.5 * math.erfc(-y / math.sqrt(2.0))
+            pdf = math.exp(-0.5 * y * y) / math.sqrt(2.0 * math.pi)
+            b += bed_jump[k] * sig * (y * cdf + pdf)
+            bx += bed_jump[k] * cdf
+            bxx += bed_jump[k] * pdf / sig
+        h[i] = still_depth - b
+        h_x[i] = -bx
+        h_xx[i] = -bxx
+
+
+@njit
+def assemble_bed(band, flat, coefficient, weights, table, sigma, depth, depth_x, depth_xx, h_x, h_xx, ell):
+    """:func:`assemble` over a bed, σ = (z + h)/D with D = h + η: the same seven kinds with
+    σ_x = (h_x − σ D_x)/D and σ_xx = (h_xx − σ D_xx)/D − 2 σ_x D_x/D, and kind 7,
+    h_x D / ((1 + h_x²) ℓ), the coefficient of the bed row's Φ_ξ (its Φ_σ's is one).
+
+    Parameters
+    ----------
+    depth, depth_x, depth_xx : numpy.ndarray
+        Per node D [m], D_x [-] and D_xx [1/m].
+    h_x, h_xx : numpy.ndarray
+        Per node the still depth's slope [-] and curvature [1/m].
+    ell : float
+        Tank length ℓ [m].
+    """
+    nz = sigma.size
+    n = depth.size * nz
+    inv_ell = 1.0 / ell
+    inv_ell2 = 1.0 / ell ** 2
+    for i in range(depth.size):
+        inv_depth = 1.0 / depth[i]
+        bed_row = h_x[i] * depth[i] / ((1.0 + h_x[i] ** 2) * ell)
+        for k in range(nz):
+            r = i * nz + k
+            s_x = (h_x[i] - sigma[k] * depth_x[i]) * inv_depth
+            table[r] = 1.0
+            table[n + r] = inv_ell
+            table[2 * n + r] = s_x
+            table[3 * n + r] = inv_ell2
+            table[4 * n + r] = 2.0 * s_x / ell
+            table[5 * n + r] = s_x ** 2 + inv_depth ** 2
+            table[6 * n + r] = (h_xx[i] - sigma[k] * depth_xx[i]) * inv_depth - 2.0 * s_x * depth_x[i] * inv_depth
+            table[7 * n + r] = bed_row
+    band[:] = 0.0
+    for e in range(flat.size):
+        band[flat[e]] += weights[e] * table[coefficient[e]]
+
+
+@njit
+def fill_bed(band, flat, coefficient, weights, table, sigma, eta, h, h_x, h_xx, ell, d1_data, d1_indices,
+             d1_indptr, d2_data, d2_indices, d2_indptr, depth, eta_x, a, b):
+    """:func:`fill` over a bed of still depth ``h`` [m] (slope ``h_x``, curvature ``h_xx`` on the nodes):
+    writes ``depth`` = h + η [m], ``eta_x`` = η_x [-], ``a`` = D_x [-] and ``b`` = D_xx [1/m], then
+    :func:`assemble_bed`."""
+    n = eta.size
+    csr_vector(d1_data, d1_indices, d1_indptr, eta, ell, eta_x)
+    csr_vector(d2_data, d2_indices, d2_indptr, eta, ell ** 2, b)
+    for i in range(n):
+        depth[i] = h[i] + eta[i]
+        a[i] = eta_x[i] + h_x[i]
+        b[i] = b[i] + h_xx[i]
+    assemble_bed(band, flat, coefficient, weights, table, sigma, depth, a, b, h_x, h_xx, ell)
+
+
 @njit
 def surface_rhs(rhs, column, coupling, indices, indptr, surface, wall_paddle, wall_far, inner):
     """Column ``column`` of the inner levels' right-hand side ``rhs`` (reduced, columns): the walls'
@@ -144,23 +229,25 @@ def surface_rates(x, phis, phis_x, eta, eta_x, depth, grid_speed, quad_x, dsig, 
     correction c [m/s] (the face's velocity is ``face_u`` + c), as ``PotentialFlume.rates`` states it.
     """
     nx, nz = phi.shape
-    inner = nz - 2
+    inner = x.shape[0] // nx                     # unknowns per column: levels 1 … nz − 2, or 0 … nz − 2 over a bed
+    first = nz - 1 - inner
     top = nz - 1
     unit = np.empty((nx, nz))
     w_unit = np.empty(nx)
     for i in range(nx):
         for k in range(inner):
-            phi[i, k + 1] = x[i * inner + k, 0]
-            unit[i, k + 1] = x[i * inner + k, 1]
+            phi[i, k + first] = x[i * inner + k, 0]
+            unit[i, k + first] = x[i * inner + k, 1]
         phi[i, top] = phis[i]
         unit[i, top] = 0.0
-        acc = 0.0
-        acc_u = 0.0
-        for k in range(1, nz):
-            acc += phi[i, k] * bed[k - 1]
-            acc_u += unit[i, k] * bed[k - 1]
-        phi[i, 0] = acc
-        unit[i, 0] = acc_u
+        if first == 1:                           # a flat bed: Φ_0 from the bed row Σ_k D_0k Φ_k = 0
+            acc = 0.0
+            acc_u = 0.0
+            for k in range(1, nz):
+                acc += phi[i, k] * bed[k - 1]
+                acc_u += unit[i, k] * bed[k - 1]
+            phi[i, 0] = acc
+            unit[i, 0] = acc_u
         acc = 0.0
         acc_u = 0.0
         for k in range(nz):
@@ -490,25 +577,35 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
     fails its threshold)."""
     (flat, flat_compact, coefficient, weights, table, sigma, d1_data, d1_indices, d1_indptr, d2_data, d2_indices,
      d2_indptr, coupling_indices, coupling_indptr, quad_x, quad_z, dsig, dsig2, bed, xi, last_row, last_column,
-     first_row) = grid
+     first_row, bed_x, bed_jump, bed_sigma) = grid
     (buffer, buffer_full, pivots, multipliers, rhs, rhs_t, depth, eta_x, a, b, phis_x, grid_speed, phi, phi_s, w,
-     eta_t, phis_t, phi_t_surface, u_field, force, phi_t) = work
+     eta_t, phis_t, phi_t_surface, u_field, force, phi_t, h, h_x, h_xx) = work
     (rate_eta, rate_phis, rate_z_bed, rate_z_mean, scalars, f_w, f_eta_x, f_eta_t, f_depth, f_phi_paddle,
      f_u_bed, f_u_mean) = rec
     kl, ku, band_size, reduced, compact_size = sizes[0], sizes[1], sizes[2], sizes[3], sizes[4]
+    first = sizes[5]                             # the lowest level solved for: 1 on a flat bed, 0 over a bed
     d, g, rho, dxi, length = consts[0], consts[1], consts[2], consts[3], consts[4]
     nx, nz = phi.shape
-    inner = nz - 2
+    inner = nz - 1 - first
     ell = length - xp
-    fill(buffer, flat_compact, coefficient, weights, table, sigma, eta, d, ell, d1_data, d1_indices, d1_indptr,
-         d2_data, d2_indices, d2_indptr, depth, eta_x, a, b)
+    if first == 0:
+        bed_depth(bed_x, bed_jump, bed_sigma, d, xp, ell, xi, h, h_x, h_xx)
+        fill_bed(buffer, flat_compact, coefficient, weights, table, sigma, eta, h, h_x, h_xx, ell, d1_data,
+                 d1_indices, d1_indptr, d2_data, d2_indices, d2_indptr, depth, eta_x, a, b)
+    else:
+        fill(buffer, flat_compact, coefficient, weights, table, sigma, eta, d, ell, d1_data, d1_indices, d1_indptr,
+             d2_data, d2_indices, d2_indptr, depth, eta_x, a, b)
     ab = buffer[:compact_size].reshape((reduced, compact_size // reduced))
     coupling = buffer[compact_size:]
     info = envelope_factor(ab, kl, ku, last_row, last_column, consts[5], multipliers)
     pivoted = info != 0
-    if pivoted:
+    if pivoted and first == 0:
+        fill_bed(buffer_full, flat, coefficient, weights, table, sigma, eta, h, h_x, h_xx, ell, d1_data,
+                 d1_indices, d1_indptr, d2_data, d2_indices, d2_indptr, depth, eta_x, a, b)
+    elif pivoted:
         fill(buffer_full, flat, coefficient, weights, table, sigma, eta, d, ell, d1_data, d1_indices, d1_indptr,
              d2_data, d2_indices, d2_indptr, depth, eta_x, a, b)
+    if pivoted:
         ab = buffer_full[:band_size].reshape((reduced, band_size // reduced))
         coupling = buffer_full[band_size:]
         info = band_factor(ab, kl, ku, pivots)
@@ -526,11 +623,11 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
     csr_vector(d1_data, d1_indices, d1_indptr, phis, ell, phis_x)
     # the potential (row 0) and the response to a unit face velocity (row 1)
     rhs_cols = rhs.T
-    for r in range(reduced):
-        rhs_cols[r, 1] = 1.0 if r < inner else 0.0
+    for r in range(reduced):                     # the face's rows (its bed row, level 0, is no face row)
+        rhs_cols[r, 1] = 1.0 if r < inner and r + first > 0 else 0.0
     wall = np.empty(inner)
     for k in range(inner):
-        wall[k] = face_u
+        wall[k] = face_u if k + first > 0 else 0.0
     surface_rhs(rhs_cols, 0, coupling, coupling_indices, coupling_indptr, phis, wall, 0.0, inner)
     if pivoted:
         band_solve(ab, kl, ku, pivots, rhs)
@@ -540,6 +637,11 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
     for i in range(nx):
         inflow += quad_x[i] * depth[i]
     inflow = u_p * inflow + q
+    if first == 0:                               # over a bed the moving grid carries the still depth too
+        acc = 0.0
+        for i in range(nx):
+            acc += quad_x[i] * h_x[i] * grid_speed[i]
+        inflow -= ell * acc
     correction = surface_rates(rhs_cols, phis, phis_x, eta, eta_x, depth, grid_speed, quad_x, dsig, bed, face_u,
                                inflow, ell, g, phi, phi_s, w, eta_t, phis_t, phi_t_surface)
     face_u = face_u + correction
@@ -550,11 +652,18 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
         c_stress, weight_sum, width = layer[1], layer[2], layer[3]
         rate_weights, rates = layer[4], layer[5]
         csr_product(d1_data, d1_indices, d1_indptr, phi, u_field)        # Φ_ξ on every node and level
+        unknowns = nx * nz
         for i in range(nx):
-            u_bed = u_field[i, 0] / ell + (-sigma[0] * a[i]) * phi_s[i, 0]
-            u_mean = 0.0
-            for k in range(nz):
-                u_mean += (u_field[i, k] / ell + (-sigma[k] * a[i]) * phi_s[i, k]) * quad_z[k]
+            if first == 0:                       # σ_x over a bed: assemble_bed's table
+                u_bed = u_field[i, 0] / ell + table[2 * unknowns + i * nz] * phi_s[i, 0]
+                u_mean = 0.0
+                for k in range(nz):
+                    u_mean += (u_field[i, k] / ell + table[2 * unknowns + i * nz + k] * phi_s[i, k]) * quad_z[k]
+            else:
+                u_bed = u_field[i, 0] / ell + (-sigma[0] * a[i]) * phi_s[i, 0]
+                u_mean = 0.0
+                for k in range(nz):
+                    u_mean += (u_field[i, k] / ell + (-sigma[k] * a[i]) * phi_s[i, k]) * quad_z[k]
             memory_bed = 0.0
             memory_mean = 0.0
             for m in range(modes):
@@ -603,10 +712,11 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
     depth0 = depth[0]
     wall_t = np.empty(inner)
     for k in range(inner):
+        level = k + first
         acc = 0.0
         for j in range(nz):
-            acc += phi[0, j] * dsig2[k + 1, j]
-        wall_t[k] = a_p + u_p * (acc / depth0 ** 2)
+            acc += phi[0, j] * dsig2[level, j]
+        wall_t[k] = a_p + u_p * (acc / depth0 ** 2) if level > 0 else 0.0
     rhs_t_cols = rhs_t.T
     surface_rhs(rhs_t_cols, 0, coupling, coupling_indices, coupling_indptr, phi_t_surface, wall_t, 0.0, inner)
     if pivoted:
@@ -614,12 +724,13 @@ def stage(slot, xp, u_p, a_p, eta, phis, z_bed, z_mean, eta_back, grid, sizes, c
     else:
         envelope_solve(ab, kl, ku, last_row, first_row, rhs_t)
     for k in range(inner):
-        phi_t[k + 1] = rhs_t[0, k]
+        phi_t[k + first] = rhs_t[0, k]
     phi_t[nz - 1] = phi_t_surface[0]
-    acc = 0.0
-    for k in range(1, nz):
-        acc += phi_t[k] * bed[k - 1]
-    phi_t[0] = acc
+    if first == 1:
+        acc = 0.0
+        for k in range(1, nz):
+            acc += phi_t[k] * bed[k - 1]
+        phi_t[0] = acc
     pressure_sum = 0.0
     for k in range(nz):
         w_p = phi_s[0, k] / depth0
@@ -656,23 +767,35 @@ def rk4_step(dt, motion, eta, phis, z_bed, z_mean, totals, grid, sizes, consts, 
     a failure in the new state's rates (the last call of :func:`stage`) returns 0 with the step taken
     and the info in ``rec``'s ``scalars[0, 7]``.
     """
-    (e, p, zb, zm, column, column_rates, eta_new) = stages
+    (e, p, zb, zm, column, column_rates, eta_new, h, h_x, h_xx) = stages
     d, length = consts[0], consts[4]
     rate_eta, rate_phis, rate_z_bed, rate_z_mean, scalars = rec[0], rec[1], rec[2], rec[3], rec[4]
     nx = eta.size
     modes = z_bed.shape[1]
     with_aux = layer[0] != 0.0 or leak[0] != 0.0
+    over_bed = sizes[5] == 0
+    xi, bed_x, bed_jump, bed_sigma = grid[19], grid[23], grid[24], grid[25]
     ell0 = length - motion[0, 0]
-    for i in range(nx):
-        column[i] = ell0 * (d + eta[i])
-        column_rates[0, i] = ell0 * rate_eta[0, i] - motion[0, 1] * (d + eta[i])
+    if over_bed:
+        # the water column ℓ (h + η) at fixed ξ, whose rate gains ℓ h_x ẋ (the grid moves over the bed)
+        bed_depth(bed_x, bed_jump, bed_sigma, d, motion[0, 0], ell0, xi, h, h_x, h_xx)
+        for i in range(nx):
+            column[i] = ell0 * (h[i] + eta[i])
+            column_rates[0, i] = (ell0 * rate_eta[0, i] - motion[0, 1] * (h[i] + eta[i])
+                                  + ell0 * h_x[i] * (1.0 - xi[i]) * motion[0, 1])
+    else:
+        for i in range(nx):
+            column[i] = ell0 * (d + eta[i])
+            column_rates[0, i] = ell0 * rate_eta[0, i] - motion[0, 1] * (d + eta[i])
     eb = totals[0]
     for s in range(1, 4):
         f = dt if s == 3 else 0.5 * dt
         row = 2 if s == 3 else 1
         ell = length - motion[row, 0]
+        if over_bed:
+            bed_depth(bed_x, bed_jump, bed_sigma, d, motion[row, 0], ell, xi, h, h_x, h_xx)
         for i in range(nx):
-            e[i] = (column[i] + f * column_rates[s - 1, i]) / ell - d
+            e[i] = (column[i] + f * column_rates[s - 1, i]) / ell - (h[i] if over_bed else d)
             p[i] = phis[i] + f * rate_phis[s - 1, i]
             for m in range(modes):
                 zb[i, m] = z_bed[i, m] + f * rate_z_bed[s - 1, i, m]
@@ -682,26 +805,35 @@ def rk4_step(dt, motion, eta, phis, z_bed, z_mean, totals, grid, sizes, consts, 
               leak, work, rec)
         if scalars[s, 7] > 0.0:
             return int(scalars[s, 7])
-        for i in range(nx):
-            column_rates[s, i] = ell * rate_eta[s, i] - motion[row, 1] * (d + e[i])
-    h = dt / 6.0
+        if over_bed:
+            for i in range(nx):
+                column_rates[s, i] = (ell * rate_eta[s, i] - motion[row, 1] * (h[i] + e[i])
+                                      + ell * h_x[i] * (1.0 - xi[i]) * motion[row, 1])
+        else:
+            for i in range(nx):
+                column_rates[s, i] = ell * rate_eta[s, i] - motion[row, 1] * (d + e[i])
+    sixth = dt / 6.0
     ell_end = length - motion[2, 0]
+    if over_bed:
+        bed_depth(bed_x, bed_jump, bed_sigma, d, motion[2, 0], ell_end, xi, h, h_x, h_xx)
     for i in range(nx):
-        eta_new[i] = (column[i] + h * (column_rates[0, i] + 2.0 * column_rates[1, i] + 2.0 * column_rates[2, i]
-                                       + column_rates[3, i])) / ell_end - d
-        phis[i] = phis[i] + h * (rate_phis[0, i] + 2.0 * rate_phis[1, i] + 2.0 * rate_phis[2, i] + rate_phis[3, i])
+        eta_new[i] = (column[i] + sixth * (column_rates[0, i] + 2.0 * column_rates[1, i]
+                                           + 2.0 * column_rates[2, i] + column_rates[3, i])) / ell_end \
+            - (h[i] if over_bed else d)
+        phis[i] = phis[i] + sixth * (rate_phis[0, i] + 2.0 * rate_phis[1, i] + 2.0 * rate_phis[2, i]
+                                     + rate_phis[3, i])
         eta[i] = eta_new[i]
-    totals[1] = totals[1] + h * (scalars[0, 0] + 2.0 * scalars[1, 0] + 2.0 * scalars[2, 0] + scalars[3, 0])
+    totals[1] = totals[1] + sixth * (scalars[0, 0] + 2.0 * scalars[1, 0] + 2.0 * scalars[2, 0] + scalars[3, 0])
     if with_aux:
         for i in range(nx):
             for m in range(modes):
-                z_bed[i, m] = z_bed[i, m] + h * (rate_z_bed[0, i, m] + 2.0 * rate_z_bed[1, i, m]
+                z_bed[i, m] = z_bed[i, m] + sixth * (rate_z_bed[0, i, m] + 2.0 * rate_z_bed[1, i, m]
                                                  + 2.0 * rate_z_bed[2, i, m] + rate_z_bed[3, i, m])
-                z_mean[i, m] = z_mean[i, m] + h * (rate_z_mean[0, i, m] + 2.0 * rate_z_mean[1, i, m]
+                z_mean[i, m] = z_mean[i, m] + sixth * (rate_z_mean[0, i, m] + 2.0 * rate_z_mean[1, i, m]
                                                    + 2.0 * rate_z_mean[2, i, m] + rate_z_mean[3, i, m])
-        totals[0] = eb + h * (scalars[0, 3] + 2.0 * scalars[1, 3] + 2.0 * scalars[2, 3] + scalars[3, 3])
-        totals[2] = totals[2] + h * (scalars[0, 1] + 2.0 * scalars[1, 1] + 2.0 * scalars[2, 1] + scalars[3, 1])
-        totals[3] = totals[3] + h * (scalars[0, 2] + 2.0 * scalars[1, 2] + 2.0 * scalars[2, 2] + scalars[3, 2])
+        totals[0] = eb + sixth * (scalars[0, 3] + 2.0 * scalars[1, 3] + 2.0 * scalars[2, 3] + scalars[3, 3])
+        totals[2] = totals[2] + sixth * (scalars[0, 1] + 2.0 * scalars[1, 1] + 2.0 * scalars[2, 1] + scalars[3, 1])
+        totals[3] = totals[3] + sixth * (scalars[0, 2] + 2.0 * scalars[1, 2] + 2.0 * scalars[2, 2] + scalars[3, 2])
     stage(0, motion[2, 0], motion[2, 1], motion[2, 2], eta, phis, z_bed, z_mean, totals[0], grid, sizes, consts,
           layer, leak, work, rec)
     return 0

@@ -12,7 +12,8 @@ all read it, and a new model is one module and one entry here.
 * ``potential`` (:mod:`labwave.twin.potential`) — a 2-D fully nonlinear
   potential-flow flume: seconds (0.7–4 s of CPU on the seed's scene at 1 % to 1e-3),
   exact for inviscid irrotational water up to its discretisation (the inviscid truth), a gap only through the leak
-  model, no breaking, no bed (a flat bed only);
+  model, no breaking; it holds a bed (the σ-transform over h(x), flat under the piston's travel and level at
+  the far wall);
 
 Both fast models hold the bed's and walls' boundary layers (``losses``) and the
 leak model (``leak``) of :mod:`labwave.twin.losses`; SPH resolves the gap's flow
@@ -207,7 +208,7 @@ MODELS: dict[str, TwinModel] = {m.name: m for m in (
               size=_sgn_size, runner=_sgn_run),
     TwinModel(name="potential", description="2-D fully nonlinear potential flow (σ-transform, Chebyshev "
                                             "over the depth)",
-              scope="a 2-D inviscid, irrotational flow", holds=frozenset({"losses", "leak"}),
+              scope="a 2-D inviscid, irrotational flow", holds=frozenset({"losses", "leak", "bed"}),
               cost="seconds", resolution_unit="points per depth", integer_resolution=False,
               options=("levels", "cfl", "losses", "leak", "discharge_coefficient", "wall_width"),
               size=_potential_size, runner=_potential_run),

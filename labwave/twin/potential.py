@@ -255,10 +255,16 @@ class PotentialFlume:
         Step and evaluate the rates by the compiled kernels (:func:`labwave.twin._potential_kernels.rk4_step`:
         one call per step, the envelope LU); False runs the Python reference path (:meth:`_rates_reference`,
         LAPACK's dgbtrf/dgbtrs), which the tests compare the compiled path against.
+    bed : labwave.twin.sgn.SmoothBed, optional
+        A bed b(x) [m above the bed at the paddle] (module docstring, "Over a bed"): the still depth is
+        h(x) = d − b(x), and the bed's level joins the banded system. None: the flat bed, whose path is
+        the one without a bed (a flat :class:`~labwave.twin.sgn.SmoothBed` runs the bed's path with
+        h_x = 0: the tests' check of it). The bed must be flat under the piston's travel and at the far
+        wall (:meth:`check_bed`).
     """
 
     def __init__(self, length: float, depth: float, nodes: int, levels: int, paddle, *,
-                 g: float = GRAVITY, rho: float = WATER_DENSITY, compiled: bool = True):
+                 g: float = GRAVITY, rho: float = WATER_DENSITY, compiled: bool = True, bed=None):
         if levels < 4:
             raise ConfigError(f"potential flume: at least 4 levels over the depth, got {levels}")
         x0 = float(paddle.position(0.0))
@@ -275,6 +281,12 @@ class PotentialFlume:
         self.quad_x = gregory_weights(self.nodes) * self.dxi
         self.sigma, self.dsig, self.quad_z = chebyshev(self.levels)
         self.dsig2 = self.dsig @ self.dsig
+        self.bed = bed
+        self.first_level = 1 if bed is None else 0                     # the lowest level of the banded system
+        if bed is None:
+            self._bed_arrays = (np.zeros(0), np.zeros(0), np.zeros(0))
+        else:
+            self._bed_arrays = tuple(np.ascontiguousarray(v, dtype=float) for v in (bed.x_kink, bed.jump, bed.sigma))
         from labwave.twin import _potential_kernels   # numba, loaded when a flume is built
 
         self._kernels = _potential_kernels
@@ -348,7 +360,8 @@ class PotentialFlume:
         """Sparsity of the Laplace matrix and, per entry, its weight and which coefficient scales it; then
         the inner levels' banded system and the surface coupling that the entries are summed into.
 
-        Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx.
+        Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx; over a bed also
+        7 h_x D / ((1 + h_x²) ℓ), the bed row's Φ_ξ coefficient (module docstring, "Over a bed").
         """
         nx, nz = self.nodes, self.levels
         levels = np.arange(nz)
@@ -365,10 +378,12 @@ class PotentialFlume:
 
         for i in range(nx):
             base = i * nz
-            add(base, base + levels, self.dsig[0], 0)                 # bed: Φ_σ = 0
-            add(base + nz - 1, np.array([base + nz - 1]), one, 0)     # surface: Φ = φ̃
             j1 = d1.indices[d1.indptr[i]:d1.indptr[i + 1]]
             w1 = d1.data[d1.indptr[i]:d1.indptr[i + 1]]
+            add(base, base + levels, self.dsig[0], 0)                 # bed: Φ_σ = 0 (flat) …
+            if self.bed is not None:                                  # … + h_x D Φ_ξ / ((1 + h_x²) ℓ) over a bed
+                add(base, j1 * nz, w1, 7)
+            add(base + nz - 1, np.array([base + nz - 1]), one, 0)     # surface: Φ = φ̃
             for k in range(1, nz - 1):
                 row = base + k
                 if i in (0, nx - 1):                                  # walls: φ_x = Φ_ξ/ℓ + σ_x Φ_σ
@@ -386,21 +401,25 @@ class PotentialFlume:
         cols, weights = np.concatenate(cols), np.concatenate(weights).astype(float)
         self.unknowns = nx * nz
         self._entries = (rows, cols, weights, kinds)                   # the whole system (tests)
-        # The surface's Φ is given and the bed's follows from the levels above it (the bed row,
-        # Σ_k D_0k Φ_k = 0, with the same D in every column), so both are taken out: the system
+        # The surface's Φ is given and on a flat bed the bed's follows from the levels above it (the bed
+        # row, Σ_k D_0k Φ_k = 0, with the same D in every column), so both are taken out: the system
         # solved holds the inner levels 1 … nz − 2 only. An entry on a bed unknown goes, times
         # bed[k], to the inner levels of its column and to the surface; entries on the surface go
         # to the coupling S, with the right-hand side b − S φ̃ (same sparsity, fewer unknowns).
-        inner = nz - 2
-        self._bed = -self.dsig[0, 1:] / self.dsig[0, 0]               # Φ_0 = Σ bed[k−1] Φ_k, k ≥ 1
+        # Over a bed the bed row couples the columns (Φ_ξ), so the bed's level stays: levels 0 … nz − 2.
+        first = self.first_level
+        inner = nz - 1 - first
+        self._bed = -self.dsig[0, 1:] / self.dsig[0, 0]               # Φ_0 = Σ bed[k−1] Φ_k, k ≥ 1 (flat bed)
         level, col_level, col_node = rows % nz, cols % nz, cols // nz
-        kept = (level > 0) & (level < nz - 1)
-        reduced_row = (rows // nz) * inner + level - 1
-        bed = kept & (col_level == 0)
-        parts = [(kept & (col_level > 0) & (col_level < nz - 1), col_node * inner + col_level - 1, 1.0, "band"),
-                 (kept & (col_level == nz - 1), col_node, 1.0, "coupling"),
-                 (bed, col_node, self._bed[nz - 2], "coupling")]
-        parts += [(bed, col_node * inner + k - 1, self._bed[k - 1], "band") for k in range(1, nz - 1)]
+        kept = (level >= first) & (level < nz - 1)
+        reduced_row = (rows // nz) * inner + level - first
+        parts = [(kept & (col_level >= first) & (col_level < nz - 1), col_node * inner + col_level - first, 1.0,
+                  "band"),
+                 (kept & (col_level == nz - 1), col_node, 1.0, "coupling")]
+        if first == 1:
+            bed = kept & (col_level == 0)
+            parts += [(bed, col_node, self._bed[nz - 2], "coupling")]
+            parts += [(bed, col_node * inner + k - 1, self._bed[k - 1], "band") for k in range(1, nz - 1)]
         lists = {"band": ([], [], [], []), "coupling": ([], [], [], [])}   # entry, row, column, weight
         for mask, col, factor, destination in parts:
             e = np.flatnonzero(mask)
@@ -427,12 +446,12 @@ class PotentialFlume:
         coefficient = kinds[entry] * self.unknowns + rows[entry]
         # entries on the same position with the same coefficient are one (their weights summed):
         # half as many to fill, in the buffer's order
-        kinds_total = 7 * self.unknowns
+        kinds_total = (7 if self.bed is None else self._kernels.BED_KINDS) * self.unknowns
         merged, which = np.unique(flat.astype(np.int64) * kinds_total + coefficient, return_inverse=True)
         self._flat = merged // kinds_total
         self._coefficient = merged % kinds_total
         self._weights = np.bincount(which.ravel(), weights=np.concatenate((band_w, cup_w)), minlength=merged.size)
-        self._table = np.empty(7 * self.unknowns)
+        self._table = np.empty(kinds_total)
         # the envelope that an LU without row swaps keeps (_potential_kernels.envelope_factor): per row its
         # first column, per column its first row (the diagonal included); L's column j reaches the last row
         # starting at or before j, U's row j the last column starting at or before j
@@ -467,9 +486,15 @@ class PotentialFlume:
         depth, eta_x, a, b = (np.empty(self.nodes) for _ in range(4))
         buffer = np.empty(self._buffer_size)
         d1, d2 = self.d1, self.d2
-        self._kernels.fill(buffer, self._flat, self._coefficient, self._weights, self._table, self.sigma,
-                           np.asarray(eta, dtype=float), self.depth, float(ell), d1.data, d1.indices, d1.indptr,
-                           d2.data, d2.indices, d2.indptr, depth, eta_x, a, b)
+        if self.bed is None:
+            self._kernels.fill(buffer, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+                               np.asarray(eta, dtype=float), self.depth, float(ell), d1.data, d1.indices,
+                               d1.indptr, d2.data, d2.indices, d2.indptr, depth, eta_x, a, b)
+        else:
+            h, h_x, h_xx = self.still_depth(self.length - float(ell))
+            self._kernels.fill_bed(buffer, self._flat, self._coefficient, self._weights, self._table, self.sigma,
+                                   np.asarray(eta, dtype=float), h, h_x, h_xx, float(ell), d1.data, d1.indices,
+                                   d1.indptr, d2.data, d2.indices, d2.indptr, depth, eta_x, a, b)
         lu, piv, info = lapack.dgbtrf(buffer[:self._band_size].reshape(self._band_shape, order="F"),
                                       self.kl, self.ku, overwrite_ab=True)
         if info != 0:
@@ -488,12 +513,16 @@ class PotentialFlume:
     def _rhs_into(self, rhs, column, factors, surface, wall_paddle, wall_far=0.0) -> None:
         """Column ``column`` of the right-hand side ``rhs`` (reduced, columns) of the inner levels'
         system for the surface's Φ [m²/s] and the x-derivatives at the walls (on the inner levels) [m/s]
-        (:func:`labwave.twin._potential_kernels.surface_rhs`)."""
-        inner = self.levels - 2
+        (:func:`labwave.twin._potential_kernels.surface_rhs`; over a bed the bed's rows at the walls are 0)."""
+        inner = self.levels - 1 - self.first_level
+        wall = np.array(np.broadcast_to(np.asarray(wall_paddle, dtype=float), (self.levels - 2,)))
+        if self.first_level == 0:
+            wall = np.concatenate(([0.0], wall))
         self._kernels.surface_rhs(rhs, column, factors[2], self._coupling_indices, self._coupling_indptr,
-                                  np.broadcast_to(np.asarray(surface, dtype=float), (self.nodes,)),
-                                  np.broadcast_to(np.asarray(wall_paddle, dtype=float), (inner,)),
+                                  np.broadcast_to(np.asarray(surface, dtype=float), (self.nodes,)), wall,
                                   float(wall_far), inner)
+        if self.first_level == 0:                                     # the far wall's bed row is the bed's
+            rhs[self.reduced - inner, column] -= float(wall_far)
 
     def _rhs(self, factors, surface, wall_paddle, wall_far=0.0) -> np.ndarray:
         """Right-hand side of the inner levels' system for the surface's Φ [m²/s] and the
@@ -506,11 +535,54 @@ class PotentialFlume:
         """Φ on the grid, shape (columns, nodes, levels), for right-hand sides ``rhs`` (reduced, columns)
         (:meth:`_rhs`) and the surface values of each column."""
         x, info = lapack.dgbtrs(factors[0], self.kl, self.ku, rhs, factors[1])
+        first = self.first_level
         phi = np.empty((rhs.shape[1], self.nodes, self.levels))
-        phi[:, :, 1:-1] = x.T.reshape(rhs.shape[1], self.nodes, self.levels - 2)
+        phi[:, :, first:-1] = x.T.reshape(rhs.shape[1], self.nodes, self.levels - 1 - first)
         phi[:, :, -1] = surfaces
-        phi[:, :, 0] = phi[:, :, 1:] @ self._bed
+        if first == 1:
+            phi[:, :, 0] = phi[:, :, 1:] @ self._bed
         return phi
+
+    def still_depth(self, xp: float):
+        """The still depth h = d − b [m], its slope h_x [-] and curvature h_xx [1/m] on the nodes with the
+        piston's face at ``xp`` [m] (d, 0, 0 on a flat bed)."""
+        h, h_x, h_xx = np.full(self.nodes, self.depth), np.zeros(self.nodes), np.zeros(self.nodes)
+        if self.bed is not None:
+            self._kernels.bed_depth(*self._bed_arrays, self.depth, float(xp), self.length - float(xp), self.xi,
+                                    h, h_x, h_xx)
+        return h, h_x, h_xx
+
+    def check_bed(self, x_min: float, x_max: float) -> None:
+        """Refuse a bed that is not flat under the piston's travel ``x_min`` … ``x_max`` [m] or at the far
+        wall: the piston's condition and its pressure take the still depth d over the face, and the walls'
+        condition φ_x = 0 meets the bed's at a right angle only where the bed is level.
+
+        Raises
+        ------
+        ConfigError
+            Naming the x [m], the bed's height [m] or slope [-] there and why.
+        """
+        if self.bed is None:
+            return
+        x = np.linspace(float(x_min), float(x_max), 64)
+        b, b_x, _ = self.bed(x)
+        for k in np.flatnonzero((np.abs(b) > 1e-9 * self.depth) | (np.abs(b_x) > 1e-9)):
+            raise ConfigError(f"potential model over a bed: the bed at x = {x[k]:.4g} m, under the piston's "
+                              f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g}; "
+                              f"the model needs it at the paddle's level and flat there (the piston's condition "
+                              f"takes the depth d over its face)")
+        slope = float(self.bed(np.array([self.length]))[1][0])
+        if abs(slope) > 1e-9:
+            raise ConfigError(f"potential model over a bed: the bed at the far wall, x = {self.length:.4g} m, has "
+                              f"slope {slope:.3g}; the model needs it level there (the wall's φ_x = 0 meets the "
+                              f"bed's condition at a right angle only on a level bed): end the slope before the wall")
+
+    def water(self) -> float:
+        """The water between the piston and the far wall, ∫(h + η) dx [m²] (the still depth h = d on a flat
+        bed), by the model's quadrature."""
+        xp = self._paddle_at(self.t)[0]
+        h = self.still_depth(xp)[0]
+        return (self.length - xp) * float(self.quad_x @ (h + self.eta))
 
     # ---- the evolution ------------------------------------------------------------
     def _uptake(self, phi, phis_x, face_u, eta_x, depth) -> np.ndarray:
@@ -560,11 +632,14 @@ class PotentialFlume:
         phis_x = np.empty(self.nodes)
         self._kernels.csr_vector(self.d1.data, self.d1.indices, self.d1.indptr, phis, ell, phis_x)
         # the potential, and the response to a unit face velocity for the face's flux correction
-        inner = self.levels - 2
+        first = self.first_level
+        inner = self.levels - 1 - first
+        face_rows = np.full(inner, 1.0)
+        face_rows[:1 - first] = 0.0                                   # over a bed the face's bed row is no face row
         rhs = np.zeros((self.reduced, 2), order="F")                  # LAPACK's layout: no copy
-        rhs[:inner, 1] = 1.0
+        rhs[:inner, 1] = face_rows
         self._kernels.surface_rhs(rhs, 0, factors[2], self._coupling_indices, self._coupling_indptr, phis,
-                                  np.full(inner, face_u), 0.0, inner)
+                                  face_rows * face_u, 0.0, inner)
         x, info = lapack.dgbtrs(factors[0], self.kl, self.ku, rhs, factors[1], overwrite_b=True)
         # the face's flux correction (module docstring): the unit response scaled so that the
         # surface takes up exactly what enters, Ẋ_p ∫(d + η) dξ + q = ℓ ∫η_t|ξ dξ; then φ̃_t and,
@@ -572,6 +647,8 @@ class PotentialFlume:
         phi, phi_s = np.empty((self.nodes, self.levels)), np.empty((self.nodes, self.levels))
         w, eta_t, phis_t, phi_t_surface = (np.empty(self.nodes) for _ in range(4))
         inflow = u_p * float(self.quad_x @ depth) + q
+        if self.bed is not None:                                      # the moving grid carries the still depth
+            inflow -= ell * float(self.quad_x @ (self.still_depth(xp)[1] * grid_speed))
         correction = self._kernels.surface_rates(x, phis, phis_x, np.asarray(eta, dtype=float), eta_x, depth,
                                                  grid_speed, self.quad_x, self.dsig, self._bed, face_u, inflow,
                                                  ell, self.g, phi, phi_s, w, eta_t, phis_t, phi_t_surface)
@@ -582,7 +659,10 @@ class PotentialFlume:
             dz = dzm = aux[0]
             dissipation = 0.0
             if bl is not None:
-                s_x = -self.sigma[None, :] * a[:, None]                 # σ_x [1/m]
+                if self.bed is None:
+                    s_x = -self.sigma[None, :] * a[:, None]             # σ_x [1/m]
+                else:                                                 # assemble_bed's table: kind 2
+                    s_x = self._table[2 * self.unknowns:3 * self.unknowns].reshape(self.nodes, self.levels)
                 u_field = self._derivative(self.d1, phi) / ell + s_x * phi_s  # φ_x on every node and level
                 u_bed, u_mean = u_field[:, 0], u_field @ self.quad_z
                 force = (bl.stress(u_bed, aux[0]) + 2.0 * depth / bl.width * bl.stress(u_mean, aux[1])) / depth
@@ -603,12 +683,13 @@ class PotentialFlume:
         phi_zz_p = (phi[0] @ self.dsig2.T) / depth[0] ** 2
         rhs_t = np.empty((self.reduced, 1), order="F")
         self._kernels.surface_rhs(rhs_t, 0, factors[2], self._coupling_indices, self._coupling_indptr,
-                                  phi_t_surface, a_p + u_p * phi_zz_p[1:-1], 0.0, inner)
+                                  phi_t_surface, face_rows * (a_p + u_p * phi_zz_p[first:-1]), 0.0, inner)
         x_t, info = lapack.dgbtrs(factors[0], self.kl, self.ku, rhs_t, factors[1], overwrite_b=True)
         phi_t = np.empty(self.levels)                                  # φ_t on the face's column
-        phi_t[1:-1] = x_t[:inner, 0]
+        phi_t[first:-1] = x_t[:inner, 0]
         phi_t[-1] = phi_t_surface[0]
-        phi_t[0] = phi_t[1:] @ self._bed
+        if first == 1:
+            phi_t[0] = phi_t[1:] @ self._bed
         z = -self.depth + self.sigma * depth[0]
         pressure = -self.rho * (phi_t + 0.5 * (u_p ** 2 + w_p ** 2) + self.g * z)
         power = (u_p + correction) * depth[0] * float(self.quad_z @ pressure)
@@ -699,8 +780,10 @@ class PotentialFlume:
         grid = (self._flat, self._flat_compact, self._coefficient, self._weights, self._table, self.sigma, d1.data, d1.indices,
                 d1.indptr, d2.data, d2.indices, d2.indptr, self._coupling_indices, self._coupling_indptr,
                 self.quad_x, self.quad_z, np.ascontiguousarray(self.dsig), np.ascontiguousarray(self.dsig2),
-                np.ascontiguousarray(self._bed), self.xi, self._last_row, self._last_column, self._first_row)
-        sizes = np.array([self.kl, self.ku, self._band_size, n, self._compact_size], dtype=np.int64)
+                np.ascontiguousarray(self._bed), self.xi, self._last_row, self._last_column, self._first_row,
+                *self._bed_arrays)
+        sizes = np.array([self.kl, self.ku, self._band_size, n, self._compact_size, self.first_level],
+                         dtype=np.int64)
         consts = np.array([self.depth, self.g, self.rho, self.dxi, self.length, self.pivot_threshold])
         if bl is not None:
             layer = (1.0, bl.stress_factor * math.sqrt(bl.nu), float(bl.weight_sum), float(bl.width),
@@ -715,14 +798,15 @@ class PotentialFlume:
         work = (np.empty(self._compact_size + self._buffer_size - self._band_size), np.empty(self._buffer_size),
                 np.empty(n, dtype=np.int64), np.empty(max(self.kl, 1)), np.empty((2, n)), np.empty((1, n)),
                 *(np.empty(nx) for _ in range(6)), np.empty((nx, nz)), np.empty((nx, nz)),
-                *(np.empty(nx) for _ in range(4)), np.empty((nx, nz)), np.empty(nx), np.empty(nz))
+                *(np.empty(nx) for _ in range(4)), np.empty((nx, nz)), np.empty(nx), np.empty(nz),
+                *(np.empty(nx) for _ in range(3)))
         slots = RATES_SLOT + 1
         record = (np.zeros((slots, nx)), np.zeros((slots, nx)), np.zeros((slots, nx, modes)),
                   np.zeros((slots, nx, modes)), np.zeros((slots, self._kernels.SCALARS)),
                   *(np.zeros((slots, nx)) for _ in range(4)), np.zeros((slots, nz)),
                   np.zeros((slots, nx)), np.zeros((slots, nx)))
         stages = (np.empty(nx), np.empty(nx), np.empty((nx, modes)), np.empty((nx, modes)), np.empty(nx),
-                  np.empty((4, nx)), np.empty(nx))
+                  np.empty((4, nx)), np.empty(nx), *(np.empty(nx) for _ in range(3)))
         self._compiled = (grid, sizes, consts, layer, leak_values, work, record, stages)
         return self._compiled
 
@@ -804,7 +888,14 @@ class PotentialFlume:
         def ell(tt):
             return self.length - self._paddle_at(tt)[0]
 
-        column = ell(t) * (d + eta)
+        def still(tt):                                                # h [m] and h_x ẋ [m/s] on the nodes
+            if self.bed is None:
+                return d, 0.0
+            xp, u_p, _ = self._paddle_at(tt)
+            h, h_x, _ = self.still_depth(xp)
+            return h, h_x * (1.0 - self.xi) * u_p
+
+        column = ell(t) * (still(t)[0] + eta)
         times = (t, t + 0.5 * dt, t + 0.5 * dt, t + dt)
         fractions = (0.5 * dt, 0.5 * dt, dt)
 
@@ -817,12 +908,13 @@ class PotentialFlume:
             for s in range(4):
                 if s:
                     f, prev = fractions[s - 1], ks[-1]
-                    e = (column + f * column_rates[-1]) / ell(times[s]) - d
+                    e = (column + f * column_rates[-1]) / ell(times[s]) - still(times[s])[0]
                     a = None if aux is None else tuple(aux[j] + f * prev[3]["aux_rates"][j] for j in range(3))
                     k = self._rates_reference(times[s], e, phis + f * prev[1], a)
                 ks.append(k)
-                column_rates.append(ell(times[s]) * k[0] - self._paddle_at(times[s])[1] * (d + e))
-            self.eta = (column + rk(column_rates)) / ell(t + dt) - d
+                h, carried = still(times[s])
+                column_rates.append(ell(times[s]) * (k[0] + carried) - self._paddle_at(times[s])[1] * (h + e))
+            self.eta = (column + rk(column_rates)) / ell(t + dt) - still(t + dt)[0]
             self.phis = phis + rk([k[1] for k in ks])
             self.work += rk([k[2] for k in ks])
             if aux is not None:
@@ -1127,8 +1219,21 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
     if resolution is None:
         resolution = size_for_tolerance("potential", scene.tolerance, scene)
     size = size_potential(scene, resolution, levels=levels, cfl=cfl)
+    bed, bed_attrs = None, {}
+    if not scene.flume.flat_bed:
+        from labwave.twin.sgn import SmoothBed
+
+        bed = SmoothBed(scene.flume.bed, scene.depth, size.length)
+        bed_attrs = {"bed_smoothing": bed.smoothing,
+                     "equations": "FNPF over a variable bed: σ = (z + h(x))/(h(x) + η)"}
     flume = PotentialFlume(size.length, scene.depth, size.nodes, size.levels, scene.trajectory,
-                           g=scene.wave.g)
+                           g=scene.wave.g, bed=bed)
+    if bed is not None:
+        travel = np.asarray(scene.trajectory.position(np.linspace(0.0, size.run_time, 2001)), dtype=float)
+        try:
+            flume.check_bed(float(np.min(travel)), float(np.max(travel)))
+        except ConfigError as exc:
+            raise ConfigError(f"{scene.flume.source}: key 'tank.bed': {exc}") from None
     loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
                                model="potential")
     gx = np.asarray(scene.gauge_x, dtype=float)
@@ -1158,7 +1263,7 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
             nodes=size.nodes, levels=size.levels, points_per_depth=float(size.points_per_depth),
             steps=flume.steps, dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
             domain_length=size.length,
-            face_flux_correction=float(np.max(steps[4])), **loss_attrs, **extra)
+            face_flux_correction=float(np.max(steps[4])), **loss_attrs, **bed_attrs, **extra)
         for j, (name, units, long_name) in enumerate((
                 ("volume", "m2", "water volume above still water per unit width, ∫η dx"),
                 ("energy", "J m-1", "kinetic + potential energy relative to the still tank"),
@@ -1171,6 +1276,7 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
                        leave=False)
     sample = [1]                                    # the next DAQ sample to record
     flume.preload_paddle(size.dt, size.steps)
+    water_start = flume.water()
     try:
         flume.current_rates()
         eta_rec[:, 0] = flume.surface_at(gx, times[0], flume.eta)
@@ -1188,6 +1294,13 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
     t_end, volume, energy, work = history[done[0] - 1, :4]
     moved = float(scene.trajectory.position(t_end)) - float(scene.trajectory.position(0.0))
     still = scene.depth * (size.length - flume.x_paddle0)      # the still tank's water [m²]
+    if bed is not None:                                          # the water itself: ∫(h + η) dx, its quadrature's
+        leaked = flume.leaked if flume.aux is not None else 0.0
+        volume_error = (flume.water() - water_start - leaked) / water_start
+        energy_error = (energy + flume.dissipated - work) / work if work else 0.0
+        extra = dict(dissipated=float(flume.dissipated), leaked_volume=float(flume.leaked)) if flume.aux is not None \
+            else {}
+        return dataset(n_samples - 1, volume_error=float(volume_error), energy_error=float(energy_error), **extra)
     if flume.aux is not None:
         volume_error = (volume - scene.depth * moved - flume.leaked) / still
         energy_error = (energy + flume.dissipated - work) / work if work else 0.0
