@@ -109,6 +109,10 @@ class TwinModel:
     runner : callable
         ``runner(scene, resolution, *, progress, checkpoint_path, resume, **options) -> Dataset``:
         the model's ``run_<name>`` (module docstring), imported when first called.
+    refuses : callable or None
+        ``refuses(scene) -> str or None``: why the model cannot hold this scene although it holds its
+        needs (the potential model: a bed not flat under the piston's travel or sloping at the far wall),
+        None where it can; the chooser passes over a model that refuses. None: it refuses nothing.
     """
 
     name: str
@@ -121,6 +125,7 @@ class TwinModel:
     options: tuple | None
     size: Callable = dataclasses.field(repr=False)
     runner: Callable = dataclasses.field(repr=False)
+    refuses: Callable | None = dataclasses.field(default=None, repr=False)
 
     def error_laws(self) -> dict:
         """The model's measured error laws: its entry of ``labwave/twin/data/convergence.json``
@@ -181,6 +186,12 @@ def _potential_run(scene, resolution, **options):
     return run_potential(scene, resolution, **options)
 
 
+def _potential_refuses(scene):
+    from labwave.twin.potential import bed_refusal
+
+    return bed_refusal(scene)
+
+
 def _sph_module():
     try:
         from labwave.twin.sph import solver
@@ -211,7 +222,7 @@ MODELS: dict[str, TwinModel] = {m.name: m for m in (
               scope="a 2-D inviscid, irrotational flow", holds=frozenset({"losses", "leak", "bed"}),
               cost="seconds", resolution_unit="points per depth", integer_resolution=False,
               options=("levels", "cfl", "losses", "leak", "discharge_coefficient", "wall_width"),
-              size=_potential_size, runner=_potential_run),
+              size=_potential_size, runner=_potential_run, refuses=_potential_refuses),
     TwinModel(name="sph", description="2-D weakly compressible SPH flume (seed §5)",
               scope="two dimensions", holds=frozenset({"gap", "flow_field", "breaking", "bed"}),
               cost="minutes to hours", resolution_unit="particles over the depth", integer_resolution=True,

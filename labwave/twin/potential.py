@@ -553,29 +553,10 @@ class PotentialFlume:
         return h, h_x, h_xx
 
     def check_bed(self, x_min: float, x_max: float) -> None:
-        """Refuse a bed that is not flat under the piston's travel ``x_min`` … ``x_max`` [m] or at the far
-        wall: the piston's condition and its pressure take the still depth d over the face, and the walls'
-        condition φ_x = 0 meets the bed's at a right angle only where the bed is level.
-
-        Raises
-        ------
-        ConfigError
-            Naming the x [m], the bed's height [m] or slope [-] there and why.
-        """
-        if self.bed is None:
-            return
-        x = np.linspace(float(x_min), float(x_max), 64)
-        b, b_x, _ = self.bed(x)
-        for k in np.flatnonzero((np.abs(b) > 1e-9 * self.depth) | (np.abs(b_x) > 1e-9)):
-            raise ConfigError(f"potential model over a bed: the bed at x = {x[k]:.4g} m, under the piston's "
-                              f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g}; "
-                              f"the model needs it at the paddle's level and flat there (the piston's condition "
-                              f"takes the depth d over its face)")
-        slope = float(self.bed(np.array([self.length]))[1][0])
-        if abs(slope) > 1e-9:
-            raise ConfigError(f"potential model over a bed: the bed at the far wall, x = {self.length:.4g} m, has "
-                              f"slope {slope:.3g}; the model needs it level there (the wall's φ_x = 0 meets the "
-                              f"bed's condition at a right angle only on a level bed): end the slope before the wall")
+        """Refuse a bed the model cannot hold with the piston travelling over ``x_min`` … ``x_max`` [m]
+        (:func:`check_bed`)."""
+        if self.bed is not None:
+            check_bed(self.bed, self.depth, x_min, x_max, self.length)
 
     def water(self) -> float:
         """The water between the piston and the far wall, ∫(h + η) dx [m²] (the still depth h = d on a flat
@@ -1085,6 +1066,65 @@ class PotentialFlume:
         return out
 
 
+def check_bed(bed, depth: float, x_min: float, x_max: float, far_wall: float) -> None:
+    """Refuse a bed that is not flat under the piston's travel ``x_min`` … ``x_max`` [m] or not level at
+    the far wall ``far_wall`` [m]: the piston's condition and its pressure take the still depth d over
+    the face, and the wall's φ_x = 0 is written for a bed that meets it at a right angle.
+
+    Parameters
+    ----------
+    bed : labwave.twin.sgn.SmoothBed
+    depth : float
+        Still-water depth at the paddle d [m].
+
+    Raises
+    ------
+    ConfigError
+        Naming the x [m], the bed's height [m] or slope [-] there and why.
+    """
+    x = np.linspace(float(x_min), float(x_max), 64)
+    b, b_x, _ = bed(x)
+    for k in np.flatnonzero((np.abs(b) > 1e-9 * depth) | (np.abs(b_x) > 1e-9)):
+        raise ConfigError(f"potential model over a bed: the bed at x = {x[k]:.4g} m, under the piston's "
+                          f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g}; "
+                          f"the model needs it at the paddle's level and flat there (the piston's condition "
+                          f"takes the depth d over its face)")
+    slope = float(bed(np.array([far_wall]))[1][0])
+    if abs(slope) > 1e-9:
+        raise ConfigError(f"potential model over a bed: the bed at the far wall, x = {far_wall:.4g} m, has "
+                          f"slope {slope:.3g}; the model needs it level there (the wall's φ_x = 0 is written "
+                          f"for a bed that meets it at a right angle): end the slope before the wall")
+
+
+def scene_bed(scene, length: float, run_time: float):
+    """The scene's bed as the potential model runs it (a :class:`labwave.twin.sgn.SmoothBed` over a far
+    wall at ``length`` [m]), None on a flat bed; refused (:func:`check_bed`) with the profile's name where
+    the model cannot hold it over the piston's travel in ``run_time`` [s]."""
+    if scene.flume.flat_bed:
+        return None
+    from labwave.twin.sgn import SmoothBed
+
+    bed = SmoothBed(scene.flume.bed, scene.depth, length)
+    travel = np.asarray(scene.trajectory.position(np.linspace(0.0, run_time, 2001)), dtype=float)
+    try:
+        check_bed(bed, scene.depth, float(np.min(travel)), float(np.max(travel)), length)
+    except ConfigError as exc:
+        raise ConfigError(f"{scene.flume.source}: key 'tank.bed': {exc}") from None
+    return bed
+
+
+def bed_refusal(scene) -> str | None:
+    """Why the potential model cannot hold ``scene``'s bed (:func:`scene_bed`), or None where it can
+    (the registry's ``refuses``)."""
+    if scene.flume.flat_bed:
+        return None
+    try:
+        scene_bed(scene, max(scene.far_wall, float(scene.flume.length)), scene.run_time)
+    except ConfigError as exc:
+        return str(exc)
+    return None
+
+
 @dataclass(frozen=True)
 class PotentialSize:
     """The size of a potential-flow run.
@@ -1136,6 +1176,7 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     x_start = float(scene.trajectory.position(0.0))
     reach = x_start + 1.05 * wave.celerity * scene.run_time + wave.half_length
     length = max(scene.far_wall, min(reach, float(scene.flume.length)))
+    scene_bed(scene, length, scene.run_time)                  # a bed it cannot hold is refused here
     nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
     dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
     speed = math.sqrt(wave.g * (d + wave.amplitude))
@@ -1219,21 +1260,11 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
     if resolution is None:
         resolution = size_for_tolerance("potential", scene.tolerance, scene)
     size = size_potential(scene, resolution, levels=levels, cfl=cfl)
-    bed, bed_attrs = None, {}
-    if not scene.flume.flat_bed:
-        from labwave.twin.sgn import SmoothBed
-
-        bed = SmoothBed(scene.flume.bed, scene.depth, size.length)
-        bed_attrs = {"bed_smoothing": bed.smoothing,
-                     "equations": "FNPF over a variable bed: σ = (z + h(x))/(h(x) + η)"}
+    bed = scene_bed(scene, size.length, size.run_time)
+    bed_attrs = {} if bed is None else {"bed_smoothing": bed.smoothing,
+                                        "equations": "FNPF over a variable bed: σ = (z + h(x))/(h(x) + η)"}
     flume = PotentialFlume(size.length, scene.depth, size.nodes, size.levels, scene.trajectory,
                            g=scene.wave.g, bed=bed)
-    if bed is not None:
-        travel = np.asarray(scene.trajectory.position(np.linspace(0.0, size.run_time, 2001)), dtype=float)
-        try:
-            flume.check_bed(float(np.min(travel)), float(np.max(travel)))
-        except ConfigError as exc:
-            raise ConfigError(f"{scene.flume.source}: key 'tank.bed': {exc}") from None
     loss_attrs = attach_losses(flume, scene, losses, size.dt, discharge_coefficient, wall_width, leak=leak,
                                model="potential")
     gx = np.asarray(scene.gauge_x, dtype=float)

@@ -8,9 +8,11 @@ The choice (:func:`choose_model`): the scene's needs (:func:`scene_needs`) are
 * a gap under the paddle (``scene.gap > 0``): water leaks under the piston, a
   2-D flow;
 * the flow field asked for (``flow_field=True``);
-* a bed that is not flat (the profile's ``tank.bed``): SGN and SPH hold it (SGN, the cheaper, is
-  chosen; a run of it that meets a breaking wave over the bed stops, and :func:`run_twin` says which
-  model holds the scene then, or that none does);
+* a bed that is not flat (the profile's ``tank.bed``): SGN, the potential model and SPH hold it (the
+  cheapest within the tolerance is chosen, as on a flat bed; the potential model refuses a bed that is
+  not flat under the piston's travel or that slopes at the far wall, :attr:`labwave.twin.models.TwinModel.refuses`, and the
+  chooser passes over it then; a run that meets a breaking wave over the bed stops, and :func:`run_twin`
+  says which model holds the scene then, or that none does);
 * breaking expected. A solitary wave breaks once it would exceed the
   highest solitary wave, ε ≈ 0.833 (Longuet-Higgins & Fenton 1974,
   :data:`labwave.constants.HIGHEST_WAVE_EPSILON`). A piston drive overshoots its
@@ -153,7 +155,7 @@ def scene_needs(scene, *, flow_field: bool = False) -> dict:
         x, z = max(bed, key=lambda p: abs(p[1]))
         holders = [m.name for m in MODELS.values() if "bed" in m.holds]
         needs["bed"] = (f"the profile's bed is not flat (tank.bed: {z:g} m at x = {x:g} m): a model must hold a "
-                        f"variable bed, which {' and '.join(holders) or 'none of the models'} "
+                        f"variable bed, which {_listed(holders) or 'none of the models'} "
                         f"{'does' if len(holders) < 2 else 'do'}")
     if eps >= BREAKING_EPSILON:
         needs["breaking"] = (f"breaking expected: ε = {eps:g} ≥ {BREAKING_EPSILON:.3f} (the highest solitary "
@@ -174,6 +176,11 @@ def _leak_allowed(model, needs, scene, leak, error) -> bool:
     if "gap" in model.holds:
         return False
     return leak is True or (error or 0.0) + LEAK_AMPLITUDE_ERROR <= scene.tolerance
+
+
+def _listed(names) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return " and ".join(names) if len(names) < 3 else ", ".join(names[:-1]) + " and " + names[-1]
 
 
 def _holds(model, needs, scene, leak, error=None) -> tuple[bool, bool]:
@@ -246,6 +253,10 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
             continue
         held, via_leak = _holds(model, needs, scene, leak, error)
         if not held:
+            continue
+        refusal = model.refuses(scene) if model.refuses is not None else None
+        if refusal:
+            too_far.append(f"{model.name} refuses it: {refusal}")
             continue
         if error is not None and error > scene.tolerance:
             reference = convergence_laws()[model.name]["model_error"]["reference"]
