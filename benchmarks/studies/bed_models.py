@@ -25,7 +25,13 @@ difference); a grid model against SGN's finer run: SGN's grid difference plus th
 measured model error against the potential model at ε = 0.1 (``model_error``); SPH against
 SGN's finer run: the error SPH's sizing law predicts at that ny (labwave.twin.sizing.predicted_error:
 measured at 80 d on a flat bed, against the potential model) plus SGN's measured model error.
-Green's law, (h_toe/h_shelf)^(1/4), is the independent reference for the shelf's gain.
+Green's law, (h_toe/h_shelf)^(1/4), is the independent reference for the shelf's gain. Where the
+potential model ran (it holds a bed), SGN's finer run against the potential's finer run per gauge, with
+SGN's measured model error (flat bed, against the potential model) at each gauge's own ε = A_max/h as
+the bound: the model difference over the bed.
+
+    nice python -m benchmarks.studies.bed_models --models potential --still-ny   # the potential's rows only
+    nice python -m benchmarks.studies.bed_models --models --still-ny             # the report from the CSVs
 """
 
 from __future__ import annotations
@@ -233,9 +239,35 @@ def report(frame: pd.DataFrame, still: pd.DataFrame) -> str:
         lines += ["", f"On the shelf the wave's own ε is A_max/h = {eps_shelf:.3f} (SGN's crest at {names[-1]} over "
                   f"{h_shelf:g} m of water): SGN's measured model error at that ε (flat bed, interpolated in "
                   f"ε between {', '.join(f'{e:g}' for e in law['epsilon'])}) is {shelf_error:.1%}, against the "
-                  f"{model_error('sgn', scene):.1%} at the scene's ε = {EPSILON} that the bounds above use: a "
-                  f"difference on the shelf smaller than {shelf_error:.1%} does not say which model is nearer "
-                  "the inviscid answer (the potential model over a bed would)."]
+                  f"{model_error('sgn', scene):.1%} at the scene's ε = {EPSILON} that the bounds above use."]
+        pot = slope[slope.model == "potential"]
+        if not pot.empty:
+            pot_res = sorted(pot.resolution.unique())
+            pot_fine = pot[pot.resolution == pot_res[-1]].set_index("gauge")
+            pot_coarse = pot[pot.resolution == pot_res[0]].set_index("gauge")
+            pot_grid = (pot_coarse.amplitude_over_A / pot_fine.amplitude_over_A - 1.0).abs()
+            sgn_vs = sgn_fine.amplitude_over_A[names] / pot_fine.amplitude_over_A[names] - 1.0
+            eps_local = [float(pot_fine.amplitude_over_A[n]) * EPSILON * DEPTH
+                         / (DEPTH - float(scene.flume.bed_height(x))) for n, x in GAUGES]
+            law_local = [float(np.interp(e, law["epsilon"], law["amplitude"])) for e in eps_local]
+            lines += ["", "## SGN against the potential model over the bed", "",
+                      f"The potential model (inviscid, irrotational, nothing approximated but the discretisation) "
+                      f"is the reference SGN's model error is measured against on a flat bed; here over the bed. "
+                      f"SGN at {sgn_res[-1]:g} cells per depth against the potential model at {pot_res[-1]:g} points "
+                      f"per depth; the potential's own grid difference ({pot_res[0]:g} against {pot_res[-1]:g}): "
+                      + ", ".join(f"{n} {pot_grid[n]:.1e}" for n in names) + ". SGN's measured model error "
+                      "(flat bed, against the potential model) at each gauge's own ε = A_max/h (h the still depth "
+                      "there) is the bound.", "",
+                      "| gauge | h [m] | ε = A_max/h | SGN − potential ΔA | SGN's model error at that ε | Δt [s] |",
+                      "|---|---|---|---|---|---|"]
+            for (n, x), e, bound in zip(GAUGES, eps_local, law_local):
+                lines.append(f"| {n} | {DEPTH - float(scene.flume.bed_height(x)):.4f} | {e:.3f} | {sgn_vs[n]:+.2%} | "
+                             f"{bound:.1%} | {sgn_fine.arrival_s[n] - pot_fine.arrival_s[n]:+.3f} |")
+            worst = float(np.max(np.abs(sgn_vs)))
+            lines += ["", f"SGN and the potential model differ by at most {worst:.2%} over the bed, within SGN's "
+                      f"measured model error at the scene's ε ({model_error('sgn', scene):.1%}) "
+                      + ("and at every gauge's own ε." if all(abs(sgn_vs[n]) <= b for n, b in zip(names, law_local))
+                         else "but not within it at every gauge's own ε.")]
     flat = frame[frame.bed == "flat"]
     sgn_flat = flat[flat.model == "sgn"]
     if not sgn_flat.empty:

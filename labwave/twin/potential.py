@@ -1,6 +1,6 @@
 """A 2-D fully nonlinear potential-flow (FNPF) flume driven by a piston.
 
-Equations. Inviscid, irrotational water over a flat bed, between the piston
+Equations. Inviscid, irrotational water over a flat bed (or a bed, below), between the piston
 face X_p(t) and a far wall L: a velocity potential φ(x, z, t) with ∇²φ = 0,
 φ_z = 0 on the bed, φ_x = Ẋ_p on the piston face, φ_x = 0 on the far wall,
 and on the free surface z = η(x, t), in Zakharov's variables η and the surface
@@ -97,6 +97,37 @@ makes the uptake equal the inflow (the leak's q included); the face's velocity i
 c is a truncation error too: its largest value is the dataset's ``face_flux_correction``
 [m/s], 0.9 % of the peak paddle speed on the seed's drive at 2 points per depth, 0.07 % at
 4 and 0.006 % at 8 (order 3.4–3.8; docs/validation/potential_validation.md).
+
+Over a bed (the profile's ``tank.bed``; ``PotentialFlume(..., bed=)``). The still depth is h(x) = d − b(x),
+b the profile's lines with each kink rounded by a Gaussian of half the local depth (SGN's
+:class:`~labwave.twin.sgn.SmoothBed`, evaluated in the compiled kernels:
+:func:`~labwave.twin._potential_kernels.bed_depth`), and σ = (z + h)/D with D = h + η. The transformed
+Laplacian keeps its seven coefficient kinds with
+
+    σ_x = (h_x − σ D_x)/D,    σ_xx = (h_xx − σ D_xx)/D − 2 σ_x D_x/D
+
+(on a flat bed σ_x = −σ η_x/D). The bed's condition φ_z + h_x φ_x = 0 on z = −h, with
+φ_x = Φ_ξ/ℓ + σ_x Φ_σ and σ_x = h_x/D there, is
+
+    Φ_σ (1 + h_x²)/D + h_x Φ_ξ/ℓ = 0,   solved as   Φ_σ + h_x D Φ_ξ/((1 + h_x²) ℓ) = 0,
+
+which couples the bed's level across columns, so over a bed that level stays in the banded system
+(levels 0 … nz − 2: one more unknown per column, the band as wide). The grid follows the piston over
+a fixed bed, so a node's still depth changes as it moves: the stepped water column is ℓ (h + η), whose
+rate gains ℓ h_x ẋ, and the face's flux correction makes the surface take up Ẋ_p ∫(h + η) dξ − ℓ ∫h_x ẋ dξ
+(the volume through the face, Ẋ_p D at the face, in the moving frame): the water ∫(h + η) dx is kept to
+round-off (``volume_error`` is its change, relative to the still tank's water ∫h dx). The energy, the
+piston's work and its pressure are as on a flat bed because the bed must be flat (at the paddle's level)
+under the piston's travel; it must also be level at the far wall, whose condition φ_x = 0 is written for a
+bed meeting it at a right angle (:func:`check_bed` refuses either with the x, the height or slope and
+why). The boundary layers take the velocity at the bed and the depth-mean over the local depth D; the
+leak works at the face, where the bed is flat. Checks (tests/twin/test_potential_bed.py): still water
+over a slope stays at rest to round-off; a harmonic field whose bed is a streamline is solved exactly;
+a bed given as flat points runs the bed's path to the flat run's answer to round-off; the compiled path is
+the reference path's to 1e-13; on the bed_models study's scene (1:20 to a shelf at 0.625 d, ε = 0.1)
+the energy meets the piston's work to 9.5e-5 and 3.0e-6 at 4 and 8 points per depth, and the crests
+agree with SGN's (``python -m benchmarks.studies.bed_models``, docs/validation/bed_models.md). The sizing
+laws are measured on a flat bed; the bed's effect on the error is measured by that study only.
 
 Losses (optional, :mod:`labwave.twin.losses`; :meth:`PotentialFlume.set_losses`): the bed's
 and side walls' laminar boundary layers as a depth-uniform body force −∂ₓΨ in the surface
