@@ -12,8 +12,7 @@ all read it, and a new model is one module and one entry here.
 * ``potential`` (:mod:`labwave.twin.potential`) — a 2-D fully nonlinear
   potential-flow flume: seconds (0.7–4 s of CPU on the seed's scene at 1 % to 1e-3),
   exact for inviscid irrotational water up to its discretisation (the inviscid truth), a gap only through the leak
-  model, no breaking; it holds a bed (the σ-transform over h(x), flat under the piston's travel and level at
-  the far wall);
+  model, no breaking; it holds a bed (the σ-transform over h(x), flat under the piston's travel);
 
 Both fast models hold the bed's and walls' boundary layers (``losses``) and the
 leak model (``leak``) of :mod:`labwave.twin.losses`; SPH resolves the gap's flow
@@ -111,7 +110,7 @@ class TwinModel:
         the model's ``run_<name>`` (module docstring), imported when first called.
     refuses : callable or None
         ``refuses(scene) -> str or None``: why the model cannot hold this scene although it holds its
-        needs (the potential model: a bed not flat under the piston's travel or sloping at the far wall),
+        needs (the potential model: a bed not flat under the piston's travel),
         None where it can; the chooser passes over a model that refuses. None: it refuses nothing.
     """
 

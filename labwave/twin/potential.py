@@ -118,9 +118,10 @@ rate gains ℓ h_x ẋ, and the face's flux correction makes the surface take up
 (the volume through the face, Ẋ_p D at the face, in the moving frame): the water ∫(h + η) dx is kept to
 round-off (``volume_error`` is its change, relative to the still tank's water ∫h dx). The energy, the
 piston's work and its pressure are as on a flat bed because the bed must be flat (at the paddle's level)
-under the piston's travel; it must also be level at the far wall, whose condition φ_x = 0 is written for a
-bed meeting it at a right angle (:func:`check_bed` refuses either with the x, the height or slope and
-why). The boundary layers take the velocity at the bed and the depth-mean over the local depth D; the
+under the piston's travel (:func:`check_bed` refuses it otherwise with the x, the height and slope and
+why). A slope may run to the far wall (the wall's φ_x = 0 and the bed's condition meet at the corner,
+where the flow stagnates): with 1:40 to the wall the energy meets the work to 1.9e-4, 2.5e-5 and 1.2e-6
+at 2, 4 and 8 points per depth, the face's correction falling at order 4 (the slow test). The boundary layers take the velocity at the bed and the depth-mean over the local depth D; the
 leak works at the face, where the bed is flat. Checks (tests/twin/test_potential_bed.py): still water
 over a slope stays at rest to round-off; a harmonic field whose bed is a streamline is solved exactly;
 a bed given as flat points runs the bed's path to the flat run's answer to round-off; the compiled path is
@@ -290,8 +291,8 @@ class PotentialFlume:
         A bed b(x) [m above the bed at the paddle] (module docstring, "Over a bed"): the still depth is
         h(x) = d − b(x), and the bed's level joins the banded system. None: the flat bed, whose path is
         the one without a bed (a flat :class:`~labwave.twin.sgn.SmoothBed` runs the bed's path with
-        h_x = 0: the tests' check of it). The bed must be flat under the piston's travel and at the far
-        wall (:meth:`check_bed`).
+        h_x = 0: the tests' check of it). The bed must be flat under the piston's travel
+        (:meth:`check_bed`).
     """
 
     def __init__(self, length: float, depth: float, nodes: int, levels: int, paddle, *,
@@ -587,7 +588,7 @@ class PotentialFlume:
         """Refuse a bed the model cannot hold with the piston travelling over ``x_min`` … ``x_max`` [m]
         (:func:`check_bed`)."""
         if self.bed is not None:
-            check_bed(self.bed, self.depth, x_min, x_max, self.length)
+            check_bed(self.bed, self.depth, x_min, x_max)
 
     def water(self) -> float:
         """The water between the piston and the far wall, ∫(h + η) dx [m²] (the still depth h = d on a flat
@@ -1097,10 +1098,9 @@ class PotentialFlume:
         return out
 
 
-def check_bed(bed, depth: float, x_min: float, x_max: float, far_wall: float) -> None:
-    """Refuse a bed that is not flat under the piston's travel ``x_min`` … ``x_max`` [m] or not level at
-    the far wall ``far_wall`` [m]: the piston's condition and its pressure take the still depth d over
-    the face, and the wall's φ_x = 0 is written for a bed that meets it at a right angle.
+def check_bed(bed, depth: float, x_min: float, x_max: float) -> None:
+    """Refuse a bed that is not flat, at the paddle's level, under the piston's travel ``x_min`` …
+    ``x_max`` [m]: the piston's condition and its pressure take the still depth d over the face.
 
     Parameters
     ----------
@@ -1120,11 +1120,6 @@ def check_bed(bed, depth: float, x_min: float, x_max: float, far_wall: float) ->
                           f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g}; "
                           f"the model needs it at the paddle's level and flat there (the piston's condition "
                           f"takes the depth d over its face)")
-    slope = float(bed(np.array([far_wall]))[1][0])
-    if abs(slope) > 1e-9:
-        raise ConfigError(f"potential model over a bed: the bed at the far wall, x = {far_wall:.4g} m, has "
-                          f"slope {slope:.3g}; the model needs it level there (the wall's φ_x = 0 is written "
-                          f"for a bed that meets it at a right angle): end the slope before the wall")
 
 
 def scene_bed(scene, length: float, run_time: float):
@@ -1138,7 +1133,7 @@ def scene_bed(scene, length: float, run_time: float):
     bed = SmoothBed(scene.flume.bed, scene.depth, length)
     travel = np.asarray(scene.trajectory.position(np.linspace(0.0, run_time, 2001)), dtype=float)
     try:
-        check_bed(bed, scene.depth, float(np.min(travel)), float(np.max(travel)), length)
+        check_bed(bed, scene.depth, float(np.min(travel)), float(np.max(travel)))
     except ConfigError as exc:
         raise ConfigError(f"{scene.flume.source}: key 'tank.bed': {exc}") from None
     return bed

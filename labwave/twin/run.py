@@ -10,7 +10,7 @@ The choice (:func:`choose_model`): the scene's needs (:func:`scene_needs`) are
 * the flow field asked for (``flow_field=True``);
 * a bed that is not flat (the profile's ``tank.bed``): SGN, the potential model and SPH hold it (the
   cheapest within the tolerance is chosen, as on a flat bed; the potential model refuses a bed that is
-  not flat under the piston's travel or that slopes at the far wall, :attr:`labwave.twin.models.TwinModel.refuses`, and the
+  not flat under the piston's travel, :attr:`labwave.twin.models.TwinModel.refuses`, and the
   chooser passes over it then; a run that meets a breaking wave over the bed stops, and :func:`run_twin`
   says which model holds the scene then, or that none does);
 * breaking expected. A solitary wave breaks once it would exceed the

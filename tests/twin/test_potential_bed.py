@@ -151,14 +151,47 @@ def _scene(bed, length=7.5):
     return make_scene(flume, "rayleigh", "gm", DEPTH, 0.1, gauges=(("G1", 1.0), ("G2", 2.6)))
 
 
-@pytest.mark.parametrize("bed, match", [
-    (((0.0, 0.0), (0.05, 0.0), (2.0, 0.1)),
-     r"iitb_hr_wallingford\.toml: key 'tank\.bed': potential model over a bed: the bed at x = [-0-9.]+ m, under the "
-     r"piston's travel .* is .* m high with slope .*; the model needs it at the paddle's level and flat there"),
-    (((0.0, 0.0), (1.5, 0.0), (7.5, 0.1)),
-     r"key 'tank\.bed': potential model over a bed: the bed at the far wall, x = 7\.5 m, has slope 0\.0167; the "
-     r"model needs it level there"),
-])
-def test_a_bed_the_model_cannot_hold_is_refused_naming_x_the_value_and_why(bed, match):
-    with pytest.raises(ConfigError, match=match):
-        run_potential(_scene(bed), 2.0, progress=False)
+def test_a_bed_that_is_not_flat_under_the_pistons_travel_is_refused_naming_x_the_value_and_why():
+    with pytest.raises(ConfigError, match=r"iitb_hr_wallingford\.toml: key 'tank\.bed': potential model over a "
+                                          r"bed: the bed at x = [-0-9.]+ m, under the piston's travel .* is .* m "
+                                          r"high with slope .*; the model needs it at the paddle's level and flat "
+                                          r"there \(the piston's condition takes the depth d over its face\)"):
+        run_potential(_scene(((0.0, 0.0), (0.05, 0.0), (2.0, 0.1))), 2.0, progress=False)
+
+
+def test_still_water_with_a_slope_up_to_the_far_wall_stays_at_rest():
+    f = _sloped(41, points=((0.0, 0.0), (1.0, 0.0), (LENGTH, 0.15)))
+    assert f.still_depth(0.0)[1][-1] == pytest.approx(-0.05)       # the slope runs into the wall
+    for _ in range(25):
+        f.step(0.02)
+    assert np.max(np.abs(f.eta)) < 1e-14 and np.max(np.abs(f.phis)) < 1e-14
+
+
+@pytest.mark.slow
+def test_a_slope_up_to_the_far_wall_converges():
+    """1:40 from 3 m to the wall at 7.5 m, ε = 0.1, the run-up on the wall included: energy against work
+    1.9e-4, 2.5e-5, 1.2e-6 at 2, 4, 8 points per depth (measured), the face's flux correction 1.2e-3,
+    5.3e-5, 4.0e-6 m/s (order 4), the water to round-off, and the gauges' maxima 4 against 8 within
+    2.4e-4."""
+    scene = _scene(((0.0, 0.0), (3.0, 0.0), (7.5, 0.1125)))
+    runs = [run_potential(scene, ppd, progress=False) for ppd in (2.0, 4.0, 8.0)]
+    energy = [abs(ds.attrs["energy_error"]) for ds in runs]
+    flux = [ds.attrs["face_flux_correction"] for ds in runs]
+    assert all(abs(ds.attrs["volume_error"]) < 1e-14 for ds in runs)
+    crest = [ds["eta"].max("time").values for ds in runs]
+    assert energy[1] < 5e-5 and energy[0] / energy[1] > 5.0 and energy[1] / energy[2] > 10.0
+    assert flux[0] / flux[1] > 10.0 and flux[1] / flux[2] > 8.0
+    assert np.max(np.abs(crest[1] / crest[2] - 1.0)) < 1e-3
+
+
+def test_the_layers_and_the_leak_run_over_a_bed_and_the_water_with_the_leaked_is_kept():
+    """The bed_models scene with a 3 mm gap (the leak model at the face, where the bed is flat) and the
+    walls' boundary layers over the local depth: the water less the leaked volume is kept to round-off
+    (measured 3.5e-16), the layers dissipate and the leak moves water."""
+    from benchmarks.studies.bed_models import slope_scene
+
+    ds = run_potential(dataclasses.replace(slope_scene(), gap=0.003), 2.0, progress=False, losses="walls",
+                       leak=True)
+    assert ds.attrs["losses"] == "walls" and "variable bed" in ds.attrs["equations"]
+    assert abs(ds.attrs["volume_error"]) < 1e-14
+    assert ds.attrs["dissipated"] > 0.0 and abs(ds.attrs["leaked_volume"]) > 1e-3

@@ -221,8 +221,8 @@ def test_a_given_resolution_outside_the_measured_range_is_flagged_as_extrapolate
 def test_a_sloping_bed_goes_to_the_cheapest_model_that_holds_it_and_is_checked_against_the_scenes_depth(flume):
     """A profile's tank.bed that is not flat: SGN, the potential model and SPH hold it; at ε = 0.3 and 1 %
     SGN's model error is past the tolerance, so the chooser takes the potential model; SGN and SPH forced
-    are sized on it; a bed the potential model cannot hold (a slope at the far wall) sends the chooser to
-    SGN, saying why, and the potential model forced is refused naming x and the slope; a scene deeper
+    are sized on it; a bed the potential model cannot hold (not flat under the piston's travel) sends the
+    chooser past it, saying why, and the potential model forced is refused naming x; a scene deeper
     than the bed's top is built, a shallower one is refused."""
     import dataclasses
 
@@ -238,13 +238,15 @@ def test_a_sloping_bed_goes_to_the_cheapest_model_that_holds_it_and_is_checked_a
     assert sph.model == "sph" and "the bed's effect on the error is not yet measured" in sph.sizing
     with pytest.raises(ConfigError, match=r"the water over the bed at x = 40 m is 0.1 m deep, less than 4 SPH"):
         plan_twin(scene, "sph", resolution=6)                # λ = 0.05 m: 2 particles over the shelf
-    to_wall = make_scene(dataclasses.replace(flume, bed=((0.0, 0.0), (20.0, 0.0), (flume.length, 0.2))),
-                         "rayleigh", "gm", 0.3, 0.3)
-    plan = plan_twin(to_wall)
+    at_paddle = make_scene(dataclasses.replace(flume, bed=((0.0, 0.0), (0.05, 0.0), (40.0, 0.2))),
+                           "rayleigh", "gm", 0.3, 0.3)
+    plan = plan_twin(at_paddle)
     assert plan.model != "potential" and "potential refuses it: " in plan.reason
-    with pytest.raises(ConfigError, match=r"key 'tank\.bed': potential model over a bed: the bed at the far wall, "
-                                          r"x = 50 m, has slope 0\.00667; the model needs it level there"):
-        plan_twin(to_wall, "potential")
+    with pytest.raises(ConfigError, match=r"key 'tank\.bed': potential model over a bed: the bed at x = [-0-9.]+ m, "
+                                          r"under the piston's travel"):
+        plan_twin(at_paddle, "potential")
+    to_wall = dataclasses.replace(flume, bed=((0.0, 0.0), (20.0, 0.0), (flume.length, 0.2)))   # held
+    assert plan_twin(make_scene(to_wall, "rayleigh", "gm", 0.3, 0.3), "potential").model == "potential"
     with pytest.raises(ConfigError, match=r"the bed at x = 40 m is 0.2 m high, at or above the still water"):
         make_scene(beach, "rayleigh", "gm", 0.15, 0.3)
     flat = dataclasses.replace(flume, bed=((0.0, 0.0), (40.0, 0.0)))     # points all at height 0: flat
