@@ -11,7 +11,9 @@ after its wave could have left the virtual paddle. The twin is driven from gauge
 paddle, with the bed's laminar boundary layer alone, LOSSES: the flume's width, and so its side walls'
 layers, is not part of the benchmark); G5–G10 are its prediction. ``--losses none`` (inviscid),
 ``--losses walls`` (the profile's VIRTUAL 1 m width added) and ``--stress-factor F`` (the layers' laminar stress
-× F) are sensitivity checks, not with --write (benchmarks/studies/nthmp_bp5_hypotheses.py runs them).
+× F) are sensitivity checks, not with --write (benchmarks/studies/nthmp_bp5_hypotheses.py runs them);
+``--model potential --ny N`` drives the potential-flow model over the bed instead (N points per depth),
+a comparison printed, not written.
 
 Against the lab record as published (the ingest's still-water level of each gauge added back, so
 the benchmark's linear solution, ts3?_analytical.txt, misses it by the issue's −7.9 … −23 %):
@@ -104,9 +106,11 @@ def _rms(t, model, lab, upto):
     return float(np.sqrt(np.mean((model[use] - lab[use]) ** 2)) / np.max(lab[use]))
 
 
-def run_case(case: str, resolution: float = RESOLUTION, losses: str = LOSSES, stress_factor: float = 1.0):
+def run_case(case: str, resolution: float = RESOLUTION, losses: str = LOSSES, stress_factor: float = 1.0,
+             model: str = "sgn"):
     """Twin and figures for one case: (rows, series, notes); ``losses``: 'bed', 'walls' or 'none';
-    ``stress_factor``: factor on the layers' laminar stress (1: laminar)."""
+    ``stress_factor``: factor on the layers' laminar stress (1: laminar); ``model``: the twin's model
+    ('sgn', or 'potential': the potential-flow model over the bed, ``resolution`` its points per depth)."""
     ds, lab = lab_record(case)
     t = ds["time"].values
     names = [str(g) for g in ds["gauge"].values]
@@ -114,7 +118,7 @@ def run_case(case: str, resolution: float = RESOLUTION, losses: str = LOSSES, st
     start = time.perf_counter()
     stop = None
     try:
-        twin, found = twin_from_gauge(ds, f"nthmp_bp5_{case}", model="sgn", resolution=resolution,
+        twin, found = twin_from_gauge(ds, f"nthmp_bp5_{case}", model=model, resolution=resolution,
                                       losses="none" if losses == "none" else "walls",
                                       wall_width=math.inf if losses == "bed" else None,
                                       wall_stress_factor=stress_factor)
@@ -159,7 +163,8 @@ def run_case(case: str, resolution: float = RESOLUTION, losses: str = LOSSES, st
             "later_lab_mm": 1e3 * lab_later, "later_twin_mm": 1e3 * tw_later, "later_linear_mm": 1e3 * li_later,
             "over_s": upto})
     notes = {"case": case.upper(), "model": str(twin.attrs.get("model", "sgn")), "resolution": resolution,
-             "cells": int(twin.attrs.get("cells", 0)), "dt": float(twin.attrs.get("dt", np.nan)),
+             "cells": int(twin.attrs.get("cells", twin.attrs.get("nodes", 1) - 1)),
+             "levels": twin.attrs.get("levels"), "dt": float(twin.attrs.get("dt", np.nan)),
              "wall_s": wall, "from_gauge_errors": list(found.errors), "from_gauge_error": found.error,
              "from_gauge_carries": list(found.carries), "losses": losses,
              "stop": None if stop is None else str(stop)}
@@ -257,7 +262,10 @@ def _later_table(rows) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ny", type=float, default=RESOLUTION, help="SGN cells per depth at the paddle")
+    ap.add_argument("--ny", type=float, default=RESOLUTION,
+                    help="SGN cells (potential: points) per depth at the paddle")
+    ap.add_argument("--model", choices=("sgn", "potential"), default="sgn",
+                    help="the twin's model (default sgn); the potential model is a comparison, not with --write")
     ap.add_argument("--cases", default="ac")
     ap.add_argument("--losses", choices=("bed", "walls", "none"), default=LOSSES,
                     help=f"the twin's boundary layers (default {LOSSES}); not with --write")
@@ -274,15 +282,18 @@ def main(argv=None):
         from labwave.twin import sgn
 
         sgn.BED_SMOOTHING = args.bed_smoothing
-    if args.write and (args.losses != LOSSES or args.stress_factor != 1.0):
-        ap.error("--losses and --stress-factor are sensitivity checks: the documented run uses the defaults")
+    if args.write and (args.losses != LOSSES or args.stress_factor != 1.0 or args.model != "sgn"):
+        ap.error("--losses, --stress-factor and --model are sensitivity checks: the documented run uses the defaults")
     rows, series, notes = [], {}, []
     for case in args.cases:
-        r, s, n = run_case(case, args.ny, args.losses, args.stress_factor)
+        r, s, n = run_case(case, args.ny, args.losses, args.stress_factor, args.model)
         rows += r
         series[case.upper()] = s
         notes.append(n)
-        print(f"case {case.upper()}: {n['model']} at {n['resolution']:g} cells per depth ({n['cells']} cells, "
+        unit = "points" if n["model"] == "potential" else "cells"
+        levels = "" if n["levels"] is None else f", {n['levels']} levels"
+        print(f"case {case.upper()}: {n['model']} at {n['resolution']:g} {unit} per depth ({n['cells']} intervals"
+              f"{levels}, "
               f"dt {n['dt']:.4g} s), wall {n['wall_s']:.1f} s; G4 match (RMS / crest) after each run "
               f"{', '.join(f'{e:.4f}' for e in n['from_gauge_errors'])}")
         if n["stop"]:

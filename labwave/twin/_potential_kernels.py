@@ -828,9 +828,9 @@ def rk4_step(dt, motion, eta, phis, z_bed, z_mean, totals, grid, sizes, consts, 
         for i in range(nx):
             for m in range(modes):
                 z_bed[i, m] = z_bed[i, m] + sixth * (rate_z_bed[0, i, m] + 2.0 * rate_z_bed[1, i, m]
-                                                 + 2.0 * rate_z_bed[2, i, m] + rate_z_bed[3, i, m])
+                                                     + 2.0 * rate_z_bed[2, i, m] + rate_z_bed[3, i, m])
                 z_mean[i, m] = z_mean[i, m] + sixth * (rate_z_mean[0, i, m] + 2.0 * rate_z_mean[1, i, m]
-                                                   + 2.0 * rate_z_mean[2, i, m] + rate_z_mean[3, i, m])
+                                                       + 2.0 * rate_z_mean[2, i, m] + rate_z_mean[3, i, m])
         totals[0] = eb + sixth * (scalars[0, 3] + 2.0 * scalars[1, 3] + 2.0 * scalars[2, 3] + scalars[3, 3])
         totals[2] = totals[2] + sixth * (scalars[0, 1] + 2.0 * scalars[1, 1] + 2.0 * scalars[2, 1] + scalars[3, 1])
         totals[3] = totals[3] + sixth * (scalars[0, 2] + 2.0 * scalars[1, 2] + 2.0 * scalars[2, 2] + scalars[3, 2])

@@ -102,6 +102,23 @@ def test_case_a_from_gauge_4_on_sgn():
 
 
 @pytest.mark.slow
+def test_case_a_on_the_potential_model_gives_sgns_first_crests():
+    """The potential-flow model over the beach (inviscid, nothing approximated but the discretisation; 4
+    points per depth, the bed layer), driven from G4 as SGN is: its G4 match within the 1 %, and its first
+    crests at G5–G10 within 1 point of SGN's (measured at most 0.6 points apart: −2.4, +2.9, +3.5, +5.2,
+    +0.1, −15.5 % against SGN's −2.6, +2.3, +3.2, +5.2, −0.1, −15.9 %): the misses at G7, G8 and G10 are not
+    SGN's model error."""
+    sgn = {r["gauge"]: r for r in study.run_case("a")[0]}
+    rows, _, notes = study.run_case("a", 4.0, model="potential")
+    pot = {r["gauge"]: r for r in rows}
+    assert notes["model"] == "potential" and notes["from_gauge_error"] <= 0.01 and notes["stop"] is None
+    for k in range(5, 11):
+        g = f"G{k}"
+        assert abs(pot[g]["first_crest_error"] - sgn[g]["first_crest_error"]) < 0.01, g
+        assert abs(pot[g]["first_crest_time_error_s"] - sgn[g]["first_crest_time_error_s"]) <= 0.1 + 1e-9, g
+
+
+@pytest.mark.slow
 def test_case_c_stops_where_the_lab_wave_breaks_and_hands_the_scene_to_sph():
     """Case C breaks between G7 (top of 1:53) and G8 (its crest there is 85 mm against 158 mm at G7): SGN stops
     there, naming the step, time, place and cause, and hands the scene to SPH, which holds a bed and breaking."""
