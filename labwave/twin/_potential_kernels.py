@@ -116,9 +116,9 @@ def fill(band, flat, coefficient, weights, table, sigma, eta, still_depth, ell, 
     assemble(band, flat, coefficient, weights, table, sigma, a, b, depth, ell)
 
 
-BED_KINDS = 8
-"""Coefficient kinds of a scene over a bed: :func:`assemble`'s seven and 7, h_x D / ((1 + h_x²) ℓ) [-], the
-bed row's Φ_ξ coefficient (:func:`assemble_bed`)."""
+BED_KINDS = 9
+"""Coefficient kinds of a scene over a bed: :func:`assemble`'s seven, 7 h_x / ((1 + h_x²) ℓ D) [1/m²] and
+8 1/D² [1/m²], the bed row's Φ_ξ and Φ_σ coefficients (:func:`assemble_bed`)."""
 
 
 @njit
@@ -148,8 +148,10 @@ def bed_depth(bed_x, bed_jump, bed_sigma, still_depth, xp, ell, xi, h, h_x, h_xx
 @njit
 def assemble_bed(band, flat, coefficient, weights, table, sigma, depth, depth_x, depth_xx, h_x, h_xx, ell):
     """:func:`assemble` over a bed, σ = (z + h)/D with D = h + η: the same seven kinds with
-    σ_x = (h_x − σ D_x)/D and σ_xx = (h_xx − σ D_xx)/D − 2 σ_x D_x/D, and kind 7,
-    h_x D / ((1 + h_x²) ℓ), the coefficient of the bed row's Φ_ξ (its Φ_σ's is one).
+    σ_x = (h_x − σ D_x)/D and σ_xx = (h_xx − σ D_xx)/D − 2 σ_x D_x/D, and the bed row's coefficients,
+    its condition Φ_σ (1 + h_x²)/D + h_x Φ_ξ/ℓ = 0 over D (1 + h_x²): kind 7 h_x / ((1 + h_x²) ℓ D) of Φ_ξ and
+    kind 8 1/D² of Φ_σ (scaled as the Laplace rows of its column, whose Φ_σσ/D² reach the bed's level:
+    the LU without row swaps then keeps its pivots above the threshold).
 
     Parameters
     ----------
@@ -166,7 +168,7 @@ def assemble_bed(band, flat, coefficient, weights, table, sigma, depth, depth_x,
     inv_ell2 = 1.0 / ell ** 2
     for i in range(depth.size):
         inv_depth = 1.0 / depth[i]
-        bed_row = h_x[i] * depth[i] / ((1.0 + h_x[i] ** 2) * ell)
+        bed_row = h_x[i] * inv_depth / ((1.0 + h_x[i] ** 2) * ell)
         for k in range(nz):
             r = i * nz + k
             s_x = (h_x[i] - sigma[k] * depth_x[i]) * inv_depth
@@ -178,6 +180,7 @@ def assemble_bed(band, flat, coefficient, weights, table, sigma, depth, depth_x,
             table[5 * n + r] = s_x ** 2 + inv_depth ** 2
             table[6 * n + r] = (h_xx[i] - sigma[k] * depth_xx[i]) * inv_depth - 2.0 * s_x * depth_x[i] * inv_depth
             table[7 * n + r] = bed_row
+            table[8 * n + r] = inv_depth ** 2
     band[:] = 0.0
     for e in range(flat.size):
         band[flat[e]] += weights[e] * table[coefficient[e]]

@@ -109,10 +109,14 @@ Laplacian keeps its seven coefficient kinds with
 (on a flat bed σ_x = −σ η_x/D). The bed's condition φ_z + h_x φ_x = 0 on z = −h, with
 φ_x = Φ_ξ/ℓ + σ_x Φ_σ and σ_x = h_x/D there, is
 
-    Φ_σ (1 + h_x²)/D + h_x Φ_ξ/ℓ = 0,   solved as   Φ_σ + h_x D Φ_ξ/((1 + h_x²) ℓ) = 0,
+    Φ_σ (1 + h_x²)/D + h_x Φ_ξ/ℓ = 0,   solved as   Φ_σ/D² + h_x Φ_ξ/((1 + h_x²) ℓ D) = 0
 
-which couples the bed's level across columns, so over a bed that level stays in the banded system
-(levels 0 … nz − 2: one more unknown per column, the band as wide). The grid follows the piston over
+(the row scaled as its column's Laplace rows, whose Φ_σσ/D² reach the bed's level: the LU without row
+swaps keeps its pivots; scaled by D/(1 + h_x²) instead, a 1:20 slope sent every stage to partial
+pivoting, 2.6 times the cost), which couples the bed's level across columns, so over a bed that level
+stays in the banded system
+(levels 0 … nz − 2: one more unknown per column, the band reaching as many columns: 20 diagonals
+on either side at 6 levels against 16). The grid follows the piston over
 a fixed bed, so a node's still depth changes as it moves: the stepped water column is ℓ (h + η), whose
 rate gains ℓ h_x ẋ, and the face's flux correction makes the surface take up Ẋ_p ∫(h + η) dξ − ℓ ∫h_x ẋ dξ
 (the volume through the face, Ẋ_p D at the face, in the moving frame): the water ∫(h + η) dx is kept to
@@ -121,8 +125,9 @@ piston's work and its pressure are as on a flat bed because the bed must be flat
 under the piston's travel (:func:`check_bed` refuses it otherwise with the x, the height and slope and
 why). A slope may run to the far wall (the wall's φ_x = 0 and the bed's condition meet at the corner,
 where the flow stagnates): with 1:40 to the wall the energy meets the work to 1.9e-4, 2.5e-5 and 1.2e-6
-at 2, 4 and 8 points per depth, the face's correction falling at order 4 (the slow test). The boundary layers take the velocity at the bed and the depth-mean over the local depth D; the
-leak works at the face, where the bed is flat. Checks (tests/twin/test_potential_bed.py): still water
+at 2, 4 and 8 points per depth, the face's correction falling at order 4 (the slow test). The boundary
+layers take the velocity at the bed and the depth-mean over the local depth D; the leak works at the
+face, where the bed is flat. Checks (tests/twin/test_potential_bed.py): still water
 over a slope stays at rest to round-off; a harmonic field whose bed is a streamline is solved exactly;
 a bed given as flat points runs the bed's path to the flat run's answer to round-off; the compiled path is
 the reference path's to 1e-13; on the bed_models study's scene (1:20 to a shelf at 0.625 d, ε = 0.1)
@@ -393,7 +398,8 @@ class PotentialFlume:
         the inner levels' banded system and the surface coupling that the entries are summed into.
 
         Coefficient kinds: 0 one, 1 1/ℓ, 2 σ_x, 3 1/ℓ², 4 2σ_x/ℓ, 5 σ_x² + 1/D², 6 σ_xx; over a bed also
-        7 h_x D / ((1 + h_x²) ℓ), the bed row's Φ_ξ coefficient (module docstring, "Over a bed").
+        7 h_x / ((1 + h_x²) ℓ D) and 8 1/D², the bed row's Φ_ξ and Φ_σ coefficients (module docstring,
+        "Over a bed").
         """
         nx, nz = self.nodes, self.levels
         levels = np.arange(nz)
@@ -412,8 +418,10 @@ class PotentialFlume:
             base = i * nz
             j1 = d1.indices[d1.indptr[i]:d1.indptr[i + 1]]
             w1 = d1.data[d1.indptr[i]:d1.indptr[i + 1]]
-            add(base, base + levels, self.dsig[0], 0)                 # bed: Φ_σ = 0 (flat) …
-            if self.bed is not None:                                  # … + h_x D Φ_ξ / ((1 + h_x²) ℓ) over a bed
+            if self.bed is None:
+                add(base, base + levels, self.dsig[0], 0)             # bed: Φ_σ = 0
+            else:                                                     # Φ_σ/D² + h_x Φ_ξ/((1 + h_x²) ℓ D) = 0
+                add(base, base + levels, self.dsig[0], 8)
                 add(base, j1 * nz, w1, 7)
             add(base + nz - 1, np.array([base + nz - 1]), one, 0)     # surface: Φ = φ̃
             for k in range(1, nz - 1):
