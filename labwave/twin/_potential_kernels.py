@@ -846,8 +846,8 @@ def rk4_step(dt, motion, eta, phis, z_bed, z_mean, totals, grid, sizes, consts, 
 def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
     """What :meth:`PotentialFlume._check` judges, into ``out``: (1 if η and w are finite else 0, the
     lowest depth D/d, its node, the largest |η_x| in the open tank (0 if none), its node, the highest
-    η/d in the open tank (−inf if none)); the open tank is farther than ``runup_depths`` depths from
-    either wall."""
+    η/d in the open tank (−inf if none), its node); the open tank is farther than ``runup_depths`` depths
+    from either wall."""
     n = eta.size
     finite = 1.0
     lowest = np.inf
@@ -855,6 +855,7 @@ def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
     slope = 0.0
     i_slope = 0
     highest = -np.inf
+    i_high = 0
     half = 0.5 * ell
     for i in range(n):
         if not (np.isfinite(eta[i]) and np.isfinite(w[i])):
@@ -868,12 +869,14 @@ def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
                 i_slope = i
             if eta[i] > highest:
                 highest = eta[i]
+                i_high = i
     out[0] = finite
     out[1] = lowest / still_depth
     out[2] = i_low
     out[3] = slope
     out[4] = i_slope
     out[5] = highest / still_depth
+    out[6] = i_high
 
 
 @njit

@@ -329,7 +329,7 @@ class PotentialFlume:
         self._kernels = _potential_kernels
         self.compiled = bool(compiled)
         self.pivot_threshold = _potential_kernels.PIVOT_THRESHOLD     # a pivot below it: LU with row swaps (read at the first compiled step)
-        self._check_out = np.empty(6)
+        self._check_out = np.empty(7)
         self._compiled = None                                          # _compiled_setup
         self._pattern()
         self._paddle_cache = {}
@@ -724,7 +724,7 @@ class PotentialFlume:
         values = self._check_out
         self._kernels.check_values(np.asarray(eta, dtype=float), fields["w"], fields["depth"], fields["eta_x"],
                                    float(fields["ell"]), self.xi, self.depth, WALL_RUNUP_DEPTHS, values)
-        finite, lowest, i_low, slope, i_slope, highest = values
+        finite, lowest, i_low, slope, i_slope, highest, i_high = values
         if not finite:
             self._fail("the state is no longer finite (diverged)")
         if lowest < MIN_DEPTH_FRACTION:
@@ -739,7 +739,8 @@ class PotentialFlume:
             self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
                        f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
         if highest > HIGHEST_WAVE_EPSILON:
-            self._fail(f"the crest reached η/d = {highest:.3f}, past the highest solitary wave "
+            self._fail(f"the crest reached η/d = {highest:.3f} at x = {self.x_of(int(i_high)):.3f} m, past the "
+                       f"highest solitary wave "
                        f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
 
     def _fail(self, cause: str):

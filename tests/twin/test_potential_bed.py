@@ -195,3 +195,16 @@ def test_the_layers_and_the_leak_run_over_a_bed_and_the_water_with_the_leaked_is
     assert ds.attrs["losses"] == "walls" and "variable bed" in ds.attrs["equations"]
     assert abs(ds.attrs["volume_error"]) < 1e-14
     assert ds.attrs["dissipated"] > 0.0 and abs(ds.attrs["leaked_volume"]) > 1e-3
+
+
+def test_a_crest_past_the_highest_wave_stops_the_run_naming_the_place():
+    """A crest of 0.86 d (past the highest solitary wave's 0.833) over the slope's top at 2.5 m: the
+    model stops at once with the cause and the crest's x."""
+    from labwave.errors import SimulationError
+
+    f = _sloped(81)
+    x = f.x_of(np.arange(f.nodes))
+    f.set_state(0.86 * DEPTH * np.exp(-0.5 * ((x - 2.5) / 0.2) ** 2), np.zeros(f.nodes))
+    with pytest.raises(SimulationError, match=r"the crest reached η/d = 0\.860 at x = 2\.500 m, past the highest "
+                                              r"solitary wave"):
+        f.current_rates()
