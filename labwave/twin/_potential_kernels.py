@@ -4,7 +4,8 @@ matrix, its linear solves and its whole Runge–Kutta step loop.
 * The matrix (:func:`assemble`, :func:`fill`). It has the same sparsity at every stage; only its
   values move with the surface and the tank's length. Its entries are listed once
   (``PotentialFlume._pattern``): per entry a stencil weight, the coefficient that scales it (a kind
-  and a row: an index into a table of seven coefficients per unknown) and its flat position in
+  and a row: an index into a table of seven coefficients per unknown, nine over a bed:
+  :func:`assemble_bed`, whose still depth :func:`bed_depth` evaluates) and its flat position in
   LAPACK's band storage, where entries on the same position are summed. :func:`assemble` fills the
   table and the band in one pass; it gives the numpy path it replaces (a coefficient table, ``take``
   and ``bincount``, kept in the tests as its reference) to the last bit.

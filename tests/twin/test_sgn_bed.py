@@ -107,16 +107,18 @@ def test_a_flat_bed_runs_the_flat_flume_unchanged(flume):
 
 
 def test_a_beach_scene_runs_on_sgn_to_the_profiles_wall(flume):
-    """The twin on a 1:50 beach: SGN is chosen and runs to the flume's own wall; the wave grows as it shoals."""
+    """The twin on a 1:50 beach: SGN (forced: at 1 % the chooser takes the potential model, SGN's model error
+    being past it) runs to the flume's own wall; the wave grows as it shoals."""
     from labwave.twin import run_twin
     from labwave.twin.run import plan_twin
 
     beach = dataclasses.replace(flume, length=30.0, bed=((0.0, 0.0), (16.0, 0.0), (26.0, 0.2)))
     scene = make_scene(beach, "rayleigh", "gm", 0.3, 0.1)
-    plan = plan_twin(scene)
+    assert plan_twin(scene).model == "potential"
+    plan = plan_twin(scene, "sgn")
     assert plan.model == "sgn" and plan.domain_length == 30.0
     assert "the bed's effect on the error is not yet measured" in plan.sizing
-    ds = run_twin(scene, progress=False, resolution=3.0)
+    ds = run_twin(scene, "sgn", progress=False, resolution=3.0)
     assert ds.attrs["bed_smoothing"] == 0.5 and abs(ds.attrs["volume_error"]) < 1e-6
     crest = ds["eta"].max("time").values
     assert crest[-1] > 1.2 * crest[0]              # WG4 at 24 m stands in 0.14 m of water

@@ -110,7 +110,7 @@ def test_a_wave_shoals_onto_the_shelf(shoaling):
 
 
 def test_sph_holds_a_bed_in_the_registry():
-    assert "bed" in MODELS["sph"].holds and "bed" not in MODELS["potential"].holds
+    assert all("bed" in MODELS[name].holds for name in ("sgn", "potential", "sph"))
 
 
 @pytest.mark.parametrize("bed, message", [
