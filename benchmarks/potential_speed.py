@@ -11,12 +11,13 @@ default tolerance. The compiled kernels are loaded before the timing starts (``w
 run alone), and so is xarray's lazy import of dask (:data:`WARM_XARRAY`); ``process_s`` is the whole
 fresh process (Python's start, imports, kernels, the run), ``preload_s`` its part before the run.
 
-First, once, a converged run of this tree (6 points per depth, 8 levels: the law puts its grid
-error at 5e-5), whose main-pulse amplitude at the last gauge (80 d) is the converged answer.
+First, once, a converged run of this tree (6 points per depth, 8 levels, CFL 0.5: the law puts its
+grid error at 5e-5), whose main-pulse amplitude at the last gauge (80 d) is the converged answer.
 
 Prints, per run, the wall and CPU (process) time, the grid (nodes × levels) and steps, the
 main pulse's amplitude at 80 d over A and its error against the converged answer (with the error
-the sizing predicts for this tree's run), the largest gauge difference from the old model's run of
+the sizing predicts for this tree's run: grid, levels and time step,
+:func:`labwave.twin.sizing.potential_settings`), the largest gauge difference from the old model's run of
 the same round and tolerance over A, and the process's peak resident memory (the whole Python
 process); then the old/new ratios of each round, the new model at 1e-3 against SGN at 1 %, and
 the load (1-minute average, os.getloadavg) at each run. Writes docs/benchmarks/potential_speed.csv.
@@ -48,7 +49,11 @@ WARM_XARRAY = True
 """Make one xarray Variable before the timing starts: xarray's first one imports dask where it is
 installed (about 0.6 s, the same in every model and tree); the process's whole time is ``process_s``."""
 REFERENCE_PPD = 6.0
-"""Points per depth of the converged run (8 levels; the law puts its grid error at 5e-5)."""
+"""Points per depth of the converged run (the law puts its grid error at 5e-5)."""
+REFERENCE_LEVELS = 8
+"""Chebyshev levels of the converged run (their measured error is within 7e-5)."""
+REFERENCE_CFL = 0.5
+"""Courant number of the converged run (the grid law's)."""
 
 RUNNER = """
 import time
@@ -82,13 +87,14 @@ if sys.argv[9] == "warm":                                    # xarray's first Va
     import xarray
     xarray.Dataset({"x": ("t", np.zeros(2))})
 cpu, wall = time.process_time(), time.perf_counter()
-ds = run_twin(scene, model, progress=False)
+ds = run_twin(scene, model, progress=False, **json.loads(sys.argv[10]))
 wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
 np.save(out, ds.eta.values)
 a_last = main_pulse(ds.time.values, ds.eta.values[-1].astype(float)).amplitude / scene.wave.amplitude
 print(json.dumps(dict(wall_s=wall, cpu_s=cpu, preload_s=preloaded, amplitude=scene.wave.amplitude, a_last=a_last,
                       nodes=int(ds.attrs.get("nodes", 0)),
                       levels=int(ds.attrs.get("levels", 0)), steps=int(ds.attrs.get("steps", 0)),
+                      cfl=float(ds.attrs.get("cfl", "nan")),
                       resolution=float(ds.attrs["resolution"]), energy_error=float(ds.attrs.get("energy_error", "nan")),
                       peak_rss_mib=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)))
 """
@@ -101,15 +107,16 @@ def old_tree(path: Path) -> Path:
     return path
 
 
-def run_once(tree: Path, tolerance: float, model: str, out: Path, resolution: float | None = None) -> dict:
+def run_once(tree: Path, tolerance: float, model: str, out: Path, resolution: float | None = None,
+             **options) -> dict:
     """One twin run in a fresh process importing labwave from ``tree``; its figures and gauges
-    (sized for ``tolerance`` unless ``resolution`` is given)."""
+    (sized for ``tolerance`` unless ``resolution`` is given; ``options`` go to the model)."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     load = os.getloadavg()[0]
     started = time.time()
     done = subprocess.run([sys.executable, "-c", RUNNER, SEED_FLUME, str(SEED_DEPTH), str(SEED_EPSILON),
                            str(tolerance), model, str(out), "sized" if resolution is None else str(resolution),
-                           repr(started), "warm" if WARM_XARRAY else "cold"],
+                           repr(started), "warm" if WARM_XARRAY else "cold", json.dumps(options)],
                           cwd=tree, env=env, capture_output=True, text=True, check=False)
     if done.returncode:
         raise RuntimeError(f"{model} run in {tree} failed:\n{done.stderr}")
@@ -137,7 +144,7 @@ def main(argv=None):
         error = r["a_last"] / reference - 1.0
         rows.append(dict(round=k, model=model, tolerance=tolerance, wall_s=r["wall_s"], cpu_s=r["cpu_s"],
                          process_s=r["process_s"], preload_s=r.get("preload_s", float("nan")),
-                         nodes=r["nodes"], levels=r["levels"], steps=r["steps"],
+                         nodes=r["nodes"], levels=r["levels"], steps=r["steps"], cfl=r["cfl"],
                          crest_80d_over_a=float(np.nanmax(r["eta"][-1])) / r["amplitude"],
                          a_80d_over_a=r["a_last"], error_vs_converged=error,
                          predicted_error=predicted[tolerance] if model == "potential_new" else float("nan"),
@@ -145,12 +152,13 @@ def main(argv=None):
                          peak_rss_mib=r["peak_rss_mib"], load_1min=r["load_1min"]))
         print(f"round {k} tol {tolerance:g} {model}: wall {r['wall_s']:6.2f} s, cpu {r['cpu_s']:6.2f} s, "
               f"process {r['process_s']:6.2f} s (imports and kernels {r.get('preload_s', float('nan')):.2f} s), "
-              f"{r['nodes']} x {r['levels']}, {r['steps']} steps, A(80 d)/A {r['a_last']:.6f} "
+              f"{r['nodes']} x {r['levels']}, {r['steps']} steps (CFL {r['cfl']:g}), A(80 d)/A {r['a_last']:.6f} "
               f"({error:+.2e} from the converged run), peak RSS {r['peak_rss_mib']:.0f} MiB, "
               f"load {r['load_1min']:.1f}", flush=True)
 
     with tempfile.TemporaryDirectory() as tmp:
-        ref = run_once(REPO, 1e-3, "potential", Path(tmp) / "reference.npy", resolution=REFERENCE_PPD)
+        ref = run_once(REPO, 1e-3, "potential", Path(tmp) / "reference.npy", resolution=REFERENCE_PPD,
+                       levels=REFERENCE_LEVELS, cfl=REFERENCE_CFL)
         reference = ref["a_last"]
         print(f"converged run ({REFERENCE_PPD:g} points per depth, {ref['levels']} levels): A(80 d)/A {reference:.6f}, "
               f"wall {ref['wall_s']:.1f} s", flush=True)

@@ -18,7 +18,15 @@ target wave (labwave.twin sizes its runs with it). Both come from the seed's sce
   its neighbours, each run against its scene's converged answer (the sizing interpolates them in ε);
 * potential's levels — docs/validation/potential_levels.csv
   (benchmarks/studies/potential_levels.py): per level count, the largest change of a gauge's
-  amplitude against 12 levels on the same grid (ε = 0.1, 0.3, 0.6; the grids sized for 1 % and 1e-3);
+  amplitude against 12 levels on the same grid (ε = 0.1, 0.3, 0.6; the grids sized for 1 % and 1e-3),
+  over all the runs and, per ε, over that ε's grids (``by_epsilon``, which the sizing reads);
+* potential's levels' cost — the same runs: per level count, the median over the grids of the wall
+  time per node and step over that of the fewest levels (``relative_cost``, the sizing's cost model);
+* potential's time step — docs/validation/potential_time_step.csv
+  (benchmarks/studies/potential_time_step.py): per ε, the change of the amplitude at the last gauge
+  against CFL 0.5 on the same grid, fitted as C (βΔx)^r (CFL^q − 0.5^q) (q, r by least squares in
+  logs over the runs that did not diverge, C the smallest that puts all of them under the law), and
+  the longest CFL the sizing takes, :data:`STABILITY_MARGIN` of the shortest that diverged;
 * sgn's model error — docs/validation/potential_seed_tables.csv
   (benchmarks/studies/potential_seed_tables.py, which carries SGN's runs of
   sgn_seed_tables.csv beside the potential model's): at each ε, the largest over the
@@ -63,6 +71,9 @@ POTENTIAL_RUNS = VALIDATION / "potential_refinement.csv"
 POTENTIAL_SCENE_RUNS = VALIDATION / "potential_refinement_scenes.csv"
 MODEL_ERROR_RUNS = VALIDATION / "potential_seed_tables.csv"
 LEVEL_RUNS = VALIDATION / "potential_levels.csv"
+TIME_STEP_RUNS = VALIDATION / "potential_time_step.csv"
+STABILITY_MARGIN = 0.8
+"""The longest CFL the potential sizing takes, as a share of the shortest CFL seen to diverge [-]."""
 SPH_RUNS = VALIDATION / "speed_accuracy.csv"
 SGN_FIT_FINEST = 12
 """Finest SGN resolution [cells per depth] inside the fit; finer runs are stored as points only."""
@@ -249,16 +260,71 @@ def potential_levels_law(frame: pd.DataFrame) -> dict:
     """
     reference = int(frame.levels.max())
     worst = frame[frame.levels < reference].groupby("levels").level_error.max()
+    per_eps = frame[frame.levels < reference].groupby(["epsilon", "levels"]).level_error.max()
     return {
         "metric": "largest over the gauges, scenes and grids run of the relative change of the main pulse's "
                   "amplitude against the run with the reference levels on the same grid",
         "reference": reference,
         "error": {str(int(n)): float(f"{e:.6g}") for n, e in worst.items()},
+        "by_epsilon": [{"epsilon": float(eps), "error": {str(int(n)): float(f"{per_eps[(eps, n)]:.6g}")
+                                                         for n in worst.index}}
+                       for eps in sorted(frame.epsilon.unique())],
         "epsilon": sorted(float(e) for e in frame.epsilon.unique()),
         "beta_d": [round(float(frame.beta_d.min()), 4), round(float(frame.beta_d.max()), 4)],
         "points_per_depth": sorted(float(p) for p in frame.points_per_depth.unique()),
         "measured_by": "benchmarks/studies/potential_levels.py",
     }
+
+
+def potential_level_cost(frame: pd.DataFrame) -> dict:
+    """Wall time per node and step of each level count over that of the fewest levels [-], the median
+    over the grids of the runs (``wall_s``, ``nodes``, ``steps``, ``levels``, ``epsilon``, ``points_per_depth``)."""
+    runs = frame.assign(per=frame.wall_s / (frame.nodes * frame.steps))
+    fewest = runs[runs.levels == runs.levels.min()].set_index(["epsilon", "points_per_depth"]).per
+    ratio = runs.per / fewest.loc[list(zip(runs.epsilon, runs.points_per_depth))].to_numpy()
+    return {str(int(n)): round(float(r), 3) for n, r in ratio.groupby(runs.levels).median().items()}
+
+
+def potential_time_law(frame: pd.DataFrame, reference_cfl: float = 0.5) -> dict:
+    """The potential model's time error per ε: C (βΔx)^r (CFL^q − CFL_ref^q), from its runs at several CFL.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        One row per run: ``depth``, ``epsilon``, ``points_per_depth``, ``beta_dx``, ``cfl``,
+        ``diverged``, ``time_error`` (the change of the amplitude at the last gauge against the run at
+        ``reference_cfl`` on the same grid).
+    reference_cfl : float
+        The CFL the grid law was measured at [-].
+    """
+    diverged = frame[frame.diverged.astype(bool)]
+    ran = frame[~frame.diverged.astype(bool) & (frame.cfl > reference_cfl)]
+    by_eps = []
+    for eps, runs in ran.groupby("epsilon"):
+        change = np.abs(runs.time_error.to_numpy())
+        design = np.c_[np.ones(len(runs)), np.log(runs.beta_dx.to_numpy())]
+        best = None
+        for q in np.arange(3.0, 5.0 + 1e-9, 0.01):                  # q by least squares, then C and r
+            y = np.log(change / (runs.cfl.to_numpy() ** q - reference_cfl ** q))
+            coef = np.linalg.lstsq(design, y, rcond=None)[0]
+            resid = y - design @ coef
+            if best is None or resid @ resid < best[0]:
+                best = (resid @ resid, q, coef, resid.max())
+        _, q, (log_c, r), excess = best
+        by_eps.append({"epsilon": float(eps), "C": round(float(np.exp(log_c + excess)), 4), "r": round(float(r), 3),
+                       "q": round(float(q), 2), "beta_dx": [round(float(runs.beta_dx.min()), 4),
+                                                            round(float(runs.beta_dx.max()), 4)],
+                       "points": [[float(d), float(n), float(c), float(e)] for d, n, c, e in
+                                  zip(runs.depth, runs.points_per_depth, runs.cfl, runs.time_error)]})
+    shortest = float(diverged.cfl.min()) if len(diverged) else float(frame.cfl.max()) / STABILITY_MARGIN
+    return {"metric": f"bound on the relative change of the amplitude at the last gauge against CFL {reference_cfl:g} "
+                      "on the same grid and levels",
+            "law": "C (beta_dx)^r (CFL^q - reference_cfl^q)", "reference_cfl": reference_cfl,
+            "max_cfl": round(STABILITY_MARGIN * shortest, 3),
+            "diverged": [[float(d), float(e), float(n), float(c)] for d, e, n, c in
+                         zip(diverged.depth, diverged.epsilon, diverged.points_per_depth, diverged.cfl)],
+            "diverged_are": "[depth m, epsilon, points per depth, CFL] of the runs that diverged",
+            "by_epsilon": by_eps, "measured_by": "benchmarks/studies/potential_time_step.py"}
 
 
 def sgn_model_error(frame: pd.DataFrame) -> dict:
@@ -411,6 +477,17 @@ def fitted_laws(stored: dict) -> dict:
         runs = pd.read_csv(LEVEL_RUNS)
         laws["potential"] = {**laws["potential"],
                              "levels": {**potential_levels_law(runs), **_provenance(runs, None)}}
+        if "nodes" in runs:
+            laws["potential"]["levels"]["relative_cost"] = potential_level_cost(runs)
+    if TIME_STEP_RUNS.exists() and "potential" in laws:
+        runs = pd.read_csv(TIME_STEP_RUNS)
+        law = potential_time_law(runs)
+        laws["potential"]["time_step"] = {**law, **_provenance(runs, None)}
+        for entry in law["by_epsilon"]:
+            print(f"potential's time step at eps {entry['epsilon']:g}: change ≤ {entry['C']:.4g} (βΔx)^{entry['r']:.2f} "
+                  f"(CFL^{entry['q']:.2f} − 0.5^{entry['q']:.2f}) over βΔx {entry['beta_dx'][0]:g} … "
+                  f"{entry['beta_dx'][1]:g}")
+        print(f"potential's longest CFL: {law['max_cfl']:g} ({STABILITY_MARGIN:g} of the shortest that diverged)")
     sph_runs = pd.read_csv(SPH_RUNS)
     law = sph_law(sph_runs, beta_d)
     if law is None:

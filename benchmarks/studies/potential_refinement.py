@@ -28,7 +28,7 @@ import pandas as pd
 
 from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
 from labwave.analysis.pulse import main_pulse
-from labwave.twin.potential import DEFAULT_LEVELS, run_potential
+from labwave.twin.potential import DEFAULT_CFL, DEFAULT_LEVELS, run_potential
 from labwave.twin.sgn import run_sgn
 from labwave.twin.sizing import size_for_tolerance
 
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
     rows = []
     for ppd in sorted(args.ppd):
         start = time.perf_counter()
-        ds = run_potential(scene, resolution=ppd, levels=DEFAULT_LEVELS, progress=False)
+        ds = run_potential(scene, resolution=ppd, levels=DEFAULT_LEVELS, cfl=DEFAULT_CFL, progress=False)
         wall = time.perf_counter() - start
         rows.append({"points_per_depth": ppd, "nodes": ds.attrs["nodes"], "levels": ds.attrs["levels"],
                      "steps": ds.attrs["steps"], "wall_s": wall,

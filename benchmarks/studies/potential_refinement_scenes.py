@@ -4,7 +4,8 @@ Scenes: Rayleigh by GM on the bundled flume (benchmarks._common.seed_scene) at e
 ``depth:epsilon`` [m:-], default 0.3:0.1, 0.3:0.6 and 0.25:0.3 (the seed's own, 0.3:0.3, is
 potential_refinement.py's). Each scene runs at each of its ladder's grid intervals per depth
 (``--ppd`` for all scenes, else the ladder below), with 8 Chebyshev levels and the model's default
-CFL (so the time step shrinks with the grid: the error of a run is its grid and time error together);
+CFL 0.5 (``DEFAULT_CFL``: the time step shrinks with the grid, so the error of a run is its grid and
+time error together at that CFL; a longer step's is potential_time_step.py's);
 the error of a run is |A_last(run)/A_last(finest) − 1| of the main pulse's amplitude at the last
 gauge against the scene's finest run. The ladder's own differences tell whether the finest run is
 converged: the printed ``step`` is the change from the previous rung.
@@ -31,7 +32,7 @@ import pandas as pd
 
 from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
 from benchmarks.studies.potential_refinement import amplitudes
-from labwave.twin.potential import DEFAULT_LEVELS, run_potential
+from labwave.twin.potential import DEFAULT_CFL, DEFAULT_LEVELS, run_potential
 
 RUNS = VALIDATION / "potential_refinement_scenes.csv"
 
@@ -45,7 +46,7 @@ def refine(depth: float, epsilon: float, ladder) -> pd.DataFrame:
     rows = []
     for ppd in sorted(ladder):
         start = time.perf_counter()
-        ds = run_potential(scene, resolution=ppd, levels=DEFAULT_LEVELS, progress=False)
+        ds = run_potential(scene, resolution=ppd, levels=DEFAULT_LEVELS, cfl=DEFAULT_CFL, progress=False)
         wall = time.perf_counter() - start
         a_last = amplitudes(ds)[-1] / scene.wave.amplitude
         step = a_last / rows[-1]["A_last_over_target"] - 1.0 if rows else float("nan")

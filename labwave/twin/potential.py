@@ -26,9 +26,8 @@ vertical):
   stencils, one-sided at the walls; :mod:`labwave.twin.fd`);
 * σ: Chebyshev–Gauss–Lobatto collocation with ``levels`` points (spectral: a
   long wave's vertical structure is a low-degree polynomial; a scene's run takes the
-  fewest levels whose measured error is within a tenth of its tolerance,
-  :func:`labwave.twin.sizing.potential_levels`: 6 at 1 %, 8 at 1e-3; short waves,
-  kd > 1, take 12 in the verification cases);
+  levels sized with its grid and time step, :func:`labwave.twin.sizing.potential_settings`;
+  short waves, kd > 1, take 12 in the verification cases);
 * the transformed Laplace equation, with the two wall conditions and the bed
   condition, is one banded matrix (unknowns ordered column by column); the
   surface's Φ is given and the bed's follows from the levels above it (the bed
@@ -53,9 +52,9 @@ vertical):
   matrix moves by 2.3e-3 in half a step, a stage's potential needs 3–8 iterations
   (median 5) for a residual of 1e-12 (``python -m benchmarks.studies.potential_lu_reuse``),
   and a back-substitution costs a fifth of the factorisation without swaps;
-* classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most
-  (CFL 0.5: a longer step costs more accuracy than the tolerances allow, 7e-3 of the
-  80 d amplitude at CFL 0.75 and ε = 0.6, ``python -m
+* classical 4-stage Runge–Kutta in time, Δt = CFL · Δx / √(g(d + A)) at most (a scene's
+  run takes the CFL sized with its grid and levels by its measured time error,
+  :func:`labwave.twin.sizing.potential_settings`, ``python -m
   benchmarks.studies.potential_time_step``), not tied to the DAQ rate: gauges are
   read at the DAQ times by cubic Hermite interpolation in time (values and rates at
   the step ends) and 6-point Lagrange interpolation in space.
@@ -126,14 +125,16 @@ from labwave.constants import GRAVITY, HIGHEST_WAVE_EPSILON, WATER_DENSITY
 from labwave.errors import ConfigError, SimulationError
 from labwave.twin.fd import derivative_matrix, lagrange_sample
 from labwave.twin.losses import attach_losses
-from labwave.twin.sizing import potential_levels, size_for_tolerance
+from labwave.twin.sizing import potential_settings, size_for_tolerance
 
 DEFAULT_LEVELS = 8
-"""Chebyshev levels over the depth where none is sized (a scene's run takes the fewest whose measured
-error fits its tolerance, :func:`labwave.twin.sizing.potential_levels`: 6 at 1 %, 8 at 1e-3)."""
+"""Chebyshev levels over the depth of the verification cases and the refinement studies (a scene's run
+takes the levels sized with its grid and time step, :func:`labwave.twin.sizing.potential_settings`)."""
 
 DEFAULT_CFL = 0.5
-"""Courant number of the time step against the long-wave speed √(g(d + A)) [-]."""
+"""Courant number of the time step against the long-wave speed √(g(d + A)) [-] of the verification cases
+and the refinement studies: the grid law was measured at it (a scene's run takes the CFL sized with its
+grid, :func:`labwave.twin.sizing.potential_settings`)."""
 
 MAX_SLOPE = 1.0
 """Largest surface slope |η_x| [-] (45°) before the run is stopped as overturning: the
@@ -1009,6 +1010,8 @@ class PotentialSize:
         Far wall's distance from mid-stroke [m].
     dt : float
         Time step [s].
+    cfl : float
+        Courant number of the longest step allowed, against √(g(d + A)) [-].
     steps : int
     run_time : float
         Simulated time [s].
@@ -1019,17 +1022,18 @@ class PotentialSize:
     nodes: int
     length: float
     dt: float
+    cfl: float
     steps: int
     run_time: float
 
 
 def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
-                   cfl: float = DEFAULT_CFL) -> PotentialSize:
+                   cfl: float | None = None) -> PotentialSize:
     """Grid, time step and run length of the potential model for ``scene``.
 
-    ``levels`` (Chebyshev levels over the depth) defaults to the fewest whose measured error
-    fits the scene's tolerance (:func:`labwave.twin.sizing.potential_levels`), else
-    :data:`DEFAULT_LEVELS`.
+    ``levels`` (Chebyshev levels over the depth) and ``cfl`` (the Courant number against
+    √(g(d + A))), where not given, are those of least cost whose predicted error, with this grid's,
+    fits the scene's tolerance (:func:`labwave.twin.sizing.potential_settings`).
 
     The far wall is at least the scene's :attr:`~labwave.twin.scene.Scene.far_wall`
     (its reflection reaches no gauge before the run ends) and, within the flume's
@@ -1038,8 +1042,9 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     """
     if not points_per_depth > 0:
         raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
-    if levels is None:
-        levels = potential_levels(scene.tolerance) or DEFAULT_LEVELS
+    if levels is None or cfl is None:
+        chosen = potential_settings(scene.tolerance, scene, resolution=points_per_depth, levels=levels, cfl=cfl)
+        levels, cfl = chosen.levels, chosen.cfl
     d, wave = scene.depth, scene.wave
     x_start = float(scene.trajectory.position(0.0))
     reach = x_start + 1.05 * wave.celerity * scene.run_time + wave.half_length
@@ -1049,7 +1054,8 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     speed = math.sqrt(wave.g * (d + wave.amplitude))
     steps = max(1, int(math.ceil(scene.run_time / (cfl * dx / speed))))
     return PotentialSize(points_per_depth=float(points_per_depth), levels=int(levels), nodes=nodes,
-                         length=length, dt=scene.run_time / steps, steps=steps, run_time=float(scene.run_time))
+                         length=length, dt=scene.run_time / steps, cfl=float(cfl), steps=steps,
+                         run_time=float(scene.run_time))
 
 
 def hermite(y0, y1, f0, f1, dt, theta):
@@ -1071,7 +1077,7 @@ def _interpolate(t_known, values, t):
 
 
 def run_potential(scene, resolution: float | None = None, *, levels: int | None = None,
-                  cfl: float = DEFAULT_CFL, progress: bool = True, checkpoint_path=None,
+                  cfl: float | None = None, progress: bool = True, checkpoint_path=None,
                   resume: bool = False, losses: str = "none", leak: bool = False,
                   discharge_coefficient: float | None = None, wall_width: float | None = None):
     """Run the potential-flow twin on ``scene``; gauges at the flume's DAQ rate.
@@ -1086,10 +1092,10 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
         ``scene.resolution``, else sized from ``scene.tolerance`` by
         :func:`labwave.twin.sizing.size_for_tolerance`.
     levels : int, optional
-        Chebyshev levels over the depth [-]; default the fewest whose measured error fits
+        Chebyshev levels over the depth [-]; default sized with the grid and the time step for
         ``scene.tolerance`` (:func:`size_potential`).
-    cfl : float
-        Courant number against √(g(d + A)) [-].
+    cfl : float, optional
+        Courant number against √(g(d + A)) [-]; default sized so (:func:`size_potential`).
     progress : bool or None
         Show a tqdm bar; None: only when stderr is a terminal.
     checkpoint_path, resume : optional
@@ -1156,7 +1162,7 @@ def run_potential(scene, resolution: float | None = None, *, levels: int | None 
             scheme="FNPF: σ-transform, 4th-order finite differences along the tank, Chebyshev over the "
                    "depth, banded LU, RK4",
             nodes=size.nodes, levels=size.levels, points_per_depth=float(size.points_per_depth),
-            steps=flume.steps, dt=size.dt, cfl=float(cfl), wall_s=float(_time.perf_counter() - start),
+            steps=flume.steps, dt=size.dt, cfl=size.cfl, wall_s=float(_time.perf_counter() - start),
             domain_length=size.length,
             face_flux_correction=float(np.max(steps[4])), **loss_attrs, **extra)
         for j, (name, units, long_name) in enumerate((

@@ -18,6 +18,16 @@ law in βΔx covers): its C and p at a scene's ε are interpolated linearly in �
 measured ε (log C and p, so the predicted error's logarithm is linear in ε at a fixed βΔx),
 and beyond the measured ε the nearest one's law is kept (and said to be an extrapolation).
 
+The potential model has three knobs, sized together by :func:`potential_settings`: the grid
+(points per depth), the Chebyshev levels over the depth and the time step (a Courant number).
+Its predicted error is the sum of three measured parts — the grid law above (measured at CFL 0.5,
+so it holds that step's error), the level error (the law's ``levels`` entry: the change against
+12 levels on the same grid, per ε) and the time-step law (the ``time_step`` entry: the change against
+CFL 0.5 on the same grid, C_t (βΔx)^r (CFL^q − 0.5^q)) — and the sizing takes, of the combinations
+whose sum is within the tolerance, the one of least cost, points per depth² × the levels' measured
+cost per node and step / CFL (nodes ∝ points per depth, steps ∝ points per depth / CFL), with the
+CFL at most the law's ``max_cfl`` (a margin below the shortest CFL seen to diverge).
+
 Resolution means grid intervals per depth for a grid model (SGN, potential) and particles
 over the depth (ny) for SPH; in both, Δx = d / resolution.
 """
@@ -26,6 +36,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -45,9 +56,8 @@ Below it, the sizing asks for no finer SPH run than the finest its stored law wa
 with (``beta_dx_min_fitted``), and says so when the tolerance would need more."""
 
 
-LEVEL_SHARE = 0.1
-"""Share of the tolerance the potential model's levels over the depth may take [-]: it runs the fewest
-Chebyshev levels whose measured level error (the potential law's ``levels`` entry) is within it."""
+DEFAULT_POTENTIAL_CFL = 0.5
+"""The potential model's Courant number where no time-step law is stored: the one its grid law was measured at."""
 
 
 @lru_cache(maxsize=4)
@@ -138,37 +148,24 @@ def _epsilon_note(law: dict, scene) -> str:
             f"the predicted error is an extrapolation")
 
 
-def potential_levels(tolerance: float, *, laws=None) -> int | None:
-    """Chebyshev levels over the depth of a potential-flow run sized for ``tolerance``.
+def level_error(levels: int, scene=None, *, laws=None) -> float:
+    """The potential model's measured level error with ``levels`` Chebyshev levels [-].
 
-    The fewest levels whose measured level error (the largest change of a gauge's amplitude
-    against the study's reference levels, over the scenes and grids it ran: the potential law's
-    ``levels`` entry, measured by ``benchmarks/studies/potential_levels.py``) is at most
-    :data:`LEVEL_SHARE` of the tolerance; the reference levels where none is.
+    The largest change of a gauge's amplitude against the study's reference levels on the same grid
+    (the potential law's ``levels`` entry, ``benchmarks/studies/potential_levels.py``): at a scene's ε
+    over the grids run at each measured ε (``by_epsilon``), read in ε as the grid law is (its logarithm
+    linear in ε between the measured ε, the nearest beyond them); without a scene, the largest over every
+    ε. 0 at the reference levels or without a stored entry.
 
     Parameters
     ----------
-    tolerance : float
-        Relative error allowed on the amplitude at the last gauge [-].
+    levels : int
+        Chebyshev levels over the depth [-].
+    scene : Scene, optional
+        Gives ε.
     laws : dict, optional
         Convergence laws (default: the package's stored ones).
-
-    Returns
-    -------
-    int or None
-        Levels [-]; None without a stored levels entry.
     """
-    law = (convergence_laws() if laws is None else laws).get("potential", {}).get("levels")
-    if law is None:
-        return None
-    within = [int(n) for n, e in sorted(law["error"].items(), key=lambda item: int(item[0]))
-              if float(e) <= LEVEL_SHARE * tolerance]
-    return within[0] if within else int(law["reference"])
-
-
-def level_error(levels: int, *, laws=None) -> float:
-    """The potential model's measured level error with ``levels`` Chebyshev levels [-] (0 at the
-    study's reference levels or without a stored entry; see :func:`potential_levels`)."""
     law = (convergence_laws() if laws is None else laws).get("potential", {}).get("levels")
     if law is None or int(levels) >= int(law["reference"]):
         return 0.0
@@ -176,7 +173,213 @@ def level_error(levels: int, *, laws=None) -> float:
     if int(levels) not in errors:
         raise ConfigError(f"no level error measured for {levels} levels in {CONVERGENCE_FILE.name} "
                           f"(measured: {', '.join(map(str, sorted(errors)))})")
-    return errors[int(levels)]
+    per_eps = sorted(law.get("by_epsilon", []), key=lambda entry: float(entry["epsilon"]))
+    if scene is None or not per_eps:
+        return errors[int(levels)]
+    eps = np.array([float(e["epsilon"]) for e in per_eps])
+    values = np.log([float(e["error"][str(int(levels))]) for e in per_eps])
+    return float(np.exp(np.interp(float(np.clip(scene.wave.epsilon, eps[0], eps[-1])), eps, values)))
+
+
+def time_law(scene=None, *, laws=None) -> dict | None:
+    """The potential model's time-step law at the scene's ε: ``C``, ``r``, ``q`` [-], ``reference_cfl``, ``max_cfl``.
+
+    Measured per ε (the ``time_step`` entry's ``by_epsilon``) and read in ε as the grid law is (log C,
+    r and q linear in ε between the measured ε, the nearest beyond them); without a scene, the measured
+    ε with the largest C (the most cautious). None without a stored entry.
+
+    Parameters
+    ----------
+    scene : Scene, optional
+        Gives ε.
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+    """
+    law = (convergence_laws() if laws is None else laws).get("potential", {}).get("time_step")
+    if law is None:
+        return None
+    per_eps = sorted(law["by_epsilon"], key=lambda entry: float(entry["epsilon"]))
+    if scene is None:
+        picked = max(per_eps, key=lambda entry: float(entry["C"]))
+        return {**law, **{k: float(picked[k]) for k in ("C", "r", "q")}}
+    eps = np.array([float(e["epsilon"]) for e in per_eps])
+    at = float(np.clip(scene.wave.epsilon, eps[0], eps[-1]))
+
+    def interp(key, log=False):
+        values = np.array([float(e[key]) for e in per_eps])
+        value = np.interp(at, eps, np.log(values) if log else values)
+        return float(np.exp(value) if log else value)
+
+    return {**law, "C": interp("C", log=True), "r": interp("r"), "q": interp("q")}
+
+
+def time_error(cfl: float, resolution: float, scene=None, *, laws=None) -> float:
+    """The potential model's predicted time error at Courant number ``cfl`` on the grid ``resolution`` [-].
+
+    The time-step law's change of the amplitude at the last gauge against the grid law's CFL
+    (``reference_cfl``, 0.5, whose time error the grid law already holds): C (βΔx)^r (CFL^q − 0.5^q),
+    0 at or below 0.5 and without a stored law.
+
+    Parameters
+    ----------
+    cfl : float
+        Courant number against √(g(d + A)) [-].
+    resolution : float
+        Grid intervals per depth [-].
+    scene : Scene, optional
+        Gives ε and β d.
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+    """
+    law = time_law(scene, laws=laws)
+    if law is None or cfl <= float(law["reference_cfl"]):
+        return 0.0
+    grid = grid_law("potential", scene, laws=laws)
+    beta_dx = _beta_d(scene, grid) / float(resolution)
+    return float(law["C"]) * beta_dx ** float(law["r"]) * (cfl ** float(law["q"])
+                                                            - float(law["reference_cfl"]) ** float(law["q"]))
+
+
+@dataclass(frozen=True)
+class PotentialSettings:
+    """The potential model's grid, levels and time step for a tolerance, and their predicted errors.
+
+    Attributes
+    ----------
+    points_per_depth : float
+        Grid intervals per depth along the tank [-].
+    levels : int
+        Chebyshev levels over the depth [-].
+    cfl : float
+        Courant number against √(g(d + A)) [-].
+    grid_error, level_error, time_error : float
+        The three parts of the predicted error [-] (the grid law's at CFL 0.5, the levels', the
+        longer step's over CFL 0.5's).
+    predicted : float
+        Their sum: the predicted relative error of the amplitude at the last gauge [-].
+    relative_cost : float
+        points per depth² × the levels' cost per node and step / CFL [-] (what was minimised).
+    within : bool
+        The predicted error is within the tolerance.
+    """
+
+    points_per_depth: float
+    levels: int
+    cfl: float
+    grid_error: float
+    level_error: float
+    time_error: float
+    predicted: float
+    relative_cost: float
+    within: bool
+
+    def sentence(self, tolerance: float) -> str:
+        """What was chosen and why, in one clause."""
+        parts = (f"grid {self.grid_error:.1e} + levels {self.level_error:.1e} + time step {self.time_error:.1e} "
+                 f"= {self.predicted:.1e}")
+        return (f"{self.levels} levels over the depth, CFL {self.cfl:g}: {parts}"
+                + (f", the least cost (points per depth² × levels' cost / CFL) within tolerance {tolerance:g}"
+                   if self.within else f", the tolerance {tolerance:g} not met at this grid"))
+
+
+def _level_options(scene, laws) -> dict:
+    """Level count → (measured level error at the scene's ε, cost per node and step relative to the fewest levels)."""
+    law = laws.get("potential", {}).get("levels")
+    if law is None:
+        return {}
+    costs = {int(n): float(c) for n, c in law.get("relative_cost", {}).items()}
+    options = {int(n): level_error(int(n), scene, laws=laws) for n in law["error"]}
+    options[int(law["reference"])] = 0.0
+    # a level count without a measured cost: the band's LU, about (levels − 2)² per node
+    return {n: (e, costs.get(n, (n - 2) ** 2 / (min(options) - 2) ** 2)) for n, e in options.items()}
+
+
+def _longest_cfl(budget: float, resolution: float, scene, laws) -> float:
+    """The longest CFL (to 0.01, within the law's ``max_cfl``) whose time error is within ``budget``."""
+    law = time_law(scene, laws=laws)
+    if law is None:
+        return DEFAULT_POTENTIAL_CFL
+    c, r, q, ref = (float(law[k]) for k in ("C", "r", "q", "reference_cfl"))
+    beta_dx = _beta_d(scene, grid_law("potential", scene, laws=laws)) / float(resolution)
+    cfl = (ref ** q + max(budget, 0.0) / (c * beta_dx ** r)) ** (1.0 / q)
+    return max(ref, min(float(law["max_cfl"]), math.floor(cfl * 100.0 + 1e-9) / 100.0))
+
+
+def potential_settings(tolerance: float, scene=None, *, resolution=None, levels=None, cfl=None,
+                       laws=None) -> PotentialSettings:
+    """The potential model's grid, levels and CFL of least cost whose predicted error meets ``tolerance``.
+
+    The predicted error is grid + levels + time step (module docstring); each given knob
+    (``resolution``, ``levels``, ``cfl``) is kept and the others chosen. The grid runs over quarter
+    points per depth from the coarsest the grid law was measured at; each level count measured, and
+    the reference levels, is tried; the CFL is the longest whose time error fits what the grid and
+    the levels leave (at most ``max_cfl``); the cheapest combination within the tolerance is taken.
+    Where none is (a given grid too coarse for the tolerance), the given grid is run with the fewest
+    levels whose error is within a tenth of its grid error (else the reference levels) at CFL 0.5.
+
+    Parameters
+    ----------
+    tolerance : float
+        Relative error allowed on the amplitude at the last gauge [-].
+    scene : Scene, optional
+        Gives ε and β d (default: the grid law's own scene's).
+    resolution : float, optional
+        Grid intervals per depth, if given [-].
+    levels : int, optional
+        Chebyshev levels over the depth, if given [-].
+    cfl : float, optional
+        Courant number against √(g(d + A)), if given [-].
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    PotentialSettings
+    """
+    if tolerance <= 0:
+        raise ConfigError(f"tolerance = {tolerance} must be positive")
+    laws = convergence_laws() if laws is None else laws
+    law = grid_law("potential", scene, laws=laws)
+    if law is None:
+        raise ConfigError(f"no convergence law for model 'potential' in {CONVERGENCE_FILE}; "
+                          f"run the convergence study (benchmarks/README.md)")
+    c, p, beta_d = float(law["C"]), float(law["p"]), _beta_d(scene, law)
+    options = _level_options(scene, laws) or {int(levels or 8): (0.0, 1.0)}
+    if levels is not None:
+        options = {int(levels): (level_error(int(levels), scene, laws=laws), options.get(int(levels), (0, 1.0))[1])}
+    cheapest_level = min(cost for _, cost in options.values())
+    max_cfl = float((time_law(scene, laws=laws) or {}).get("max_cfl", DEFAULT_POTENTIAL_CFL))
+
+    def settings(ppd, n, step):
+        grid = c * (beta_d / ppd) ** p
+        vertical, level_cost = options[n]
+        if step is None:
+            step = _longest_cfl(tolerance - grid - vertical, ppd, scene, laws)
+        timing = time_error(step, ppd, scene, laws=laws)
+        total = grid + vertical + timing
+        return PotentialSettings(float(ppd), int(n), float(step), grid, vertical, timing, total,
+                                 ppd * ppd * level_cost / step, total <= tolerance * (1 + 1e-12))
+
+    if resolution is not None:
+        grids = [float(resolution)]
+    else:
+        # from the coarsest measured grid, in quarter points per depth, while a finer grid could still be cheaper
+        coarsest = math.ceil(beta_d / float(law["beta_dx_max"]) * 4.0 - 1e-9) / 4.0
+        grids = [coarsest + 0.25 * k for k in range(400)]
+    best = None
+    for ppd in grids:
+        if best is not None and ppd * ppd * cheapest_level / (cfl or max_cfl) > best.relative_cost:
+            break
+        for n in options:
+            found = settings(ppd, n, cfl)
+            if found.within and (best is None or found.relative_cost < best.relative_cost):
+                best = found
+    if best is not None:
+        return best
+    ppd = grids[0] if resolution is not None else grids[-1]
+    grid = c * (beta_d / ppd) ** p
+    fewest = [n for n in sorted(options) if options[n][0] <= 0.1 * grid]
+    return settings(ppd, fewest[0] if fewest else max(options), cfl or DEFAULT_POTENTIAL_CFL)
 
 
 def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> float | None:
@@ -197,11 +400,9 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     law = grid_law(model, scene, laws=laws)
     if law is None:
         return None
-    grid = float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
     if model == "potential" and scene is not None:
-        levels = potential_levels(scene.tolerance, laws=laws)
-        grid += level_error(levels, laws=laws) if levels is not None else 0.0
-    return grid
+        return potential_settings(scene.tolerance, scene, resolution=resolution, laws=laws).predicted
+    return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
 
 
 def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) -> str:
@@ -340,11 +541,24 @@ def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
                           f"run the convergence study (benchmarks/README.md)")
     c, p = float(law["C"]), float(law["p"])
     beta_d = _beta_d(scene, law)
-    # the potential model's levels over the depth take their measured error out of the tolerance
-    levels = potential_levels(tolerance, laws=laws) if model == "potential" else None
-    vertical = level_error(levels, laws=laws) if levels is not None else 0.0
+    head = (f"{law['metric']} ≈ {c:.3g} (βΔx)^{p:.2f}"
+            + (f" at ε = {scene.wave.epsilon:g} (read in ε from the laws measured at ε = "
+               + ", ".join(f"{float(e['epsilon']):g}" for e in law["by_epsilon"]) + ")"
+               if "epsilon_range" in law else "")
+            + f", measured by {law['measured_by']} ({law['date']}); ")
+    if model == "potential":
+        # the grid, the levels over the depth and the time step sized together (potential_settings)
+        chosen = potential_settings(tolerance, scene, laws=laws)
+        finest = law.get("beta_dx_min_fitted")
+        beyond = finest is not None and beta_d / chosen.points_per_depth < float(finest) * (1.0 - 1e-9)
+        sources = ", ".join(law[k]["measured_by"] for k in ("levels", "time_step") if k in law)
+        text = (head + f"{chosen.points_per_depth:g} points per depth, " + chosen.sentence(tolerance)
+                + (f" (levels and time step: {sources})" if sources else "")
+                + (f" (extrapolated: the finest run measured had {beta_d / float(finest):.3g})" if beyond else "")
+                + _epsilon_note(law, scene))
+        return chosen.points_per_depth, text, chosen.predicted
     # ε = C (β Δx)^p  ->  β Δx = (tol / C)^(1/p);  resolution = d/Δx = β d / (β Δx)
-    beta_dx = min(((tolerance - vertical) / c) ** (1.0 / p), float(law["beta_dx_max"]))
+    beta_dx = min((tolerance / c) ** (1.0 / p), float(law["beta_dx_max"]))
     resolution = beta_d / beta_dx
     finest = law.get("beta_dx_min_fitted")
     capped = False
@@ -359,15 +573,7 @@ def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
     else:
         # (less a round-off: βd over a βΔx measured at a quarter step must give that step back)
         resolution = float(math.ceil(resolution * 4.0 - 1e-9) / 4.0)
-    predicted = c * (beta_d / resolution) ** p + vertical
-    head = (f"{law['metric']} ≈ {c:.3g} (βΔx)^{p:.2f}"
-            + (f" at ε = {scene.wave.epsilon:g} (read in ε from the laws measured at ε = "
-               + ", ".join(f"{float(e['epsilon']):g}" for e in law["by_epsilon"]) + ")"
-               if "epsilon_range" in law else "")
-            + f", measured by {law['measured_by']} ({law['date']}); ")
-    if levels is not None:
-        head += (f"{levels} levels over the depth (measured level error {vertical:.1e}, within "
-                 f"{LEVEL_SHARE:g} of the tolerance; {law['levels']['measured_by']}); ")
+    predicted = c * (beta_d / resolution) ** p
     if capped and resolution == MAX_SPH_NY:
         text = head + (f"tolerance {tolerance:g} not reachable up to ny = {MAX_SPH_NY} (seed Fig. 10): "
                        f"capped there")

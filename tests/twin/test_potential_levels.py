@@ -1,7 +1,7 @@
 """The potential model's levels over the depth: the stored level errors are the largest changes of the
 study's runs (docs/validation/potential_levels.csv) against their reference levels, recomputed here from
-the raw amplitudes; the sizing takes the fewest levels within a tenth of the tolerance and counts their
-error in the predicted one."""
+the raw amplitudes, and their stored costs the median wall time per node and step of the same runs (the
+joint sizing of grid, levels and time step is tests/twin/test_potential_settings.py)."""
 
 from pathlib import Path
 
@@ -9,17 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from labwave.twin.potential import size_potential
-from labwave.twin.scene import make_scene
-from labwave.twin.sizing import LEVEL_SHARE, convergence_laws, level_error, potential_levels, sized_resolution
+from labwave.twin.sizing import convergence_laws, level_error
 
 RUNS = Path(__file__).resolve().parents[2] / "docs" / "validation" / "potential_levels.csv"
-
-LAWS = {"potential": {"metric": "m", "C": 0.2, "p": 4.0, "beta_d": 0.8, "beta_dx_max": 0.4,
-                      "beta_dx_min_fitted": 0.1, "measured_by": "x", "date": "d",
-                      "levels": {"reference": 12, "error": {"5": 2e-3, "6": 3e-4, "8": 7e-5},
-                                 "measured_by": "y"}}}
-
 
 def test_stored_level_errors_are_the_largest_changes_of_the_study_runs():
     runs = pd.read_csv(RUNS)
@@ -39,27 +31,43 @@ def test_stored_level_errors_are_the_largest_changes_of_the_study_runs():
     assert np.all(np.diff(errors) < 0)
 
 
-@pytest.mark.parametrize("tolerance, levels", [(1e-2, 6), (3e-3, 6), (2.9e-3, 8), (7e-4, 8), (6e-4, 12), (1e-4, 12)])
-def test_fewest_levels_within_a_share_of_the_tolerance(tolerance, levels):
-    assert potential_levels(tolerance, laws=LAWS) == levels
-    assert level_error(levels, laws=LAWS) <= LEVEL_SHARE * tolerance
-    assert potential_levels(tolerance, laws={"potential": {}}) is None
+def test_stored_level_costs_are_the_study_runs_wall_per_node_and_step():
+    runs = pd.read_csv(RUNS)
+    law = convergence_laws()["potential"]["levels"]
+    per = runs.wall_s / (runs.nodes * runs.steps)
+    fewest = runs.levels.min()
+    for n, stored in law["relative_cost"].items():
+        ratios = [per[(runs.levels == int(n)) & (runs.epsilon == e) & (runs.points_per_depth == p)].iloc[0]
+                  / per[(runs.levels == fewest) & (runs.epsilon == e) & (runs.points_per_depth == p)].iloc[0]
+                  for e, p in runs[runs.levels == int(n)][["epsilon", "points_per_depth"]].itertuples(index=False)]
+        assert stored == pytest.approx(np.median(ratios), abs=1e-3)
+    # more levels cost more per node and step (the band's LU grows as (levels − 2)²)
+    costs = [law["relative_cost"][n] for n in sorted(law["relative_cost"], key=int)]
+    assert np.all(np.diff(costs) > 0)
 
 
-def test_sized_prediction_counts_the_levels_error(flume):
-    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
-    tol = 1e-3
-    resolution, text, predicted = sized_resolution("potential", tol, scene, laws=LAWS)
-    grid = 0.2 * (scene.wave.decay * scene.depth / resolution) ** 4
-    assert predicted == pytest.approx(grid + 7e-5, rel=1e-12)
-    assert predicted <= tol and "8 levels" in text
-    # the grid alone gets the tolerance less the levels' share: one step coarser would not meet it
-    assert 0.2 * (scene.wave.decay * scene.depth / (resolution - 0.25)) ** 4 + 7e-5 > tol
+def test_level_error_of_an_unmeasured_count_is_refused():
+    laws = {"potential": {"levels": {"reference": 12, "error": {"5": 2e-3, "6": 3e-4, "8": 7e-5}}}}
+    assert level_error(6, laws=laws) == 3e-4 and level_error(12, laws=laws) == 0.0
+    with pytest.raises(Exception, match="no level error measured for 7 levels"):
+        level_error(7, laws=laws)
 
 
-def test_a_scene_is_sized_with_the_levels_of_its_tolerance(flume):
-    for tolerance, levels in ((1e-2, potential_levels(1e-2)), (1e-3, potential_levels(1e-3))):
-        scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=tolerance)
-        assert size_potential(scene, 2.0).levels == levels
-    assert potential_levels(1e-2) < potential_levels(1e-3)
-    assert size_potential(scene, 2.0, levels=10).levels == 10
+def test_level_error_is_read_at_the_scenes_epsilon(flume):
+    from labwave.twin.scene import make_scene
+
+    runs = pd.read_csv(RUNS)
+    law = convergence_laws()["potential"]["levels"]
+    for entry in law["by_epsilon"]:
+        at_eps = runs[runs.epsilon == entry["epsilon"]]
+        scene = make_scene(flume, "rayleigh", "gm", 0.3, entry["epsilon"])
+        for n, stored in entry["error"].items():
+            assert stored == pytest.approx(at_eps[at_eps.levels == int(n)].level_error.max(), rel=1e-5)
+            assert level_error(int(n), scene) == pytest.approx(stored, rel=1e-9)
+            assert stored <= law["error"][n]                     # the largest over every ε bounds each ε's
+    # between two measured ε the logarithm is linear in ε; beyond them the nearest ε's
+    by_eps = {e["epsilon"]: e["error"]["6"] for e in law["by_epsilon"]}
+    mid = make_scene(flume, "rayleigh", "gm", 0.3, 0.45)
+    assert level_error(6, mid) == pytest.approx(np.sqrt(by_eps[0.3] * by_eps[0.6]), rel=1e-9)
+    assert level_error(6, make_scene(flume, "rayleigh", "gm", 0.3, 0.7)) == pytest.approx(by_eps[0.6])
+    assert level_error(6) == law["error"]["6"]

@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 
 from labwave.twin.scene import make_scene
-from labwave.twin.sizing import convergence_laws, extrapolation_note, grid_law, predicted_error, sized_resolution
+from labwave.twin.sizing import convergence_laws, extrapolation_note, grid_law, potential_settings, predicted_error, \
+    sized_resolution
 
 VALIDATION = Path(__file__).resolve().parents[2] / "docs" / "validation"
 
@@ -80,13 +81,17 @@ def test_the_law_is_read_at_the_scenes_epsilon(flume):
 
 @pytest.mark.parametrize("epsilon", [0.1, 0.3, 0.6])
 @pytest.mark.parametrize("tolerance", [1e-2, 1e-3])
-def test_sized_resolution_is_the_coarsest_within_the_tolerance(flume, epsilon, tolerance):
+def test_sized_resolution_is_the_cheapest_within_the_tolerance(flume, epsilon, tolerance):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, epsilon, tolerance=tolerance)
     ppd, text, predicted = sized_resolution("potential", tolerance, scene)
     assert predicted == pytest.approx(predicted_error("potential", ppd, scene))
     law = grid_law("potential", scene)
     assert predicted <= tolerance
-    # one step coarser would not meet it, unless that step is coarser than the coarsest run measured
-    if ppd - 0.25 >= scene.wave.decay * scene.depth / law["beta_dx_max"]:
-        assert predicted_error("potential", ppd - 0.25, scene) > tolerance
+    # one step coarser or finer, with its own levels and time step, would not meet it or would cost more
+    # (the steps coarser than the coarsest run measured are not tried)
+    chosen = potential_settings(tolerance, scene)
+    for other in (ppd - 0.25, ppd + 0.25):
+        if other >= scene.wave.decay * scene.depth / law["beta_dx_max"]:
+            beside = potential_settings(tolerance, scene, resolution=other)
+            assert not beside.within or beside.relative_cost >= chosen.relative_cost
     assert f"at ε = {epsilon:g}" in text

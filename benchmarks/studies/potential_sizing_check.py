@@ -1,0 +1,85 @@
+"""The potential model's sizing (grid, levels and time step together) against converged runs, scene by scene.
+
+Scenes: Rayleigh by GM on the bundled flume at the scenes the laws were measured on — d = 0.3 m at
+ε = 0.1, 0.3 (the seed's) and 0.6, and d = 0.25 m at ε = 0.3 — and d = 0.4 m at ε = 0.3 (a depth no law was
+measured at). Each scene runs once converged (the finest grid of its refinement ladder, :data:`REFERENCES`:
+8 levels, CFL 0.5) and then as the twin sizes it (:func:`labwave.twin.sizing.potential_settings`:
+points per depth, levels and CFL) at each --tolerances; the error of a sized run is
+A_last(sized)/A_last(converged) − 1 of the main pulse's amplitude at the last gauge, against the error
+the sizing predicts (grid + levels + time step). A sized run not coarser than its scene's converged one
+is not run; one less than :data:`INDEPENDENT` times coarser is run but marked ``independent = False``
+(ε = 0.6 at 1e-3: 15.75 points per depth against the converged 16, whose own error is about 3e-4: no check).
+
+Prints one line per run and writes docs/validation/potential_sizing_check.csv. About 8 minutes on 2
+shared cores.
+
+    python -m benchmarks.studies.potential_sizing_check [--tolerances 1e-2 1e-3]
+"""
+
+from __future__ import annotations
+
+import time
+
+import pandas as pd
+
+from benchmarks._common import VALIDATION, machine, parser, seed_scene, today, write_csv
+from benchmarks.studies.potential_refinement import amplitudes
+from labwave.twin.potential import DEFAULT_CFL, DEFAULT_LEVELS, run_potential
+from labwave.twin.sizing import potential_settings
+
+RUNS = VALIDATION / "potential_sizing_check.csv"
+INDEPENDENT = 1.5
+"""Least ratio of the converged run's points per depth to a sized run's for the comparison to check it."""
+
+REFERENCES = {(0.3, 0.1): 6.0, (0.3, 0.3): 8.0, (0.3, 0.6): 16.0, (0.25, 0.3): 8.0, (0.4, 0.3): 8.0}
+"""(depth [m], ε [-]) → points per depth of the converged run (the finest of the refinement studies' ladders;
+d = 0.4 m: as d = 0.3 m's at ε = 0.3)."""
+
+
+def main(argv=None) -> None:
+    ap = parser(__doc__)
+    ap.add_argument("--tolerances", type=float, nargs="+", default=[1e-2, 1e-3], help="tolerances sized for")
+    ap.add_argument("--scenes", nargs="+", default=[f"{d:g}:{e:g}" for d, e in REFERENCES],
+                    help="depth:epsilon of the scenes (default all of REFERENCES)")
+    args = ap.parse_args(argv)
+    rows = []
+    for spec in args.scenes:
+        depth, eps = map(float, spec.split(":"))
+        finest = REFERENCES[(depth, eps)]
+        scene = seed_scene(depth=depth, epsilon=eps)
+        start = time.perf_counter()
+        ref = run_potential(scene, resolution=finest, levels=DEFAULT_LEVELS, cfl=DEFAULT_CFL, progress=False)
+        converged = amplitudes(ref)[-1] / scene.wave.amplitude
+        print(f"d {depth:g} eps {eps:g}: converged run {finest:g} points per depth x {DEFAULT_LEVELS} levels, "
+              f"CFL {DEFAULT_CFL:g}: A(last)/A {converged:.6f}, {time.perf_counter() - start:.1f} s", flush=True)
+        for tol in args.tolerances:
+            chosen = potential_settings(tol, seed_scene(depth=depth, epsilon=eps, tolerance=tol))
+            row = {"depth": depth, "epsilon": eps, "tolerance": tol, "points_per_depth": chosen.points_per_depth,
+                   "levels": chosen.levels, "cfl": chosen.cfl, "grid_error": chosen.grid_error,
+                   "level_error": chosen.level_error, "time_error": chosen.time_error,
+                   "predicted_error": chosen.predicted, "reference_points_per_depth": finest,
+                   "A_last_converged": converged}
+            if chosen.points_per_depth >= finest:
+                print(f"  tol {tol:g}: sized {chosen.points_per_depth:g} points per depth, not finer than the "
+                      f"converged run: not run", flush=True)
+                continue
+            sized_scene = seed_scene(depth=depth, epsilon=eps, tolerance=tol)
+            start = time.perf_counter()
+            ds = run_potential(sized_scene, progress=False)
+            wall = time.perf_counter() - start
+            a_last = amplitudes(ds)[-1] / scene.wave.amplitude
+            error = a_last / converged - 1.0
+            rows.append({**row, "nodes": ds.attrs["nodes"], "steps": ds.attrs["steps"], "wall_s": wall,
+                         "A_last_over_target": a_last, "error": error, "within": abs(error) <= chosen.predicted,
+                         "independent": finest >= INDEPENDENT * chosen.points_per_depth})
+            print(f"  tol {tol:g}: {chosen.points_per_depth:g} ppd x {chosen.levels} levels, CFL {chosen.cfl:g} "
+                  f"({ds.attrs['nodes']} x {ds.attrs['levels']}, {ds.attrs['steps']} steps, {wall:.1f} s): "
+                  f"error {error:+.2e}, predicted {chosen.predicted:.2e} "
+                  f"({'within' if abs(error) <= chosen.predicted else 'NOT within'})", flush=True)
+    df = pd.DataFrame(rows)
+    df["date"], df["machine"] = today(), machine()
+    write_csv(df, RUNS, float_format="%.10g")
+
+
+if __name__ == "__main__":
+    main()

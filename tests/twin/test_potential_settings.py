@@ -1,0 +1,115 @@
+"""The potential model's grid, levels and time step sized together (labwave.twin.sizing.potential_settings).
+
+On synthetic laws the choice is the least-cost one a brute-force search over grids, levels and CFL finds,
+and its predicted error is the sum of the three laws' terms; on the stored laws the time-step law bounds
+every run of its study (docs/validation/potential_time_step.csv, recomputed from the raw amplitudes), its
+longest CFL is below every CFL that diverged there, and the sized runs of the sizing check
+(docs/validation/potential_sizing_check.csv, benchmarks/studies/potential_sizing_check.py) landed within
+their predicted error of each scene's converged run."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from labwave.twin.potential import size_potential
+from labwave.twin.scene import make_scene
+from labwave.twin.sizing import convergence_laws, potential_settings, predicted_error, sized_resolution, time_error, \
+    time_law
+
+VALIDATION = Path(__file__).resolve().parents[2] / "docs" / "validation"
+
+LAWS = {"potential": {"metric": "m", "C": 0.2, "p": 4.0, "beta_d": 0.8, "beta_dx_max": 0.4,
+                      "beta_dx_min_fitted": 0.1, "measured_by": "x", "date": "d",
+                      "levels": {"reference": 12, "error": {"5": 2e-3, "6": 3e-4, "8": 7e-5},
+                                 "relative_cost": {"5": 1.0, "6": 1.8, "8": 4.0, "12": 11.0}, "measured_by": "y"},
+                      "time_step": {"reference_cfl": 0.5, "max_cfl": 1.0, "measured_by": "z",
+                                    "by_epsilon": [{"epsilon": 0.3, "C": 0.2, "r": 4.0, "q": 4.0}]}}}
+
+
+def _brute_force(tolerance, beta_d):
+    """The least cost ppd² × level cost / CFL over ppd in quarters from 2, the levels and CFL in hundredths."""
+    best = None
+    level = LAWS["potential"]["levels"]
+    errors = {**{int(n): e for n, e in level["error"].items()}, 12: 0.0}
+    for ppd in np.arange(2.0, 12.0, 0.25):
+        bdx = beta_d / ppd
+        for n, e in errors.items():
+            for cfl in np.arange(0.5, 1.0 + 1e-9, 0.01):
+                total = 0.2 * bdx ** 4 + e + 0.2 * bdx ** 4 * (cfl ** 4 - 0.5 ** 4)
+                cost = ppd * ppd * level["relative_cost"][str(n)] / cfl
+                if total <= tolerance and (best is None or cost < best[0] - 1e-9):
+                    best = (cost, ppd, n, round(cfl, 2), total)
+    return best
+
+
+@pytest.mark.parametrize("tolerance", [1e-2, 3e-3, 1e-3, 3e-4])
+def test_the_choice_is_the_least_cost_within_the_tolerance(flume, tolerance):
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=tolerance)
+    chosen = potential_settings(tolerance, scene, laws=LAWS)
+    cost, ppd, levels, cfl, total = _brute_force(tolerance, scene.wave.decay * scene.depth)
+    assert (chosen.points_per_depth, chosen.levels) == (ppd, levels)
+    assert chosen.cfl == pytest.approx(cfl, abs=0.011) and chosen.relative_cost == pytest.approx(cost, rel=0.02)
+    bdx = scene.wave.decay * scene.depth / chosen.points_per_depth
+    assert chosen.grid_error == pytest.approx(0.2 * bdx ** 4, rel=1e-12)
+    assert chosen.time_error == pytest.approx(0.2 * bdx ** 4 * (chosen.cfl ** 4 - 0.5 ** 4), rel=1e-12)
+    assert chosen.predicted == pytest.approx(chosen.grid_error + chosen.level_error + chosen.time_error, rel=1e-12)
+    assert chosen.within and chosen.predicted <= tolerance
+    # the twin's sizing reports the same choice and error
+    ppd_sized, text, predicted = sized_resolution("potential", tolerance, scene, laws=LAWS)
+    assert ppd_sized == chosen.points_per_depth and predicted == chosen.predicted
+    assert f"{chosen.levels} levels over the depth, CFL {chosen.cfl:g}" in text
+
+
+def test_given_knobs_are_kept_and_a_too_coarse_grid_says_so(flume):
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=1e-3)
+    assert potential_settings(1e-3, scene, resolution=5.0, laws=LAWS).points_per_depth == 5.0
+    fixed = potential_settings(1e-3, scene, resolution=5.0, levels=8, cfl=0.7, laws=LAWS)
+    assert (fixed.levels, fixed.cfl) == (8, 0.7)
+    coarse = potential_settings(1e-3, scene, resolution=2.0, laws=LAWS)    # grid error alone 1.9e-3
+    assert not coarse.within and coarse.cfl == 0.5 and coarse.level_error <= 0.1 * coarse.grid_error
+    assert "not met" in coarse.sentence(1e-3)
+    assert predicted_error("potential", 2.0, scene, laws=LAWS) == coarse.predicted
+
+
+def test_time_error_law(flume):
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    bdx = scene.wave.decay * scene.depth / 4.0
+    assert time_error(0.5, 4.0, scene, laws=LAWS) == 0.0 == time_error(0.3, 4.0, scene, laws=LAWS)
+    assert time_error(1.0, 4.0, scene, laws=LAWS) == pytest.approx(0.2 * bdx ** 4 * (1 - 0.5 ** 4), rel=1e-12)
+    assert time_error(1.0, 4.0, scene, laws={"potential": {}}) == 0.0
+
+
+def test_stored_time_law_bounds_its_study_runs_and_stays_below_divergence(flume):
+    runs = pd.read_csv(VALIDATION / "potential_time_step.csv")
+    law = convergence_laws()["potential"]["time_step"]
+    assert law["max_cfl"] < runs[runs.diverged].cfl.min()
+    ran = runs[~runs.diverged.astype(bool)]
+    for (depth, eps, ppd), grid in ran.groupby(["depth", "epsilon", "points_per_depth"]):
+        scene = make_scene(flume, "rayleigh", "gm", depth, eps)
+        reference = grid[grid.cfl == law["reference_cfl"]].A_last_over_target.iloc[0]
+        for cfl, a_last in zip(grid.cfl, grid.A_last_over_target):
+            change = abs(a_last / reference - 1.0)           # recomputed from the raw amplitudes
+            assert change <= time_error(cfl, ppd, scene) * (1 + 1e-3) + 1e-12, (depth, eps, ppd, cfl)
+    # RK4: about fourth order in the CFL at every ε
+    for entry in law["by_epsilon"]:
+        assert 3.5 < entry["q"] < 4.5
+    assert time_law(None)["C"] == max(e["C"] for e in law["by_epsilon"])
+
+
+def test_a_run_is_sized_as_the_sizing_says(flume):
+    for tolerance in (1e-2, 1e-3):
+        scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=tolerance)
+        chosen = potential_settings(tolerance, scene)
+        size = size_potential(scene, chosen.points_per_depth)
+        assert (size.levels, size.cfl) == (chosen.levels, chosen.cfl)
+        assert size_potential(scene, 2.0, levels=10, cfl=0.5).levels == 10
+
+
+def test_the_sizing_check_runs_landed_within_their_predicted_error():
+    runs = pd.read_csv(VALIDATION / "potential_sizing_check.csv")
+    runs = runs[runs.reference_points_per_depth >= 1.5 * runs.points_per_depth]     # a finer reference only
+    assert len(runs) >= 8 and set(runs.tolerance) == {1e-2, 1e-3} and runs.independent.all()
+    error = np.abs(runs.A_last_over_target / runs.A_last_converged - 1.0)      # recomputed
+    assert np.all(error <= runs.predicted_error), runs[error > runs.predicted_error]
