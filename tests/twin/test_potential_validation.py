@@ -82,7 +82,7 @@ def test_seed_scene_converged_at_the_sized_resolution(flume):
 
     runs = Path(__file__).resolve().parents[2] / "docs" / "validation" / "potential_refinement.csv"
     finest = pd.read_csv(runs).sort_values("points_per_depth").iloc[-1]
-    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=1e-3)     # its levels and CFL sized for 1e-3 too
     ppd = size_for_tolerance("potential", 1e-3, scene)
     assert ppd < finest["points_per_depth"]
     ds = run_potential(scene, resolution=ppd, progress=False)
