@@ -7,7 +7,7 @@ finest run, ny = 16, is 8 % from it), as a power law ε_A = C (β Δx)^p in the
 grid spacing Δx made dimensionless with the wave's decay β — is stored as data in
 ``labwave/twin/data/convergence.json`` with the study that measured it (see
 ``benchmarks/README.md``). A model is sized at the
-coarsest resolution whose predicted error is within the tolerance, but never
+coarsest resolution whose predicted error is within the tolerance (the potential model: below), but never
 coarser than the coarsest resolution the study measured (the law is not known
 beyond it), and an SPH run never finer than the finest one measured (nor than
 :data:`MAX_SPH_NY`).
@@ -496,7 +496,8 @@ def model_error_resolution(model: str, scene, *, laws=None) -> float | None:
 
 
 def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -> float:
-    """The coarsest resolution whose measured error law meets ``tolerance``.
+    """The coarsest resolution whose measured error law meets ``tolerance`` (the potential model's: that of
+    the least-cost grid, levels and time step within it, :func:`potential_settings`).
 
     Parameters
     ----------
