@@ -844,11 +844,12 @@ def rk4_step(dt, motion, eta, phis, z_bed, z_mean, totals, grid, sizes, consts, 
 
 
 @njit
-def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
+def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, local, over_bed, out):
     """What :meth:`PotentialFlume._check` judges, into ``out``: (1 if η and w are finite else 0, the
     lowest depth D/d, its node, the largest |η_x| in the open tank (0 if none), its node, the highest
     η/d in the open tank (−inf if none), its node); the open tank is farther than ``runup_depths`` depths
-    from either wall."""
+    from either wall. ``over_bed``: the highest crest is η/h with ``local`` the still depth h on the
+    nodes [m] (unread on a flat bed)."""
     n = eta.size
     finite = 1.0
     lowest = np.inf
@@ -868,7 +869,11 @@ def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
             if abs(eta_x[i]) > slope:
                 slope = abs(eta_x[i])
                 i_slope = i
-            if eta[i] > highest:
+            if over_bed:
+                if eta[i] / local[i] > highest:
+                    highest = eta[i] / local[i]
+                    i_high = i
+            elif eta[i] > highest:
                 highest = eta[i]
                 i_high = i
     out[0] = finite
@@ -876,7 +881,7 @@ def check_values(eta, w, depth, eta_x, ell, xi, still_depth, runup_depths, out):
     out[2] = i_low
     out[3] = slope
     out[4] = i_slope
-    out[5] = highest / still_depth
+    out[5] = highest if over_bed else highest / still_depth
     out[6] = i_high
 
 
@@ -933,7 +938,7 @@ def advance(steps, dt, t, motion, x_paddle0, eta, phis, z_bed, z_mean, totals, g
     """Up to ``steps`` RK4 steps (:func:`rk4_step`) from time ``t`` [s], recording after each the gauges
     at the DAQ samples it passed (:func:`record_samples`) and a row of ``history`` (t, ∫η dx, energy,
     work, |flux correction|), and stopping at the first state that :func:`check_values` flags
-    (``limits``: the smallest D/d, the largest open-tank slope, the highest open-tank η/d).
+    (``limits``: the smallest D/d, the largest open-tank slope, the highest open-tank η/d, η/h over a bed).
 
     ``motion`` (steps, 3, 3): the piston's x, u, a at each step's start, middle and end. ``progress``
     int64 (steps done, next sample, the failed factorisation's info: > 0 in a stage of the step, which
@@ -960,7 +965,8 @@ def advance(steps, dt, t, motion, x_paddle0, eta, phis, z_bed, z_mean, totals, g
         if info != 0:
             progress[2] = info
             return
-        check_values(eta, f_w[0], f_depth[0], f_eta_x[0], scalars[0, 6], xi, d, limits[3], checks)
+        check_values(eta, f_w[0], f_depth[0], f_eta_x[0], scalars[0, 6], xi, d, limits[3], work[21],
+                     sizes[5] == 0, checks)                # work[21]: the new state's still depth h (stage 0)
         if checks[0] == 0.0 or checks[1] < limits[0] or checks[3] > limits[1] or checks[5] > limits[2]:
             progress[3] = 1
             return

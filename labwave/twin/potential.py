@@ -143,7 +143,8 @@ condition (φ̃_t gains −Ψ), booked as ``dissipated``, and a leak q through t
 Where it fails, it says so: in the open tank (farther than
 :data:`WALL_RUNUP_DEPTHS` from a wall, where run-up is no breaking) a crest
 steepening towards overturning (surface slope past :data:`MAX_SLOPE`) or a crest
-past the highest solitary wave; anywhere, a trough touching the bed or a state
+past the highest solitary wave (η/d past :data:`HIGHEST_WAVE_EPSILON`; over a bed η/h, h the
+still depth under the crest); anywhere, a trough touching the bed or a state
 that is no longer finite raise
 :class:`~labwave.errors.SimulationError` with the step, time and cause, and
 the gauges recorded until then (``.partial``).
@@ -722,8 +723,10 @@ class PotentialFlume:
         """Raise SimulationError where the flow leaves what the model holds (the values by
         :func:`labwave.twin._potential_kernels.check_values`)."""
         values = self._check_out
+        local = self.still_depth(self._paddle_at(self.t)[0])[0]     # h on the nodes (d on a flat bed)
         self._kernels.check_values(np.asarray(eta, dtype=float), fields["w"], fields["depth"], fields["eta_x"],
-                                   float(fields["ell"]), self.xi, self.depth, WALL_RUNUP_DEPTHS, values)
+                                   float(fields["ell"]), self.xi, self.depth, WALL_RUNUP_DEPTHS, local,
+                                   self.bed is not None, values)
         finite, lowest, i_low, slope, i_slope, highest, i_high = values
         if not finite:
             self._fail("the state is no longer finite (diverged)")
@@ -738,6 +741,11 @@ class PotentialFlume:
             i = int(i_slope)
             self._fail(f"the surface slope reached {slope:.2f} > {MAX_SLOPE:g} at x = {self.x_of(i):.3f} m: "
                        f"a crest steepening towards overturning, which potential flow on a σ-grid cannot hold")
+        if highest > HIGHEST_WAVE_EPSILON and self.bed is not None:
+            i = int(i_high)
+            self._fail(f"the crest reached η/h = {highest:.3f} at x = {self.x_of(i):.3f} m over a still depth "
+                       f"h = {local[i]:.4f} m, past the highest solitary wave on that depth "
+                       f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
         if highest > HIGHEST_WAVE_EPSILON:
             self._fail(f"the crest reached η/d = {highest:.3f} at x = {self.x_of(int(i_high)):.3f} m, past the "
                        f"highest solitary wave "

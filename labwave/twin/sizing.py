@@ -384,3 +384,66 @@ def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
                        + (f" (extrapolated: the finest run measured had {beta_d / float(finest):.3g})"
                           if beyond else "")) + _epsilon_note(law, scene)
     return resolution, text, predicted
+
+
+# ---- over a bed ---------------------------------------------------------------------------------
+def path_depth(scene) -> tuple[float, float]:
+    """The shallowest still depth on the wave's path, paddle (x = 0) to the last gauge, and its x [m].
+
+    The bed is linear between its points (:meth:`labwave.flume.Flume.bed_height`), so the shallowest
+    depth is at one of them or at an end of the path; the first such x is returned.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    (float, float)
+        Still depth h_min = d − b [m] and its x from mid-stroke [m] (d and 0 on a flat bed).
+    """
+    last = float(np.max(scene.gauge_x))
+    xs = np.array(sorted({0.0, last, *(float(x) for x, _ in scene.flume.bed if 0.0 <= float(x) <= last)}))
+    depths = scene.depth - scene.flume.bed_height(xs)
+    k = int(np.argmin(depths))
+    return float(depths[k]), float(xs[k])
+
+
+def local_scene(scene):
+    """The scene's wave as the flat-bed laws see it at the shallowest still depth on its path.
+
+    The target amplitude A = ε d over h_min (:func:`path_depth`): the same theory's wave of
+    ε = A / h_min on h_min, with the scene's tolerance; what :func:`bed_predicted_error` and
+    :func:`sized_resolution_bed` read the flat-bed laws at.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``wave`` (SolitaryWave), ``depth`` [m], ``tolerance`` [-], ``resolution`` (None).
+    """
+    from types import SimpleNamespace
+
+    h_min, _ = path_depth(scene)
+    wave = type(scene.wave).from_epsilon(h_min, scene.wave.amplitude / h_min)
+    return SimpleNamespace(wave=wave, depth=h_min, tolerance=scene.tolerance, resolution=None)
+
+
+def bed_predicted_error(model: str, resolution: float, scene, *, laws=None) -> float | None:
+    """The flat-bed law's relative amplitude error at the shallowest still depth on the wave's path [-].
+
+    The grid's spacing Δx = d / ``resolution`` (d the paddle's depth) is h_min / Δx intervals per local
+    depth; the law is read there with the local ε = A / h_min (:func:`local_scene`). On a flat bed it
+    is :func:`predicted_error`'s.
+
+    Parameters
+    ----------
+    model : str
+        ``sgn`` or ``potential``.
+    resolution : float
+        Grid intervals per depth at the paddle [-].
+    scene : Scene
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+    """
+    local = local_scene(scene)
+    return predicted_error(model, float(resolution) * local.depth / scene.depth, local, laws=laws)

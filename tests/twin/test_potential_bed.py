@@ -197,14 +197,51 @@ def test_the_layers_and_the_leak_run_over_a_bed_and_the_water_with_the_leaked_is
     assert ds.attrs["dissipated"] > 0.0 and abs(ds.attrs["leaked_volume"]) > 1e-3
 
 
-def test_a_crest_past_the_highest_wave_stops_the_run_naming_the_place():
-    """A crest of 0.86 d (past the highest solitary wave's 0.833) over the slope's top at 2.5 m: the
-    model stops at once with the cause and the crest's x."""
+def test_a_crest_past_the_highest_wave_on_the_local_depth_stops_the_run_naming_the_place():
+    """Over a bed the crest's limit is the highest solitary wave on the still depth under it, h(x): a crest
+    of 0.70 d (below 0.833 of the paddle's depth d) on the shelf at 0.75 d is 0.933 h, past it: the model
+    stops at once with the cause, the crest's x and h. The same crest over the flat bed, and one of 0.60 d
+    (0.8 h) on the shelf, run on; 0.86 d over the flat bed stops as before, by η/d."""
     from labwave.errors import SimulationError
 
+    def crest(flume, height):
+        x = flume.x_of(np.arange(flume.nodes))
+        flume.set_state(height * np.exp(-0.5 * ((x - 2.9) / 0.2) ** 2), np.zeros(flume.nodes))
+        flume.current_rates()
+
     f = _sloped(81)
-    x = f.x_of(np.arange(f.nodes))
-    f.set_state(0.86 * DEPTH * np.exp(-0.5 * ((x - 2.5) / 0.2) ** 2), np.zeros(f.nodes))
-    with pytest.raises(SimulationError, match=r"the crest reached η/d = 0\.860 at x = 2\.500 m, past the highest "
-                                              r"solitary wave"):
-        f.current_rates()
+    h = f.still_depth(0.0)[0][np.argmin(np.abs(f.x_of(np.arange(f.nodes)) - 2.9))]
+    assert h == pytest.approx(DEPTH - SLOPE[-1][1], abs=1e-6)          # the shelf's 0.225 m
+    for compiled in (True, False):
+        with pytest.raises(SimulationError, match=r"the crest reached η/h = 0\.933 at x = 2\.900 m over a still "
+                                                  r"depth h = 0\.2250 m, past the highest solitary wave on that "
+                                                  r"depth"):
+            crest(_sloped(81, compiled=compiled), 0.70 * DEPTH)
+    crest(_sloped(81), 0.60 * DEPTH)                                  # 0.8 h: below the limit
+    flat = PotentialFlume(LENGTH, DEPTH, 81, 6, SinePiston(0.0, 1.0))
+    crest(flat, 0.70 * DEPTH)                                         # 0.7 d over the flat bed
+    with pytest.raises(SimulationError, match=r"the crest reached η/d = 0\.860 at x = 2\.900 m, past the highest "
+                                              r"solitary wave \(ε"):
+        crest(PotentialFlume(LENGTH, DEPTH, 81, 6, SinePiston(0.0, 1.0)), 0.86 * DEPTH)
+
+
+def test_the_local_crest_limit_stops_a_run_over_a_shelf():
+    """The compiled step loop judges the crest on the local depth too: a wave of ε = 0.3 at the paddle run
+    up 1:5 onto a shelf at d/3 stops where its crest passes 0.833 h, on the slope's top, naming the x and
+    the still depth there; that crest is far below 0.833 d, which stopped no such run before."""
+    from labwave.errors import SimulationError
+    from labwave.flume import load_flume
+    from labwave.twin.scene import make_scene
+
+    flume = dataclasses.replace(load_flume("iitb_hr_wallingford"), length=8.0,
+                                bed=((0.0, 0.0), (1.5, 0.0), (2.5, 0.2)))
+    scene = make_scene(flume, "rayleigh", "gm", DEPTH, 0.3, gauges=(("G1", 1.0), ("G2", 4.0)))
+    with pytest.raises(SimulationError, match="past the highest solitary wave on that depth") as caught:
+        run_potential(scene, 2.0, progress=False)
+    message = str(caught.value)
+    ratio = float(message.split("η/h = ")[1].split(" ")[0])
+    x = float(message.split(" at x = ")[1].split(" m")[0])
+    h = float(message.split("still depth h = ")[1].split(" m")[0])
+    assert 1.5 < x < 3.0 and h == pytest.approx(DEPTH - float(flume.bed_height(x)), abs=0.01)
+    assert 0.833 < ratio and ratio * h < 0.5 * DEPTH                   # past 0.833 h, not near 0.833 d
+    assert caught.value.partial is not None
