@@ -53,6 +53,7 @@ from labwave.twin.sizing import (  # noqa: F401  (public names of the sizing, al
     CONVERGENCE_FILE,
     DEFAULT_SPH_NY,
     MAX_SPH_NY,
+    bed_note,
     convergence_laws,
     extrapolation_note,
     model_error,
@@ -292,8 +293,7 @@ def _sized(spec, scene, resolution):
         sizing += extrapolation_note(spec.name, res, scene)
     else:
         res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene)
-    if not scene.flume.flat_bed:
-        sizing += "; the law is measured on a flat bed: the bed's effect on the error is not yet measured"
+    sizing += bed_note(spec.name, scene)
     return res, sizing, predicted, spec.size(scene, res)
 
 

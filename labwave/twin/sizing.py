@@ -189,10 +189,13 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
     resolution : float
         Grid intervals per depth (SGN, potential) or particles over the depth (SPH) [-].
     scene : Scene, optional
-        Gives β d (default: the law's own scene's).
+        Gives β d (default: the law's own scene's); over a bed (SGN, potential), the law is read at
+        the shallowest still depth on the wave's path (:func:`bed_predicted_error`).
     laws : dict, optional
         Convergence laws (default: the package's stored ones).
     """
+    if _sized_over_bed(model, scene):
+        return bed_predicted_error(model, resolution, scene, laws=laws)
     laws = convergence_laws() if laws is None else laws
     law = grid_law(model, scene, laws=laws)
     if law is None:
@@ -215,6 +218,9 @@ def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) 
         ``""`` inside the measured range or without a law; else a clause (starting ``"; "``)
         saying that the predicted error is an extrapolation.
     """
+    if _sized_over_bed(model, scene):
+        local = local_scene(scene)
+        return extrapolation_note(model, float(resolution) * local.depth / scene.depth, local, laws=laws)
     law = grid_law(model, scene, laws=laws)
     if law is None or "beta_dx_max" not in law:
         return ""
@@ -320,7 +326,8 @@ def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -
 def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
     """The resolution for ``tolerance``, how it was found, and the error the law predicts there.
 
-    Parameters are those of :func:`size_for_tolerance`.
+    Parameters are those of :func:`size_for_tolerance`. A scene over a bed is sized, for SGN and the
+    potential model, by :func:`sized_resolution_bed`; a flat one (and SPH's) as below.
 
     Returns
     -------
@@ -330,6 +337,8 @@ def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
     """
     if tolerance <= 0:
         raise ConfigError(f"tolerance = {tolerance} must be positive")
+    if _sized_over_bed(model, scene):
+        return sized_resolution_bed(model, tolerance, scene, laws=laws)
     laws = convergence_laws() if laws is None else laws
     law = grid_law(model, scene, laws=laws)
     if law is None:
@@ -447,3 +456,75 @@ def bed_predicted_error(model: str, resolution: float, scene, *, laws=None) -> f
     """
     local = local_scene(scene)
     return predicted_error(model, float(resolution) * local.depth / scene.depth, local, laws=laws)
+
+
+BED_SIZED_MODELS = ("sgn", "potential")
+"""Models whose sizing over a bed reads the flat law at the shallowest still depth on the wave's path
+(:func:`sized_resolution_bed`): those ``benchmarks/studies/bed_sizing.py`` measured over a bed."""
+
+BED_SIZING_STUDY = "benchmarks/studies/bed_sizing.py"
+
+
+def _sized_over_bed(model: str, scene) -> bool:
+    """Whether ``model`` on ``scene`` is sized by the bed's rule: a scene whose flume's bed is not flat."""
+    flume = getattr(scene, "flume", None)
+    return model in BED_SIZED_MODELS and flume is not None and not flume.flat_bed
+
+
+def sized_resolution_bed(model: str, tolerance: float, scene, *, laws=None):
+    """:func:`sized_resolution` over a bed: the flat law read at the shallowest still depth on the path.
+
+    The resolution the flat law asks for at h_min with the local ε = A / h_min (:func:`local_scene`),
+    in intervals per local depth, times d / h_min: grid intervals per depth at the paddle, rounded up
+    to a quarter. ``benchmarks/studies/bed_sizing.py`` measured it: on a 1:20 slope to a shelf at
+    0.625 d (ε = 0.1) and a 1:10 slope to one at 0.5 d (ε = 0.2) it bounds the grid error at the last
+    gauge of SGN and the potential model at every resolution run (1.5 … 4 per depth against 8), by 3.4
+    to 100 times; the flat law at the paddle's depth fell below the measured error on the steeper shelf
+    at every resolution, to 0.057 of it (docs/validation/bed_sizing.md). Not measured beyond those
+    slopes, shelves and local ε (≤ 0.4), nor on a beach that runs dry.
+
+    Parameters
+    ----------
+    model : str
+        ``sgn`` or ``potential``.
+    tolerance : float
+        Relative error allowed on the amplitude at the last gauge [-].
+    scene : Scene
+        Over a bed.
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    (float, str, float or None)
+        As :func:`sized_resolution`: grid intervals per depth at the paddle [-], how it was found, the
+        predicted relative amplitude error [-].
+    """
+    local = local_scene(scene)
+    h_min, x_min = path_depth(scene)
+    per_local, text, _ = sized_resolution(model, tolerance, local, laws=laws)
+    resolution = float(math.ceil(per_local * scene.depth / h_min * 4.0 - 1e-9) / 4.0)
+    predicted = bed_predicted_error(model, resolution, scene, laws=laws)
+    head = (f"over the bed, the flat law read at the shallowest still depth on the wave's path, h = {h_min:.4g} m "
+            f"at x = {x_min:g} m, with its ε = {local.wave.epsilon:.3g}: {per_local:g} per local depth, "
+            f"{resolution:g} per depth at the paddle; ")
+    return resolution, head + text, predicted
+
+
+def bed_note(model: str, scene) -> str:
+    """What a twin's sizing text adds for a bed: ``""`` on a flat bed; for a model sized over a bed by
+    :func:`sized_resolution_bed`, that the rule was measured (and by which study); else that the law is
+    a flat bed's, its error over a bed not yet measured.
+
+    Parameters
+    ----------
+    model : str
+    scene : Scene
+    """
+    if scene.flume.flat_bed:
+        return ""
+    if model in BED_SIZED_MODELS:
+        return (f"; over the bed the predicted error is the flat law's at the shallowest still depth on the "
+                f"wave's path, a rule measured to bound the grid error over two shelves, where the law at the "
+                f"paddle's depth did not ({BED_SIZING_STUDY}, docs/validation/bed_sizing.md)")
+    return "; the law is measured on a flat bed: the bed's effect on the error is not yet measured"
