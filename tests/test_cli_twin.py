@@ -152,12 +152,13 @@ def _beach_profile(tmp_path, bed):
     return path
 
 
-def test_dry_run_over_a_beach_takes_the_potential_model_and_says_the_beds_effect_is_not_measured(tmp_path, capsys):
+def test_dry_run_over_a_beach_takes_the_potential_model_and_says_how_the_bed_sized_it(tmp_path, capsys):
     path = _beach_profile(tmp_path, '[["0 m", "0 m"], ["16 m", "0 m"], ["40 m", "0.2 m"]]')
     assert main(["twin", "--flume", str(path), "--epsilon", "0.1", "--dry-run", "--json"]) == 0
     s = _json(capsys)
     assert s["model"] == "potential" and "variable bed, which sgn, potential and sph do" in s["reason"]
-    assert "the bed's effect on the error is not yet measured" in s["sizing"]
+    assert "the flat law read at the shallowest still depth on the wave's path" in s["sizing"]
+    assert "measured to bound the grid error over two shelves" in s["sizing"] and "bed_sizing.py" in s["sizing"]
     # SPH holds a bed, but its sized ny leaves under 4 particles over the shelf: listed as refusing it
     assert main(["twin", "--flume", str(path), "--epsilon", "0.1", "--dry-run"]) == 0
     assert ("instead: sph refuses it at its sized resolution: " in capsys.readouterr().out)

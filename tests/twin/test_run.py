@@ -232,7 +232,8 @@ def test_a_sloping_bed_goes_to_the_cheapest_model_that_holds_it_and_is_checked_a
     plan = plan_twin(scene)
     assert plan.model == "potential" and "a model must hold a variable bed, which sgn, potential and sph do" \
         in plan.reason and "sgn's measured model error at ε = 0.3" in plan.reason
-    assert "the bed's effect on the error is not yet measured" in plan.sizing
+    assert "over the bed, the flat law read at the shallowest still depth on the wave's path" in plan.sizing
+    assert "benchmarks/studies/bed_sizing.py" in plan.sizing
     assert plan_twin(scene, "sgn").model == "sgn"
     sph = plan_twin(scene, "sph", resolution=12)
     assert sph.model == "sph" and "the bed's effect on the error is not yet measured" in sph.sizing

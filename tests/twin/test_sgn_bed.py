@@ -117,7 +117,7 @@ def test_a_beach_scene_runs_on_sgn_to_the_profiles_wall(flume):
     assert plan_twin(scene).model == "potential"
     plan = plan_twin(scene, "sgn")
     assert plan.model == "sgn" and plan.domain_length == 30.0
-    assert "the bed's effect on the error is not yet measured" in plan.sizing
+    assert "the flat law read at the shallowest still depth on the wave's path" in plan.sizing
     ds = run_twin(scene, "sgn", progress=False, resolution=3.0)
     assert ds.attrs["bed_smoothing"] == 0.5 and abs(ds.attrs["volume_error"]) < 1e-6
     crest = ds["eta"].max("time").values
