@@ -143,7 +143,7 @@ condition (φ̃_t gains −Ψ), booked as ``dissipated``, and a leak q through t
 Where it fails, it says so: in the open tank (farther than
 :data:`WALL_RUNUP_DEPTHS` from a wall, where run-up is no breaking) a crest
 steepening towards overturning (surface slope past :data:`MAX_SLOPE`) or a crest
-past the highest solitary wave (η/d past :data:`HIGHEST_WAVE_EPSILON`; over a bed η/h, h the
+past the highest solitary wave (η/d past :data:`labwave.constants.HIGHEST_WAVE_EPSILON`; over a bed η/h, h the
 still depth under the crest); anywhere, a trough touching the bed or a state
 that is no longer finite raise
 :class:`~labwave.errors.SimulationError` with the step, time and cause, and
