@@ -13,6 +13,7 @@ G2 2.6 m, G3 4.5 m, G4 5.5 m as in benchmarks/studies/bed_models.py):
   run-up on the shelf takes the potential model's surface to its bed at coarse grids before the run
   ends: a run that stops later than :data:`AFTER_LAST_CREST` after the crest reached the last gauge
   keeps the gauges it recorded, its stop in the CSV's ``stopped_s``);
+* ``high``: the ``shelf`` scene's bed at ε = 0.3 (local ε 0.48), wall at 12 m;
 * ``flat``: the ``shelf`` scene without its bed (what the flat law says at these short distances).
 
 Each model runs each scene at a ladder of resolutions (grid intervals per depth at the paddle,
@@ -56,6 +57,8 @@ SCENES = {
     "steep": dict(bed=((0.0, 0.0), (1.5, 0.0), (3.0, 0.15)), epsilon=0.2, length=12.0,
                   text="1:10 from 1.5 m to a shelf at 0.5 d (3.0 m), ε = 0.2, wall at 12 m (a run that stops "
                        "at the wall's run-up keeps the gauges it recorded before: `stopped_s` in the CSV)"),
+    "high": dict(bed=((0.0, 0.0), (1.5, 0.0), (3.75, 0.1125)), epsilon=0.3, length=12.0,
+                 text="the shelf scene's bed at ε = 0.3, wall at 12 m"),
     "flat": dict(bed=(), epsilon=0.1, length=7.5, text="the shelf scene's tank without its bed, ε = 0.1"),
 }
 MODELS_RUN = ("potential", "sgn")
@@ -199,13 +202,13 @@ def report(frame: pd.DataFrame) -> str:
                      f"measured at 80 d; here the last gauge is at {GAUGES[-1][1] / DEPTH:.3g} d).")
     over = bed.local_over_measured
     lines += ["", "So the flat law at the paddle's depth, (a), is no bound over a bed: on the steeper, shallower "
-              f"shelf it falls below the measured error at every resolution, down to {bed.paddle_over_measured.min():.2g} "
-              "of it. Read at the shallowest still depth on the path with the local ε, (b), it bounds every bed "
+              "shelf and on the gentle one at ε = 0.3 it falls below the measured error at every resolution, down "
+              f"to {bed.paddle_over_measured.min():.2g} of it. Read at the shallowest still depth on the path with the local ε, (b), it bounds every bed "
               "run here, conservatively: it asks for about (factor)^(1/p) more points per depth than needed, "
               f"{over.min() ** 0.25:.2g} to {over.max() ** 0.25:.2g} times at p ≈ 4. The twin's "
               "sizing uses (b) for SGN and the potential model over a bed (`labwave.twin.sizing."
               "sized_resolution_bed`). Not measured: slopes steeper than 1:10, shelves shallower than 0.5 d, "
-              "local ε beyond 0.4, beaches that run dry, and SPH over a bed (its sizing stays the flat law's)."]
+              "local ε beyond 0.48, beaches that run dry, and SPH over a bed (its sizing stays the flat law's)."]
     return "\n".join(lines) + "\n"
 
 

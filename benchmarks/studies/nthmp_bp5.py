@@ -123,6 +123,8 @@ def run_case(case: str, resolution: float = RESOLUTION, losses: str = LOSSES, st
                                       wall_width=math.inf if losses == "bed" else None,
                                       wall_stress_factor=stress_factor)
     except SimulationError as exc:
+        if not hasattr(exc, "drive"):
+            raise  # every first guess of the from-gauge loop stopped: no motion found, nothing to predict with
         twin, found, stop = exc.partial, exc.drive, exc
     wall = time.perf_counter() - start
     sim = np.asarray(twin["eta"].values, dtype=float)

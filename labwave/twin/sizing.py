@@ -477,11 +477,11 @@ def sized_resolution_bed(model: str, tolerance: float, scene, *, laws=None):
     The resolution the flat law asks for at h_min with the local ε = A / h_min (:func:`local_scene`),
     in intervals per local depth, times d / h_min: grid intervals per depth at the paddle, rounded up
     to a quarter. ``benchmarks/studies/bed_sizing.py`` measured it: on a 1:20 slope to a shelf at
-    0.625 d (ε = 0.1) and a 1:10 slope to one at 0.5 d (ε = 0.2) it bounds the grid error at the last
-    gauge of SGN and the potential model at every resolution run (1.5 … 4 per depth against 8), by 3.4
-    to 100 times; the flat law at the paddle's depth fell below the measured error on the steeper shelf
-    at every resolution, to 0.057 of it (docs/validation/bed_sizing.md). Not measured beyond those
-    slopes, shelves and local ε (≤ 0.4), nor on a beach that runs dry.
+    0.625 d (at ε = 0.1 and 0.3) and a 1:10 slope to one at 0.5 d (ε = 0.2) it bounds the grid error at
+    the last gauge of SGN and the potential model at every resolution run (1.5 … 4 per depth against 8),
+    by 2.9 to 100 times; the flat law at the paddle's depth fell below the measured error at every
+    resolution on the steeper shelf and at ε = 0.3, to 0.057 of it (docs/validation/bed_sizing.md). Not
+    measured beyond those slopes, shelves and local ε (≤ 0.48), nor on a beach that runs dry.
 
     Parameters
     ----------

@@ -1,5 +1,5 @@
 """The sizing over a bed (labwave.twin.sizing.sized_resolution_bed) against what was measured: the grid errors
-of SGN and the potential model over two shelves (docs/validation/bed_sizing.csv, written by
+of SGN and the potential model over two shelves, one at two ε (docs/validation/bed_sizing.csv, written by
 benchmarks/studies/bed_sizing.py against each model's run at 8 intervals per depth), and a flat scene's
 sizing untouched by it."""
 
@@ -27,7 +27,8 @@ from labwave.twin.sizing import (
 MEASURED = Path(__file__).resolve().parents[2] / "docs" / "validation" / "bed_sizing.csv"
 GAUGES = (("G1", 1.0), ("G2", 2.6), ("G3", 4.5), ("G4", 5.5))
 BEDS = {"shelf": (((0.0, 0.0), (1.5, 0.0), (3.75, 0.1125)), 0.1, 7.5),
-        "steep": (((0.0, 0.0), (1.5, 0.0), (3.0, 0.15)), 0.2, 12.0)}
+        "steep": (((0.0, 0.0), (1.5, 0.0), (3.0, 0.15)), 0.2, 12.0),
+        "high": (((0.0, 0.0), (1.5, 0.0), (3.75, 0.1125)), 0.3, 12.0)}
 
 
 def _scene(bed, epsilon, length, tolerance=0.01):
@@ -49,7 +50,8 @@ def _last_gauge_runs():
 def test_the_local_law_bounds_the_measured_grid_error_where_the_paddles_law_does_not(name):
     """Each measured run over a bed (1.5 … 4 per depth against 8) is within the flat law read at the
     shallowest still depth on the path with the local ε (its grid part; the runs had 8 levels); on the
-    steep shelf the law at the paddle's depth is below every measured error (why the bed's rule exists)."""
+    steep shelf and at ε = 0.3 the law at the paddle's depth is below every measured error (why the bed's
+    rule exists)."""
     scene = _scene(*BEDS[name])
     local = local_scene(scene)
     runs = _last_gauge_runs()
@@ -60,7 +62,7 @@ def test_the_local_law_bounds_the_measured_grid_error_where_the_paddles_law_does
         assert bound == pytest.approx(r.law_local, rel=1e-9)          # the CSV's column is this rule
         assert r.error_vs_finest <= bound, (r.model, r.resolution)
         paddle = _grid_part(r.model, r.resolution, scene)
-        if name == "steep":
+        if name in ("steep", "high"):
             assert r.error_vs_finest > paddle, (r.model, r.resolution)
 
 
