@@ -298,8 +298,9 @@ class PotentialFlume:
         A bed b(x) [m above the bed at the paddle] (module docstring, "Over a bed"): the still depth is
         h(x) = d − b(x), and the bed's level joins the banded system. None: the flat bed, whose path is
         the one without a bed (a flat :class:`~labwave.twin.sgn.SmoothBed` runs the bed's path with
-        h_x = 0: the tests' check of it). The bed must be flat under the piston's travel
-        (:meth:`check_bed`).
+        h_x = 0: the tests' check of it). The bed must be flat under the piston's travel: this class
+        does not check it (it does not know the run's time); :func:`run_potential` refuses such a bed
+        (:func:`scene_bed`, :func:`check_bed`) before it builds the flume.
     """
 
     def __init__(self, length: float, depth: float, nodes: int, levels: int, paddle, *,
@@ -593,12 +594,6 @@ class PotentialFlume:
             self._kernels.bed_depth(*self._bed_arrays, self.depth, float(xp), self.length - float(xp), self.xi,
                                     h, h_x, h_xx)
         return h, h_x, h_xx
-
-    def check_bed(self, x_min: float, x_max: float) -> None:
-        """Refuse a bed the model cannot hold with the piston travelling over ``x_min`` … ``x_max`` [m]
-        (:func:`check_bed`)."""
-        if self.bed is not None:
-            check_bed(self.bed, self.depth, x_min, x_max)
 
     def water(self) -> float:
         """The water between the piston and the far wall, ∫(h + η) dx [m²] (the still depth h = d on a flat
@@ -1116,6 +1111,12 @@ class PotentialFlume:
         return out
 
 
+FLAT_UNDER_PISTON = 1e-6
+"""Largest bed height [d] and slope [-] under the piston's travel that :func:`check_bed` takes as flat:
+the piston's condition, its pressure and the volume's bookkeeping take the still depth d over the face, so
+a bed there moves them by this fraction at most."""
+
+
 def check_bed(bed, depth: float, x_min: float, x_max: float) -> None:
     """Refuse a bed that is not flat, at the paddle's level, under the piston's travel ``x_min`` …
     ``x_max`` [m]: the piston's condition and its pressure take the still depth d over the face.
@@ -1133,11 +1134,12 @@ def check_bed(bed, depth: float, x_min: float, x_max: float) -> None:
     """
     x = np.linspace(float(x_min), float(x_max), 64)
     b, b_x, _ = bed(x)
-    for k in np.flatnonzero((np.abs(b) > 1e-9 * depth) | (np.abs(b_x) > 1e-9)):
+    for k in np.flatnonzero((np.abs(b) > FLAT_UNDER_PISTON * depth) | (np.abs(b_x) > FLAT_UNDER_PISTON)):
         raise ConfigError(f"potential model over a bed: the bed at x = {x[k]:.4g} m, under the piston's "
-                          f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g}; "
-                          f"the model needs it at the paddle's level and flat there (the piston's condition "
-                          f"takes the depth d over its face)")
+                          f"travel ({x_min:.4g} … {x_max:.4g} m), is {b[k]:.3g} m high with slope {b_x[k]:.3g} "
+                          f"(limits {FLAT_UNDER_PISTON:g} d and {FLAT_UNDER_PISTON:g}); the model needs it at the "
+                          f"paddle's level and flat there (the piston's condition takes the depth d over its "
+                          f"face): start the bed's rise further from the paddle")
 
 
 def scene_bed(scene, length: float, run_time: float):
