@@ -185,6 +185,14 @@ RATES_SLOT = 4
 MIN_DEPTH_FRACTION = 0.05
 """Smallest local water depth (d + η)/d [-] before the run is stopped (the surface touches the bed)."""
 
+WALL_RUNUP_EPSILON = 0.5
+"""Highest ε = A/d whose run-up on a vertical wall the σ-grid carries [-]. Measured
+(Rayleigh's wave by GM, d = 0.3 m, a 12 m tank): ε = 0.5 runs up to 1.52 d at the wall at 3 points per
+depth and 1.44 d at 6; ε = 0.55 and 0.6 diverge within a step as the run-up passes 1.9 d, at 3 and 6
+points per depth, with 6, 8 or 10 levels and at CFL 0.25 as at 0.5 (the crest reaching the wall, not the
+step or the grid). Above it, the far wall is put beyond the crest's reach wherever its reflection would
+reach no gauge during the run (:func:`size_potential`)."""
+
 
 @lru_cache(maxsize=16)
 def chebyshev(levels: int):
@@ -330,6 +338,7 @@ class PotentialFlume:
         self.compiled = bool(compiled)
         self.pivot_threshold = _potential_kernels.PIVOT_THRESHOLD     # a pivot below it: LU with row swaps (read at the first compiled step)
         self._check_out = np.empty(7)
+        self._step_start_eta = None                                    # η at the start of the step being checked
         self._compiled = None                                          # _compiled_setup
         self._pattern()
         self._paddle_cache = {}
@@ -726,11 +735,11 @@ class PotentialFlume:
                                    float(fields["ell"]), self.xi, self.depth, WALL_RUNUP_DEPTHS, values)
         finite, lowest, i_low, slope, i_slope, highest, i_high = values
         if not finite:
-            self._fail("the state is no longer finite (diverged)")
+            self._fail("the state is no longer finite (diverged)" + self._diverged_where())
         if lowest < MIN_DEPTH_FRACTION:
             i = int(i_low)
             self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m"
-                       if lowest > 0 else f"the surface went below the bed at x = {self.x_of(i):.3f} m (diverged)")
+                       if lowest > 0 else "the surface went below the bed (diverged)" + self._diverged_where())
         # a wave running up a wall rises far above the highest solitary wave, and steeply, without
         # breaking: slopes and crests count in the open tank only (a run-up the grid cannot hold
         # shows as a state that is no longer finite)
@@ -742,6 +751,21 @@ class PotentialFlume:
             self._fail(f"the crest reached η/d = {highest:.3f} at x = {self.x_of(int(i_high)):.3f} m, past the "
                        f"highest solitary wave "
                        f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
+
+    def _diverged_where(self) -> str:
+        """Where a state that diverged within one step was going wrong: its highest surface at the step's
+        start, and the far wall's run-up where that is at the wall (a diverged state's own extremes lie
+        anywhere)."""
+        eta = self._step_start_eta
+        if eta is None or not np.all(np.isfinite(eta)):
+            return ""
+        i = int(np.argmax(eta))
+        x = float(self.x_of(i))
+        where = f": a step before, the surface stood highest at x = {x:.3f} m, η = {eta[i] / self.depth:.2f} d"
+        if self.length - x <= WALL_RUNUP_DEPTHS * self.depth:
+            where += (f", on the far wall: the crest's run-up there, more than the "
+                      f"σ-grid holds above ε = {WALL_RUNUP_EPSILON:g}")
+        return where
 
     def _fail(self, cause: str):
         raise SimulationError(f"potential model: {cause}", step=self.steps, time=self.t)
@@ -873,6 +897,7 @@ class PotentialFlume:
         grid, sizes, consts, layer, leak, work, record, stages = self._compiled_setup()
         motion = np.array([self._paddle_at(t), self._paddle_at(t + 0.5 * dt), self._paddle_at(t + dt)])
         eta, phis = self.eta.copy(), self.phis.copy()
+        self._step_start_eta = self.eta
         z_bed, z_mean, eta_back = self._aux_arrays(self.aux)
         z_bed, z_mean = z_bed.copy(), z_mean.copy()
         totals = np.array([eta_back, self.work, self.dissipated, self.leaked])
@@ -905,6 +930,7 @@ class PotentialFlume:
                 self._fail("the Laplace matrix became singular (diverged)")
             return
         t, eta, phis, aux = self.t, self.eta, self.phis, self.aux
+        self._step_start_eta = eta
         d = self.depth
 
         def ell(tt):
@@ -1018,6 +1044,7 @@ class PotentialFlume:
                 self._fail("the Laplace matrix became singular (diverged)")
             self._rates = self._record(0, self._paddle_at(self.t)[1], self.aux)
             if progress[3]:
+                self._step_start_eta = previous[0].copy()               # η at the flagged step's start
                 self._check(self._rates[3], self.eta)                   # raises, with the cause
             if bar is not None:
                 bar.update(moved)
@@ -1190,6 +1217,24 @@ class PotentialSize:
     run_time: float
 
 
+def wall_beyond_flume(scene, length: float) -> bool:
+    """Whether the potential model's far wall goes past the flume's own, to the crest's reach.
+
+    True where all hold: a flat bed; ε above :data:`WALL_RUNUP_EPSILON` (a run-up on the wall the
+    σ-grid cannot carry); the flume's real wall farther than the scene needs it
+    (:attr:`~labwave.twin.scene.Scene.far_wall` short of ``flume.length``: its reflection would reach no
+    gauge before the run ends, so the gauges are those of a tank with the wall anywhere beyond); and the
+    crest, at the scene's celerity from mid-stroke at the paddle's crest time, within a half-length of
+    the wall at ``length`` [m] when the run ends. A run with the real wall would stop there (a lab
+    record of ε = 0.6 on the bundled 50 m flume that lasts until the crest reaches its wall).
+    """
+    flume, wave = scene.flume, scene.wave
+    if not flume.flat_bed or wave.epsilon <= WALL_RUNUP_EPSILON or not scene.far_wall < float(flume.length):
+        return False
+    crest = wave.celerity * (scene.run_time - float(scene.trajectory.crest_time))
+    return crest + wave.half_length > length
+
+
 def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
                    cfl: float = DEFAULT_CFL) -> PotentialSize:
     """Grid, time step and run length of the potential model for ``scene``.
@@ -1201,7 +1246,9 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     The far wall is at least the scene's :attr:`~labwave.twin.scene.Scene.far_wall`
     (its reflection reaches no gauge before the run ends) and, within the flume's
     real length, far enough that the crest does not reach it before the run ends:
-    a steep wave's run-up on a vertical wall is more than the σ-grid holds.
+    a steep wave's run-up on a vertical wall is more than the σ-grid holds. Beyond the
+    flume's length where :func:`wall_beyond_flume` says so (ε above :data:`WALL_RUNUP_EPSILON`,
+    whose run-up diverges, and a real wall whose reflection would reach no gauge during the run).
     """
     if not points_per_depth > 0:
         raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
@@ -1211,6 +1258,8 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     x_start = float(scene.trajectory.position(0.0))
     reach = x_start + 1.05 * wave.celerity * scene.run_time + wave.half_length
     length = max(scene.far_wall, min(reach, float(scene.flume.length)))
+    if wall_beyond_flume(scene, length):
+        length = reach
     scene_bed(scene, length, scene.run_time)                  # a bed it cannot hold is refused here
     nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
     dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
