@@ -60,8 +60,13 @@ data_samples' Rayleigh records it matches WG1 at the first run (0.46–0.70 % RM
 +1.05 %: the truth is Keulegan's law). The potential model (the chooser's pick on a flat bed: Euler's
 equations) matches WG1 within 1 % too with the dispersive carry (0.44–0.74 % at ε ≤ 0.3) and is the better
 prediction of a wave that is Euler's (Fenton's sample: −0.14 … +0.65 %, SGN −3.6 … −3.8 %), the worse of
-Rayleigh's (+3.9 … +5.4 % at ε = 0.3), and at ε = 0.6 its search does not converge (6.5 %, then its runs
-diverge) and its prediction diverges at the paddle at t = 24 s: so it is not the
+Rayleigh's (+3.9 … +5.4 % at ε = 0.3), and at ε = 0.6 its search does not converge: its first run is 6.5 %
+RMS at WG1 (its crest 10.6 % above the record's, where SGN's of the same motion is 0.6 % below it: the
+carry laws are SGN's) and the next runs make a crest past the highest solitary wave 1.7–3.9 m from the
+paddle (at 9 points per depth too), so they stop
+(benchmarks/studies/from_gauge_potential_eps06.py); its prediction completes (WG2–WG4 +17 … +20 %;
+it once stopped at t = 24.4 s as its crest ran up the flume's 50 m wall, now put beyond it:
+labwave.twin.potential.wall_beyond_flume): so it is not the
 default. ``model="potential"`` (``--model potential``) for a flat flume up to ε = 0.3;
 docs/validation/from_gauge_flat.md."""
 

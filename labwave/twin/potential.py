@@ -186,12 +186,15 @@ MIN_DEPTH_FRACTION = 0.05
 """Smallest local water depth (d + η)/d [-] before the run is stopped (the surface touches the bed)."""
 
 WALL_RUNUP_EPSILON = 0.5
-"""Highest ε = A/d whose run-up on a vertical wall the σ-grid carries [-]. Measured
-(Rayleigh's wave by GM, d = 0.3 m, a 12 m tank): ε = 0.5 runs up to 1.52 d at the wall at 3 points per
-depth and 1.44 d at 6; ε = 0.55 and 0.6 diverge within a step as the run-up passes 1.9 d, at 3 and 6
-points per depth, with 6, 8 or 10 levels and at CFL 0.25 as at 0.5 (the crest reaching the wall, not the
-step or the grid). Above it, the far wall is put beyond the crest's reach wherever its reflection would
-reach no gauge during the run (:func:`size_potential`)."""
+"""Highest ε = A/d whose run-up on a vertical wall the σ-grid carries [-]. Measured: the exact solitary
+wave's run-up (``python -m benchmarks.studies.potential_wall_runup``, d = 0.3 m, 8 levels) is Su & Mirie's
+third-order R/d within 0.9 % at ε ≤ 0.45 (4 and 8 points per depth), +2.5 / +1.1 % at ε = 0.5, +10 /
++3.5 % at 0.55 (not converged) and diverges at 0.6 (2.06 / 1.88 d at the wall a step before); Rayleigh's
+wave by GM (a 12 m tank, its wave higher than its target by the wall) runs up 1.52 / 1.44 d at ε = 0.5
+at 3 / 6 points per depth and diverges at ε = 0.55 and 0.6 at 3 and 6, with 6, 8 or 10 levels and at
+CFL 0.25 as at 0.5 (the crest at the wall, not the step or the grid). Above it the far wall is put
+beyond the crest's reach wherever its reflection would reach no gauge during the run
+(:func:`wall_beyond_flume`)."""
 
 
 @lru_cache(maxsize=16)
