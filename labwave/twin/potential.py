@@ -187,6 +187,17 @@ RATES_SLOT = 4
 MIN_DEPTH_FRACTION = 0.05
 """Smallest local water depth (d + η)/d [-] before the run is stopped (the surface touches the bed)."""
 
+WALL_RUNUP_EPSILON = 0.5
+"""Highest ε = A/d whose run-up on a vertical wall the σ-grid carries [-]. Measured: the exact solitary
+wave's run-up (``python -m benchmarks.studies.potential_wall_runup``, d = 0.3 m, 8 levels) is Su & Mirie's
+third-order R/d within 0.9 % at ε ≤ 0.45 (4 and 8 points per depth), +2.5 / +1.1 % at ε = 0.5, +10 /
++3.5 % at 0.55 (not converged) and diverges at 0.6 (2.06 / 1.88 d at the wall a step before); Rayleigh's
+wave by GM (a 12 m tank, its wave higher than its target by the wall) runs up 1.52 / 1.44 d at ε = 0.5
+at 3 / 6 points per depth and diverges at ε = 0.55 and 0.6 at 3 and 6, with 6, 8 or 10 levels and at
+CFL 0.25 as at 0.5 (the crest at the wall, not the step or the grid). Above it the far wall is put
+beyond the crest's reach wherever its reflection would reach no gauge during the run
+(:func:`wall_beyond_flume`)."""
+
 
 @lru_cache(maxsize=16)
 def chebyshev(levels: int):
@@ -333,6 +344,7 @@ class PotentialFlume:
         self.compiled = bool(compiled)
         self.pivot_threshold = _potential_kernels.PIVOT_THRESHOLD     # a pivot below it: LU with row swaps (read at the first compiled step)
         self._check_out = np.empty(7)
+        self._step_start_eta = None                                    # η at the start of the step being checked
         self._compiled = None                                          # _compiled_setup
         self._pattern()
         self._paddle_cache = {}
@@ -725,11 +737,11 @@ class PotentialFlume:
                                    self.bed is not None, values)
         finite, lowest, i_low, slope, i_slope, highest, i_high = values
         if not finite:
-            self._fail("the state is no longer finite (diverged)")
+            self._fail("the state is no longer finite (diverged)" + self._diverged_where())
         if lowest < MIN_DEPTH_FRACTION:
             i = int(i_low)
             self._fail(f"the surface came within {lowest:.3f} d of the bed at x = {self.x_of(i):.3f} m"
-                       if lowest > 0 else f"the surface went below the bed at x = {self.x_of(i):.3f} m (diverged)")
+                       if lowest > 0 else "the surface went below the bed (diverged)" + self._diverged_where())
         # a wave running up a wall rises far above the highest solitary wave, and steeply, without
         # breaking: slopes and crests count in the open tank only (a run-up the grid cannot hold
         # shows as a state that is no longer finite)
@@ -746,6 +758,21 @@ class PotentialFlume:
             self._fail(f"the crest reached η/d = {highest:.3f} at x = {self.x_of(int(i_high)):.3f} m, past the "
                        f"highest solitary wave "
                        f"(ε = {HIGHEST_WAVE_EPSILON}): the wave must break")
+
+    def _diverged_where(self) -> str:
+        """Where a state that diverged within one step was going wrong: its highest surface at the step's
+        start, and the far wall's run-up where that is at the wall (a diverged state's own extremes lie
+        anywhere)."""
+        eta = self._step_start_eta
+        if eta is None or not np.all(np.isfinite(eta)):
+            return ""
+        i = int(np.argmax(eta))
+        x = float(self.x_of(i))
+        where = f": a step before, the surface stood highest at x = {x:.3f} m, η = {eta[i] / self.depth:.2f} d"
+        if self.length - x <= WALL_RUNUP_DEPTHS * self.depth:
+            where += (f", on the far wall: the crest's run-up there, more than the "
+                      f"σ-grid holds above ε = {WALL_RUNUP_EPSILON:g}")
+        return where
 
     def _fail(self, cause: str):
         raise SimulationError(f"potential model: {cause}", step=self.steps, time=self.t)
@@ -877,6 +904,7 @@ class PotentialFlume:
         grid, sizes, consts, layer, leak, work, record, stages = self._compiled_setup()
         motion = np.array([self._paddle_at(t), self._paddle_at(t + 0.5 * dt), self._paddle_at(t + dt)])
         eta, phis = self.eta.copy(), self.phis.copy()
+        self._step_start_eta = self.eta
         z_bed, z_mean, eta_back = self._aux_arrays(self.aux)
         z_bed, z_mean = z_bed.copy(), z_mean.copy()
         totals = np.array([eta_back, self.work, self.dissipated, self.leaked])
@@ -909,6 +937,7 @@ class PotentialFlume:
                 self._fail("the Laplace matrix became singular (diverged)")
             return
         t, eta, phis, aux = self.t, self.eta, self.phis, self.aux
+        self._step_start_eta = eta
         d = self.depth
 
         def ell(tt):
@@ -1022,6 +1051,7 @@ class PotentialFlume:
                 self._fail("the Laplace matrix became singular (diverged)")
             self._rates = self._record(0, self._paddle_at(self.t)[1], self.aux)
             if progress[3]:
+                self._step_start_eta = previous[0].copy()               # η at the flagged step's start
                 self._check(self._rates[3], self.eta)                   # raises, with the cause
             if bar is not None:
                 bar.update(moved)
@@ -1204,6 +1234,24 @@ class PotentialSize:
     run_time: float
 
 
+def wall_beyond_flume(scene, length: float) -> bool:
+    """Whether the potential model's far wall goes past the flume's own, to the crest's reach.
+
+    True where all hold: a flat bed; ε above :data:`WALL_RUNUP_EPSILON` (a run-up on the wall the
+    σ-grid cannot carry); the flume's real wall farther than the scene needs it
+    (:attr:`~labwave.twin.scene.Scene.far_wall` short of ``flume.length``: its reflection would reach no
+    gauge before the run ends, so the gauges are those of a tank with the wall anywhere beyond); and the
+    crest, at the scene's celerity from mid-stroke at the paddle's crest time, within a half-length of
+    the wall at ``length`` [m] when the run ends. A run with the real wall would stop there (a lab
+    record of ε = 0.6 on the bundled 50 m flume that lasts until the crest reaches its wall).
+    """
+    flume, wave = scene.flume, scene.wave
+    if not flume.flat_bed or wave.epsilon <= WALL_RUNUP_EPSILON or not scene.far_wall < float(flume.length):
+        return False
+    crest = wave.celerity * (scene.run_time - float(scene.trajectory.crest_time))
+    return crest + wave.half_length > length
+
+
 def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
                    cfl: float | None = None) -> PotentialSize:
     """Grid, time step and run length of the potential model for ``scene``.
@@ -1215,7 +1263,9 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     The far wall is at least the scene's :attr:`~labwave.twin.scene.Scene.far_wall`
     (its reflection reaches no gauge before the run ends) and, within the flume's
     real length, far enough that the crest does not reach it before the run ends:
-    a steep wave's run-up on a vertical wall is more than the σ-grid holds.
+    a steep wave's run-up on a vertical wall is more than the σ-grid holds. Beyond the
+    flume's length where :func:`wall_beyond_flume` says so (ε above :data:`WALL_RUNUP_EPSILON`,
+    whose run-up diverges, and a real wall whose reflection would reach no gauge during the run).
     """
     if not points_per_depth > 0:
         raise ConfigError(f"potential resolution: points per depth must be positive, got {points_per_depth}")
@@ -1226,6 +1276,8 @@ def size_potential(scene, points_per_depth: float, *, levels: int | None = None,
     x_start = float(scene.trajectory.position(0.0))
     reach = x_start + 1.05 * wave.celerity * scene.run_time + wave.half_length
     length = max(scene.far_wall, min(reach, float(scene.flume.length)))
+    if wall_beyond_flume(scene, length):
+        length = reach
     scene_bed(scene, length, scene.run_time)                  # a bed it cannot hold is refused here
     nodes = max(12, int(math.ceil((length - x_start) / d * points_per_depth))) + 1
     dx = (length - float(scene.trajectory.x_end)) / (nodes - 1)
