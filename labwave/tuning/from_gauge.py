@@ -463,9 +463,13 @@ def drive_from_gauge(recording, flume, *, gauge=None, theory: str = DEFAULT_THEO
     taper = np.where(t < w0, 0.0, 0.5 - 0.5 * np.cos(np.pi * taper))
     t_end = w_aim - pulse.x / c
     if t_end <= 0:
-        raise IngestError(f"gauge {pulse.gauge}: the pulse's window ends at {w1:.2f} s, before its wave could "
-                          f"have left the paddle (x = {pulse.x:g} m at c = {c:.3f} m/s): is the trigger right?",
-                          path=where)
+        raise IngestError(f"gauge {pulse.gauge}: the pulse's window and its taper end at {w_aim:.2f} s, before "
+                          f"its wave could have left the paddle (x = {pulse.x:g} m at c = {c:.3f} m/s): is the "
+                          f"trigger right?", path=where)
+    if t[-1] < w_aim:
+        raise IngestError(f"gauge {pulse.gauge}: the record ends at {t[-1]:.2f} s, before the pulse's window and "
+                          f"its taper end at {w_aim:.2f} s (window {w0:.2f} … {w1:.2f} s): the paddle's motion "
+                          f"would be cut off mid-wave; record longer after the pulse", path=where)
     inside = (t >= w0) & (t <= w1)
     # the scene: the wave of the recorded crest (sizes the tank and run), cut to this gauge
     scene = make_scene(flume, theory, "gm", depth, pulse.amplitude / depth, gauges=[(pulse.gauge, pulse.x)],

@@ -167,6 +167,18 @@ def test_a_run_from_another_flume_is_refused(run03, tmp_path):
         drive_from_gauge(path, "iitb_hr_wallingford", **FAST)
 
 
+def test_a_record_that_ends_inside_the_pulses_window_is_refused(run03, truth03, tmp_path):
+    # WG1's crest passes at the truth's 3.47 s; a record cut 0.5 s later holds its crest (the pulse is
+    # found) but not the window after it that the paddle's motion is made of
+    crest = truth03["arrival"][0]
+    t = run03["time"].values.astype(float)
+    cut = run03.isel(time=np.flatnonzero(t <= crest + 0.5))
+    path = _written(cut, tmp_path, "short.nc")
+    with pytest.raises(IngestError, match=r"short\.nc.*the record ends at .* s, before the pulse's window and "
+                                          r"its taper end at"):
+        drive_from_gauge(path, "iitb_hr_wallingford", **FAST)
+
+
 def test_a_run_with_no_clear_pulse_is_refused(run03, tmp_path):
     quiet = run03.copy(deep=True)
     rng = np.random.default_rng(3)
