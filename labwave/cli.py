@@ -694,6 +694,13 @@ def _add_correct(sub) -> None:
                    help="take the twin's slope even where the drive file carries the previous run")
     p.add_argument("--largest-feasible", action="store_true",
                    help="where the correction passes a limit, write the largest feasible one instead")
+    p.add_argument("--reference-run", action="append", default=[], metavar="RUN.nc",
+                   help="another run of this flume of the same wave (theory, method, depth, shape) at another drive, "
+                        "e.g. a calibration run; repeatable, the one nearest the drive is used: the Newton step "
+                        "then takes the lab's slope as the twin's curve times the lab-to-twin amplitude ratio, "
+                        "linear through this run and the reference")
+    p.add_argument("--reference-drive", action="append", default=[], metavar="DRIVE.csv",
+                   help="the drive file of each --reference-run, in order (default: the one its metadata names)")
     p.set_defaults(func=_run_correct)
 
 
@@ -703,6 +710,9 @@ def _run_correct(args) -> int:
 
     check_writable(args.output, force=args.force)
     if args.run is None:
+        if args.reference_run or args.reference_drive:
+            raise ConfigError("--reference-run: no run given, so no step to take (a reference run shapes the step "
+                              "from a run; the first drive from the calibrated twin needs none)")
         if args.newton:
             raise ConfigError("--newton: no run given, so no step to take (the first drive from the calibrated twin "
                               "needs none; give the run to correct from)")
@@ -716,9 +726,14 @@ def _run_correct(args) -> int:
             print(first.note())
             print(f"wrote {args.output}")
         return 0
+    if args.reference_drive and len(args.reference_drive) != len(args.reference_run):
+        raise ConfigError(f"{len(args.reference_run)} --reference-run but {len(args.reference_drive)} "
+                          f"--reference-drive: give one drive per reference run, in order, or none")
+    drives = args.reference_drive or [None] * len(args.reference_run)
     result = correct_drive(args.run, args.drive, gauge=args.gauge, x=args.x, target_amplitude=args.target_amplitude,
                            flume=args.flume, model=args.model, resolution=args.ny, secant=not args.newton,
-                           largest_feasible=args.largest_feasible)
+                           largest_feasible=args.largest_feasible,
+                           reference_runs=list(zip(args.reference_run, drives)))
     write_correction(result, args.output, force=args.force)
     if args.json:
         _print_json({**result.as_dict(), "output": str(args.output)})

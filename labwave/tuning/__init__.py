@@ -15,6 +15,7 @@ from labwave.tuning.correct import (
     GaugePulse,
     Sensitivity,
     TunedDrive,
+    ReferencePoint,
     correct_drive,
     first_drive,
     gauge_pulse,
@@ -27,6 +28,6 @@ from labwave.tuning.from_gauge import GaugeDrive, drive_from_gauge, twin_from_ga
 from labwave.tuning.lab import synthetic_lab
 from labwave.tuning.shape import shaped_trajectory, tuned_programme, tuned_trajectory
 
-__all__ = ["Correction", "FirstDrive", "GaugeDrive", "GaugePulse", "Sensitivity", "TunedDrive", "correct_drive",
+__all__ = ["Correction", "FirstDrive", "GaugeDrive", "GaugePulse", "ReferencePoint", "Sensitivity", "TunedDrive", "correct_drive",
            "drive_from_gauge", "first_drive", "gauge_pulse", "read_tuned_drive", "shaped_trajectory", "synthetic_lab", "tuned_programme", "tuned_trajectory",
            "twin_from_gauge", "twin_sensitivity", "write_correction", "write_first_drive"]

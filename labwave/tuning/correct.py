@@ -386,6 +386,41 @@ def largest_feasible_epsilon(drive: TunedDrive, start: float, wanted: float, *, 
     return good
 
 
+MIN_REFERENCE_SPAN = 0.02
+"""A reference run's ε_drive lies at least this far from the run's [-]: nearer, the ratio's slope is the gauges'
+noise over a short span."""
+
+
+@dataclass(frozen=True)
+class ReferencePoint:
+    """The plant-to-twin ratio of the amplitude at one gauge, measured at another run of the lab's own flume.
+
+    Attributes
+    ----------
+    path : str
+        The reference run's file ('' for a dataset).
+    drive_path : str
+        Its drive file.
+    epsilon_drive : float
+        Its drive's ε [-].
+    lab_amplitude : float
+        The amplitude the run measured at the gauge [m].
+    twin_amplitude : float
+        The twin's amplitude there for that drive [m] (same model and resolution as the slope's runs).
+    """
+
+    path: str
+    drive_path: str
+    epsilon_drive: float
+    lab_amplitude: float
+    twin_amplitude: float
+
+    @property
+    def ratio(self) -> float:
+        """m = A_lab / A_twin at the reference drive [-]."""
+        return self.lab_amplitude / self.twin_amplitude
+
+
 @dataclass(frozen=True)
 class Correction:
     """One step of the closed loop.
@@ -403,7 +438,8 @@ class Correction:
     slope : float
         dA/dε_drive used [m].
     step : str
-        ``newton`` (twin slope) or ``secant`` (the lab's own slope from two runs).
+        ``newton`` (twin slope), ``model ratio`` (the twin's curve times the plant-to-twin ratio through a reference
+        run and this one, :func:`model_ratio_slope`) or ``secant`` (the lab's own slope from two runs).
     predicted_amplitude : float
         Amplitude the corrected drive is predicted to give at the gauge [m] (linear in ε_drive).
     iteration : int
@@ -418,6 +454,10 @@ class Correction:
         The corrected programme (limit-checked).
     wall_s : float
         Time the step took [s].
+    reference : ReferencePoint or None
+        The reference run of a ``model ratio`` step.
+    run_ratio : float
+        A_lab / A_twin at this run's drive in a ``model ratio`` step (NaN otherwise) [-].
     """
 
     drive: TunedDrive
@@ -433,6 +473,8 @@ class Correction:
     clipped_from: float = math.nan
     programme: object = field(default=None, repr=False)
     wall_s: float = math.nan
+    reference: ReferencePoint | None = None
+    run_ratio: float = math.nan
 
     @property
     def measured_error(self) -> float:
@@ -454,6 +496,12 @@ class Correction:
             notes["shape_coefficients"] = format_coefficients(d.coefficients)
         if self.sensitivity is not None:
             notes["correction_twin"] = f"{self.sensitivity.model} at {self.sensitivity.resolution:g}"
+        if self.reference is not None:
+            r = self.reference
+            notes["correction_reference_run"] = Path(r.path).name if r.path else "(dataset)"
+            notes["correction_reference_epsilon"] = f"{r.epsilon_drive:.10g}"
+            notes["correction_reference_ratio"] = f"{r.ratio:.8g}"
+            notes["correction_run_ratio"] = f"{self.run_ratio:.8g}"
         if math.isfinite(self.clipped_from):
             notes["correction_clipped_from_epsilon"] = f"{self.clipped_from:.6g}"
         return notes
@@ -479,15 +527,29 @@ class Correction:
             s = self.sensitivity
             out["twin"] = {"model": s.model, "resolution": s.resolution, "epsilons": list(s.epsilons),
                            "amplitudes_m": list(s.amplitudes), "wall_s": s.wall_s}
+        if self.reference is not None:
+            r = self.reference
+            out["reference"] = {"run": r.path, "drive": r.drive_path, "epsilon_drive": r.epsilon_drive,
+                                "lab_amplitude_m": r.lab_amplitude, "twin_amplitude_m": r.twin_amplitude,
+                                "ratio": r.ratio, "run_ratio": self.run_ratio,
+                                "twin_slope_m": self.sensitivity.slope}
         return out
 
     def note(self) -> str:
         """The lines a person reads before sending the corrected drive."""
         p, A = self.pulse, self.target_amplitude
-        how = (f"Newton step on the twin's slope dA/dε = {self.slope * 1e3:.2f} mm "
-               f"({self.sensitivity.model} at {self.sensitivity.resolution:g}, two runs in "
-               f"{self.sensitivity.wall_s:.1f} s)" if self.step == "newton" else
-               f"secant step on the lab's own slope dA/dε = {self.slope * 1e3:.2f} mm from its last two runs")
+        if self.step == "newton":
+            how = (f"Newton step on the twin's slope dA/dε = {self.slope * 1e3:.2f} mm "
+                   f"({self.sensitivity.model} at {self.sensitivity.resolution:g}, two runs in "
+                   f"{self.sensitivity.wall_s:.1f} s)")
+        elif self.step == "model ratio":
+            r = self.reference
+            how = (f"Newton step on the twin's curve times the lab-to-twin ratio m, dA/dε = {self.slope * 1e3:.2f} mm "
+                   f"(the twin's own {self.sensitivity.slope * 1e3:.2f} mm, {self.sensitivity.model} at "
+                   f"{self.sensitivity.resolution:g}; m = {self.run_ratio:.4f} here, {r.ratio:.4f} at the reference "
+                   f"run {Path(r.path).name or '(dataset)'}, ε_drive {r.epsilon_drive:.5f})")
+        else:
+            how = f"secant step on the lab's own slope dA/dε = {self.slope * 1e3:.2f} mm from its last two runs"
         lines = [f"gauge {p.gauge} (x = {p.x:g} m): measured A = {p.amplitude * 1e3:.3f} mm "
                  f"({self.measured_error:+.2%} of the target {A * 1e3:.3f} mm"
                  + (f", mean of {p.runs} runs" if p.runs > 1 else "") + ")",
@@ -534,9 +596,132 @@ def _limit_checked(drive: TunedDrive, wanted: float, amplitude_at, target: float
     return best, wanted, drive.programme(best)
 
 
+@dataclass(frozen=True)
+class _Reference:
+    """A reference run checked against the run corrected, before any twin run."""
+
+    ds: object
+    where: str
+    drive_path: str
+    drive: TunedDrive
+
+
+def _checked_reference(recording, reference_drive, drive: TunedDrive, pulse: GaugePulse) -> _Reference:
+    """A reference run and its drive, refused (ConfigError naming the file and what differs) where it is not
+    comparable with the run of ``drive`` measured as ``pulse``."""
+    ds, where = _as_dataset(recording)
+    where = where or str(ds.attrs.get("file") or "the reference run")
+    if reference_drive is None:
+        named = ds.attrs.get("drive")
+        if not named:
+            raise ConfigError(f"{where}: no drive file given for the reference run (--reference-drive) and none "
+                              f"named in its metadata")
+        reference_drive = (str(Path(where).parent / str(named)) if not Path(str(named)).is_absolute()
+                           else str(named))
+    ref = read_tuned_drive(reference_drive, drive.flume)
+    shape = [format_coefficients(c) if c else "none" for c in (ref.coefficients, drive.coefficients)]
+    differ = [f"{label} {a!r} in its drive, {b!r} in the drive corrected"
+              for label, a, b in (("theory", ref.theory, drive.theory), ("method", ref.method, drive.method),
+                                  ("shape", shape[0], shape[1])) if a != b]
+    if abs(ref.depth - drive.depth) > 1e-6:
+        differ.append(f"depth {ref.depth:g} m in its drive, {drive.depth:g} m in the drive corrected")
+    if abs(float(ds.attrs["depth"]) - ref.depth) > 1e-3:
+        differ.append(f"depth {float(ds.attrs['depth']):g} m in the run, {ref.depth:g} m in its drive")
+    recorded, own = str(ds.attrs.get("flume", "") or ""), getattr(drive.flume, "name", "")
+    if recorded and own and recorded != own:
+        differ.append(f"recorded on the flume {recorded!r}, not on {own!r}")
+    # the run must be its drive's, where its metadata says what it was (as labwave calibrate checks)
+    for key, value in (("theory", ref.theory), ("method", ref.method)):
+        if ds.attrs.get(key) and str(ds.attrs[key]) != value:
+            differ.append(f"{key} {ds.attrs[key]!r} in the run, {value!r} in its drive")
+    run_eps, ref_eps = float(ds.attrs.get("epsilon", math.nan)), ref.target_amplitude / ref.depth
+    if math.isfinite(run_eps) and abs(run_eps - ref_eps) > 1e-3:
+        differ.append(f"ε = {run_eps:g} in the run, {ref_eps:g} in its drive")
+    if differ:
+        raise ConfigError(f"{where}: the reference run (drive {reference_drive}) is not comparable with the run "
+                          f"corrected: " + "; ".join(differ) + " (the lab-to-twin ratio is of one flume, one wave "
+                          "family and one depth)")
+    names = [str(g) for g in ds["gauge"].values]
+    if pulse.gauge not in names:
+        raise ConfigError(f"{where}: the reference run has no gauge {pulse.gauge}; its gauges are {', '.join(names)}")
+    gx = float(ds["x"].values[names.index(pulse.gauge)])
+    if abs(gx - pulse.x) > 0.01:
+        raise ConfigError(f"{where}: gauge {pulse.gauge} is at x = {gx:g} m in the reference run, {pulse.x:g} m in "
+                          f"the run corrected: not the same gauge")
+    return _Reference(ds, str(where), str(reference_drive), ref)
+
+
+def reference_point(recording, reference_drive, drive: TunedDrive, pulse: GaugePulse, sensitivity: Sensitivity,
+                    ) -> ReferencePoint:
+    """The lab-to-twin amplitude ratio at ``pulse``'s gauge on a reference run of the same flume and wave family.
+
+    The reference run (a calibration run, say) must be comparable with the run corrected: its drive of the same
+    theory, method, depth and shape as ``drive`` (only ε_drive differs), recorded on the same flume at the same
+    gauge. The twin's amplitude there is run on the drive's flume (the
+    calibrated profile) with the model and resolution of ``sensitivity``, on the scene of the reference drive's
+    target.
+
+    Parameters
+    ----------
+    recording : xarray.Dataset or path
+        The reference run.
+    reference_drive : path or None
+        Its drive file (None: the one its ``drive`` attribute names, relative to the run's folder).
+    drive : TunedDrive
+        The drive of the run corrected.
+    pulse : GaugePulse
+        That run's pulse (its gauge and x).
+    sensitivity : Sensitivity
+        The twin's slope runs about the drive.
+
+    Raises
+    ------
+    ConfigError
+        The reference is not comparable (naming its file and what differs), names no drive, or lies within
+        :data:`MIN_REFERENCE_SPAN` of the drive's ε_drive.
+    IngestError
+        No clear pulse at the gauge in the reference run.
+    """
+    checked = _nearest_reference([_checked_reference(recording, reference_drive, drive, pulse)], drive)
+    return _measured_reference(checked, pulse, sensitivity)
+
+
+def _measured_reference(checked: _Reference, pulse: GaugePulse, sensitivity: Sensitivity) -> ReferencePoint:
+    ref = checked.drive
+    lab = gauge_pulse(checked.ds, gauge=pulse.gauge, target_amplitude=ref.target_amplitude, path=checked.where)
+    twin, _ = twin_amplitude(ref, ref.epsilon_drive, pulse.gauge, pulse.x, model=sensitivity.model,
+                             resolution=sensitivity.resolution, target_amplitude=ref.target_amplitude)
+    return ReferencePoint(path="" if checked.where == "the reference run" else checked.where,
+                          drive_path=checked.drive_path, epsilon_drive=ref.epsilon_drive,
+                          lab_amplitude=lab.amplitude, twin_amplitude=float(twin))
+
+
+def model_ratio_slope(sensitivity: Sensitivity, epsilon_drive: float, lab_amplitude: float,
+                      reference: ReferencePoint) -> tuple[float, float]:
+    """The lab's slope dA/dε_drive at ``epsilon_drive`` from the twin's curve times a lab-to-twin ratio m(ε_drive).
+
+    A_lab(ε) ≈ A_twin(ε) m(ε), with m linear through the two ratios measured, m₁ = A_lab/A_twin at this run and
+    m_c at the reference run, so dA_lab/dε = s_twin m₁ + A_twin(ε₁) (m₁ − m_c)/(ε₁ − ε_c). A_twin(ε₁) is
+    interpolated between the slope's two runs (ε₁(1 ± step)). A plant equal to the twin (m ≡ 1) gives the twin's
+    slope; a plant of the form k A_twin(ε)(1 + c(ε − ε₀)) gives its own tangent slope exactly.
+
+    Returns
+    -------
+    slope : float
+        [m].
+    run_ratio : float
+        m₁ [-].
+    """
+    (lo, hi), (a_lo, a_hi) = sensitivity.epsilons, sensitivity.amplitudes
+    twin_here = a_lo + (a_hi - a_lo) * (epsilon_drive - lo) / (hi - lo)
+    m1 = lab_amplitude / twin_here
+    dm = (m1 - reference.ratio) / (epsilon_drive - reference.epsilon_drive)
+    return sensitivity.slope * m1 + twin_here * dm, m1
+
+
 def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None, flume=None,
                   model=DEFAULT_MODEL, resolution=None, step: float = DEFAULT_STEP, secant: bool = True,
-                  largest_feasible: bool = False) -> Correction:
+                  largest_feasible: bool = False, reference_runs=()) -> Correction:
     """One correction step: the drive that should give ``target_amplitude`` at the gauge.
 
     Parameters
@@ -561,6 +746,11 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
         Use the lab's own slope where the drive file carries the previous run (default True).
     largest_feasible : bool
         Where the step passes a limit, take the largest feasible correction instead of refusing.
+    reference_runs : sequence of (recording, drive file or None)
+        Other runs of the same flume and wave family (the calibration's, say), each with its drive (None: the one
+        its metadata names). Where the step is a Newton step, the one whose ε_drive is nearest the drive's turns it
+        into a ``model ratio`` step (:func:`model_ratio_slope`, :func:`reference_point`); a secant step ignores
+        them.
 
     Returns
     -------
@@ -570,6 +760,9 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     ------
     IngestError
         No clear pulse at the gauge; a drive file labwave cannot rebuild.
+    ConfigError
+        A reference run not comparable with the run (another flume, theory, method, shape, depth or gauge; a drive
+        within :data:`MIN_REFERENCE_SPAN`).
     LimitError
         The corrected programme passes a limit (unless ``largest_feasible``): the message names
         the limit and offers the largest feasible ε_drive and the amplitude it is predicted to give.
@@ -578,6 +771,7 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     ds, where = _as_dataset(recording)
     if not isinstance(drive, TunedDrive):
         drive = read_tuned_drive(drive, flume)
+    reference, run_ratio = None, math.nan
     target = float(target_amplitude) if target_amplitude is not None else drive.target_amplitude
     if not target > 0:
         raise ConfigError(f"target amplitude {target:g} m must be positive")
@@ -592,9 +786,20 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     if have_previous and slope > 0:
         kind = "secant"
     else:
+        # every reference run is checked before any twin run: nothing is computed on bad input
+        checked = [_checked_reference(r, d, drive, pulse) for r, d in reference_runs]
         sens = twin_sensitivity(drive, pulse.gauge, pulse.x, model=model, resolution=resolution, step=step,
                                 target_amplitude=target)
         slope, kind = sens.slope, "newton"
+        if checked:
+            reference = _measured_reference(_nearest_reference(checked, drive), pulse, sens)
+            slope, run_ratio = model_ratio_slope(sens, eps, pulse.amplitude, reference)
+            kind = "model ratio"
+            if not (math.isfinite(slope) and slope > 0):
+                raise ConfigError(f"the model-ratio slope at {pulse.gauge} is {slope * 1e3:.4g} mm (the twin's "
+                                  f"{sens.slope * 1e3:.4g} mm, ratio {run_ratio:.4f} here and {reference.ratio:.4f} "
+                                  f"at {reference.path or 'the reference run'}): no correction can be found from "
+                                  f"it; correct without the reference run")
     wanted = eps + (target - pulse.amplitude) / slope
     if not 0.0 < wanted < HIGHEST_WAVE_EPSILON:
         raise ConfigError(f"the correction asks for ε_drive = {wanted:.4g}, outside (0, {HIGHEST_WAVE_EPSILON}): "
@@ -607,7 +812,19 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     return Correction(drive=drive, pulse=pulse, target_amplitude=target, epsilon_drive=float(wanted),
                       slope=float(slope), step=kind, predicted_amplitude=float(predicted),
                       iteration=drive.iteration + 1, margins=limit_margins(programme), sensitivity=sens,
-                      clipped_from=clipped, programme=programme, wall_s=time.perf_counter() - t0)
+                      clipped_from=clipped, programme=programme, wall_s=time.perf_counter() - t0,
+                      reference=reference, run_ratio=float(run_ratio))
+
+
+def _nearest_reference(checked, drive: TunedDrive) -> _Reference:
+    """Of the checked reference runs at least :data:`MIN_REFERENCE_SPAN` from ``drive``'s ε_drive, the nearest."""
+    far = [r for r in checked if abs(r.drive.epsilon_drive - drive.epsilon_drive) >= MIN_REFERENCE_SPAN]
+    if not far:
+        raise ConfigError(", ".join(r.where for r in checked) + ": the reference runs' ε_drive ("
+                          + ", ".join(f"{r.drive.epsilon_drive:.5f}" for r in checked) + f") lie within "
+                          f"{MIN_REFERENCE_SPAN:g} of the run's {drive.epsilon_drive:.5f}: too near to measure a "
+                          f"change of the lab-to-twin ratio (take a run further off, or none)")
+    return min(far, key=lambda r: abs(r.drive.epsilon_drive - drive.epsilon_drive))
 
 
 def write_correction(correction: Correction, path, *, force: bool = False) -> Path:
