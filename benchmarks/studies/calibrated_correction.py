@@ -25,7 +25,12 @@ chooser takes for these scenes at 1 % (checked and printed), and the plant SGN.
      twin for the ε_drive that gives the target at WG1, with no plant run; the plant runs it (the
      lab's first run: off by the calibration's prediction error); ONE Newton step from that run
      (``correct_drive``, the calibrated twin's slope); the corrected drive is run on the plant; then the
-     loop's next (secant) step from the plant's two runs, and its third run (``error_after_two_steps``).
+     loop's next (secant) step from the plant's two runs, and its third run (``error_after_two_steps``);
+     and, from the same first run, the **model-ratio step** (``correct_drive(..., reference_runs=...)``,
+     ``labwave correct --reference-run``): the calibration's run nearest the first drive is the reference,
+     the slope is the twin's curve times the plant-to-twin ratio m linear through that run and the first
+     run; its plant run, its next (secant) step and that step's plant run (the ``ratio_*`` columns;
+     ``--no-ratio`` leaves it out).
 
    The amplitude error at the correction gauge (WG1, 10 d) on the plant's second run, after that
    one step, is the figure (target: within 0.5 %); for the calibrated twin's start the first run's
@@ -83,7 +88,8 @@ def noiseless_error(drive, truth, resolution, target: float, plant=PLANT) -> flo
 
 def calibrated_profile(folder: Path, truth, *, fit="gain", fit_epsilons=(0.1, 0.3), plant_resolution=None,
                        twin_resolution=None, log=print, twin=TWIN, plant=PLANT):
-    """Calibrate the twin on the plant's runs at ``fit_epsilons``; returns (profile path, Calibration)."""
+    """Calibrate the twin on the plant's runs at ``fit_epsilons``; returns (profile path, Calibration, the
+    calibration's (run file, drive file) pairs: the model-ratio step's reference runs)."""
     labs = lab_runs(folder, truth, plant, plant_resolution, fit_epsilons, seed=0)
     cal = calibrate([labs[e][0] for e in fit_epsilons], [labs[e][1] for e in fit_epsilons], FLUME, fit=fit,
                     model=twin, resolution=twin_resolution)
@@ -93,11 +99,11 @@ def calibrated_profile(folder: Path, truth, *, fit="gain", fit_epsilons=(0.1, 0.
         f"{cal.iterations} steps, {cal.twin_runs} twin runs, {cal.wall_s:.1f} s; "
         + ", ".join(f"{n} {cal.values[CALIBRATION_PARAMETERS[n][0]]:.5g} ± {cal.standard_error(n):.2g}"
                     for n in cal.fitted))
-    return path, cal
+    return path, cal, [(labs[e][0], labs[e][1]) for e in fit_epsilons]
 
 
 def one_step(folder: Path, eps: float, truth, profiles: dict, *, plant_resolution=None, twin_resolution=None,
-             log=print, twin=TWIN, plant=PLANT):
+             log=print, twin=TWIN, plant=PLANT, references=()):
     """The theory's drive at ``eps`` on the plant, one correction per profile, each corrected drive on the plant.
 
     ``profiles``: label → flume profile (name or path). Returns one row per profile."""
@@ -136,16 +142,19 @@ def one_step(folder: Path, eps: float, truth, profiles: dict, *, plant_resolutio
         _log_row(row, twin, log)
     if "calibrated" in profiles:
         rows.append(twin_start(folder, eps, drive, truth, profiles["calibrated"], plant_resolution=plant_resolution,
-                               twin_resolution=twin_resolution, twin=twin, plant=plant))
+                               twin_resolution=twin_resolution, twin=twin, plant=plant, references=references))
     return rows
 
 
 def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_resolution=None,
-               twin_resolution=None, twin=TWIN, plant=PLANT) -> dict:
+               twin_resolution=None, twin=TWIN, plant=PLANT, references=()) -> dict:
     """The loop started from the calibrated twin: ``first_drive`` inverts the calibrated twin of ``profile`` for
     the ε_drive that gives the target at WG1 (no plant run); the plant runs it (the lab's FIRST run, off by the
     calibration's prediction error); ``correct_drive`` takes one Newton step from that run on the twin's slope;
-    the plant runs the corrected drive (the SECOND run: the error "after one step"). Returns the row."""
+    the plant runs the corrected drive (the SECOND run: the error "after one step"). Where ``references`` (the
+    calibration's runs and drives) are given, the model-ratio step from the same first run too
+    (``correct_drive(..., reference_runs=references)``), its plant run and its next (secant) step's plant run
+    (the ``ratio_*`` columns). Returns the row."""
     t0 = time.perf_counter()
     first = first_drive(drive, flume=profile, model=twin, resolution=twin_resolution)
     first_s = time.perf_counter() - t0
@@ -164,6 +173,34 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
     write_correction(again, second, force=True)
     run3 = plant_run(second, truth, plant_resolution, seed=int(1000 * eps) + 4, plant=plant)
     third = correct_drive(run3, second, flume=profile, model=twin, resolution=twin_resolution)
+    ratio = {}
+    if references:
+        t2 = time.perf_counter()
+        cr = correct_drive(run1, path, flume=profile, model=twin, resolution=twin_resolution,
+                           reference_runs=references)
+        ratio_s = time.perf_counter() - t2
+        corrected_r = folder / f"target_{eps}_twin_1_ratio.csv"
+        write_correction(cr, corrected_r, force=True)
+        run2r = plant_run(corrected_r, truth, plant_resolution, seed=int(1000 * eps) + 5, plant=plant)
+        again_r = correct_drive(run2r, corrected_r, flume=profile, model=twin, resolution=twin_resolution)
+        second_r = folder / f"target_{eps}_twin_2_ratio.csv"
+        write_correction(again_r, second_r, force=True)
+        run3r = plant_run(second_r, truth, plant_resolution, seed=int(1000 * eps) + 6, plant=plant)
+        third_r = correct_drive(run3r, second_r, flume=profile, model=twin, resolution=twin_resolution)
+        ratio = dict(ratio_reference_epsilon=cr.reference.epsilon_drive, ratio_reference_ratio=cr.reference.ratio,
+                     ratio_run_ratio=cr.run_ratio, ratio_slope_m=cr.slope, ratio_epsilon_drive_after=cr.epsilon_drive,
+                     ratio_plant_slope_m=again_r.slope, ratio_slope_error=cr.slope / again_r.slope - 1.0,
+                     ratio_error_after_one_step=again_r.measured_error,
+                     ratio_error_after_noiseless=noiseless_error(corrected_r, truth, plant_resolution,
+                                                                 cr.target_amplitude, plant),
+                     ratio_error_after_two_steps=third_r.measured_error, ratio_second_step=again_r.step,
+                     ratio_within_target=abs(again_r.measured_error) <= TARGET, ratio_step_wall_s=ratio_s)
+        print(f"ε = {eps:g}, calibrated twin, model-ratio step (reference ε_drive {cr.reference.epsilon_drive:.4f}, "
+              f"m {cr.reference.ratio:.4f} there, {cr.run_ratio:.4f} here; slope {cr.slope * 1e3:.2f} mm against "
+              f"the twin's {c.slope * 1e3:.2f} mm, the plant's secant {again_r.slope * 1e3:.2f} mm "
+              f"({ratio['ratio_slope_error']:+.2%}); ε_drive → {cr.epsilon_drive:.4f}, {ratio_s:.1f} s): after one "
+              f"step {again_r.measured_error:+.3%} (noiseless {ratio['ratio_error_after_noiseless']:+.3%}), after "
+              f"a second ({again_r.step}) step {third_r.measured_error:+.3%}")
     row = dict(target_epsilon=eps, start="calibrated twin", profile="calibrated", gauge=c.pulse.gauge,
                target_amplitude=c.target_amplitude, twin_prediction_error=first.predicted_error,
                prediction_sigma=first.prediction_sigma, first_drive_runs=len(first.runs), first_drive_wall_s=first_s,
@@ -177,7 +214,8 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
                epsilon_drive_after=c.epsilon_drive, twin_slope_m=c.slope, plant_slope_m=again.slope,
                slope_error=c.slope / again.slope - 1.0, slope_step=again.step,
                predicted_error_after=-c.measured_error * (again.slope / c.slope - 1.0),
-               slope_model=c.sensitivity.model, slope_resolution=c.sensitivity.resolution, step_wall_s=step_s)
+               slope_model=c.sensitivity.model, slope_resolution=c.sensitivity.resolution, step_wall_s=step_s,
+               **ratio)
     print(f"ε = {eps:g}, calibrated twin's drive (ε_drive {first.epsilon_drive:.4f}, {len(first.runs)} twin runs, "
           f"{first_s:.1f} s; its twin {first.predicted_error:+.4%} of the target, the calibration's σ_A "
           f"{first.prediction_sigma:.3%}): the plant's first run {row['error_before']:+.3%}")
@@ -217,6 +255,8 @@ def main(argv=None) -> int:
     p.add_argument("--targets", default="0.2,0.45,0.6", help="targets' ε not in the calibration (comma-separated)")
     p.add_argument("--plant-ny", type=float, default=None, help="the plant's resolution (default: sized at 1 %%)")
     p.add_argument("--ny", type=float, default=None, help="the twin's resolution (default: sized at 1 %%)")
+    p.add_argument("--no-ratio", action="store_true",
+                   help="leave out the model-ratio step (reference runs: the calibration's)")
     p.add_argument("--output", default="calibrated_correction",
                    help="the CSV's name under docs/validation/ (default calibrated_correction; the markdown "
                         "gathers every calibrated_correction*.csv)")
@@ -228,13 +268,13 @@ def main(argv=None) -> int:
         folder = Path(tmp)
         _log_chooser(args.twin)
         fit_epsilons = tuple(float(e) for e in args.fit_epsilons.split(","))
-        profile, cal = calibrated_profile(folder, truth, fit=args.fit, fit_epsilons=fit_epsilons,
+        profile, cal, references = calibrated_profile(folder, truth, fit=args.fit, fit_epsilons=fit_epsilons,
                                           plant_resolution=args.plant_ny,
                                           twin_resolution=args.ny, twin=args.twin, plant=args.plant)
         for eps in (float(e) for e in args.targets.split(",")):
             rows += one_step(folder, eps, truth, {"calibrated": str(profile), "uncalibrated": FLUME},
                              plant_resolution=args.plant_ny, twin_resolution=args.ny, twin=args.twin,
-                             plant=args.plant)
+                             plant=args.plant, references=() if args.no_ratio else references)
     frame = pd.DataFrame(rows)
     for n in cal.fitted:
         frame[f"calibrated_{n}"] = cal.values[CALIBRATION_PARAMETERS[n][0]]
@@ -253,6 +293,10 @@ def main(argv=None) -> int:
         ok = frame[(frame.profile == "calibrated") & (frame.start == start)].within_target
         print(f"calibrated profile, from the {start}: {int(ok.sum())} of {len(ok)} targets within {TARGET:.1%} "
               f"after one step")
+    if "ratio_within_target" in frame:
+        ok = frame[frame.start == "calibrated twin"].ratio_within_target.astype(bool)
+        print(f"calibrated profile, from the calibrated twin, model-ratio step: {int(ok.sum())} of {len(ok)} targets "
+              f"within {TARGET:.1%} after one step")
     return 0
 
 
@@ -324,6 +368,28 @@ def markdown() -> str:
             after = ", ".join(f"{e:+.3%} (ε {t:g})" for e, t in zip(cal.error_after_one_step, cal.target_epsilon))
             lines.append(f"From the {start}, calibrated profile, at {r0.gauge}: {first}after one step {after}; "
                          f"{int(cal.within_target.sum())} of {len(cal)} within {TARGET:.1%}{two}.")
+        ratio = frame[(frame.start == "calibrated twin") & frame.get("ratio_slope_m", pd.Series(
+            float("nan"), index=frame.index)).notna()] if "ratio_slope_m" in frame else frame.iloc[0:0]
+        if len(ratio):
+            lines += ["", "Model-ratio step from the same first run (the calibration's run nearest the first drive "
+                          "as the reference):", "",
+                      "| target ε | first run | one step: twin's slope | one step: model ratio | noiseless | "
+                      "two steps: model ratio | reference ε_drive | m ref → m run | slope: twin, ratio, plant [mm] | "
+                      "ratio slope error | ε_drive after |",
+                      "|---|---|---|---|---|---|---|---|---|---|---|"]
+            for _, r in ratio.sort_values("target_epsilon").iterrows():
+                lines.append(f"| {r.target_epsilon:g} | {r.error_before:+.3%} | {r.error_after_one_step:+.3%} | "
+                             f"{r.ratio_error_after_one_step:+.3%} | {r.ratio_error_after_noiseless:+.3%} | "
+                             f"{r.ratio_error_after_two_steps:+.3%} | {r.ratio_reference_epsilon:.4f} | "
+                             f"{r.ratio_reference_ratio:.4f} → {r.ratio_run_ratio:.4f} | {r.twin_slope_m * 1e3:.2f}, "
+                             f"{r.ratio_slope_m * 1e3:.2f}, {r.ratio_plant_slope_m * 1e3:.2f} | "
+                             f"{r.ratio_slope_error:+.2%} | {r.ratio_epsilon_drive_after:.4f} |")
+            lines += ["", f"Model-ratio step, at {r0.gauge}: after one step "
+                          + ", ".join(f"{e:+.3%} (ε {t:g})" for e, t in zip(ratio.ratio_error_after_one_step,
+                                                                            ratio.target_epsilon))
+                          + f"; {int(ratio.ratio_within_target.sum())} of {len(ratio)} within {TARGET:.1%}; after a "
+                          f"second (secant) step "
+                          + ", ".join(f"{e:+.3%}" for e in ratio.ratio_error_after_two_steps) + "."]
         lines += ["", f"Run {r0.date} on {r0.machine}, {r0.study_wall_s:.0f} s in all.", ""]
     return "\n".join(lines) + "\n"
 
