@@ -324,7 +324,13 @@ def markdown() -> str:
              "over it, less one; the column −e·(s_plant/s_twin − 1) is the error one Newton step leaves by that",
              "slope ratio (with the secant as the plant's slope it is an identity, not an independent check: it",
              "says the miss is the slopes' ratio and nothing else; where the step is small the secant carries",
-             "the gauges' noise).", ""]
+             "the gauges' noise). **Model-ratio step** (each section's second table): from the calibrated twin's",
+             "first run, one step whose slope is the twin's curve times the plant-to-twin amplitude ratio m, linear",
+             "through the calibration's run nearest the first drive and the first run (`labwave correct",
+             "--reference-run`); its columns are the second plant run's error (noisy and noiseless gauges), the",
+             "third run's after the next (secant) step, m at the reference and at the first run, the twin's, the",
+             "rule's and the plant's slope (the secant of the first run and the rule's second run) and the rule's",
+             "slope error.", ""]
     for path in sorted(VALIDATION.glob("calibrated_correction*.csv")):
         frame = pd.read_csv(path)
         if "start" not in frame:

@@ -12,6 +12,11 @@ amplitude at one gauge (default the first) becomes the target:
   the deficit is the lab's own, so whatever the twin leaves out (losses, a leak, a
   gauge's gain, a servo that falls short) is corrected for as long as it acts on the
   slope by little.
+* **first step with a reference run (model ratio)** — where the lab gives another run of its own flume
+  and wave family (a calibration run, say), the Newton step takes the lab's slope as the twin's curve
+  times the lab-to-twin amplitude ratio m, linear in ε_drive through that run and the run corrected
+  (:func:`model_ratio_slope`): the part of the twin's model error that changes with ε is then in the
+  slope too (one more twin run, at the reference's drive).
 * **later steps (secant)** — each corrected drive file carries the ε_drive and the
   amplitude measured of the drive it was corrected from; a run of the corrected drive,
   fed back in, gives the lab's own slope from those two runs, with no twin run.

@@ -84,3 +84,35 @@ def test_one_step_from_the_calibrated_twin_brings_the_plant_to_its_target(tmp_pa
     write_correction(step, drive1)
     again = correct_drive(_plant(drive1, seed=5), drive1, flume=profile, model="sgn", resolution=RES)
     assert abs(again.measured_error) <= 0.005, (step.measured_error, again.measured_error)
+
+
+@pytest.mark.slow
+def test_the_model_ratio_step_at_a_target_past_the_calibration(tmp_path):
+    """At ε = 0.6, past the calibration's 0.1 and 0.3, the twin's slope is steeper than the plant's by far more
+    than at 0.2; the model-ratio step (the calibration's ε = 0.3 run as the reference) must bring the plant's
+    second run within 0.5 % and nearer the target than the plain Newton step from the same first run."""
+    runs, drives = [], []
+    for k, eps in enumerate((0.1, 0.3)):
+        drives.append(_drive(tmp_path, eps))
+        runs.append(tmp_path / f"run_{eps}.nc")
+        write_gauge_dataset(_plant(drives[-1], seed=k), runs[-1])
+    cal = calibrate(runs, drives, FLUME, fit="gain", model="sgn", resolution=RES)
+    profile = tmp_path / "plant_flume.toml"
+    profile.write_text(calibrated_profile_text(load_flume(FLUME), cal.flume_calibration()), encoding="utf-8")
+    first = first_drive(_drive(tmp_path, 0.6), flume=profile, model="sgn", resolution=RES)
+    drive0 = tmp_path / "drive_0.6_twin.csv"
+    write_first_drive(first, drive0)
+    run1 = _plant(drive0, seed=6)
+    errors = {}
+    for label, references in (("newton", ()), ("model ratio", list(zip(runs, drives)))):
+        step = correct_drive(run1, drive0, flume=profile, model="sgn", resolution=RES, reference_runs=references)
+        assert step.step == label
+        drive1 = tmp_path / f"drive_0.6_{label}.csv"
+        write_correction(step, drive1)
+        errors[label] = correct_drive(_plant(drive1, seed=7), drive1, flume=profile, model="sgn",
+                                      resolution=RES).measured_error
+        if references:
+            assert step.reference.epsilon_drive == pytest.approx(0.3)     # the nearer of the two
+    print(f"first run {step.measured_error:+.3%}; after one step: {errors}")
+    assert abs(errors["model ratio"]) <= 0.005, errors
+    assert abs(errors["model ratio"]) < abs(errors["newton"]), errors
