@@ -793,11 +793,12 @@ def correct_drive(recording, drive, *, gauge=None, x=None, target_amplitude=None
     else:
         # every reference run is checked before any twin run: nothing is computed on bad input
         checked = [_checked_reference(r, d, drive, pulse) for r, d in reference_runs]
+        chosen = _nearest_reference(checked, drive) if checked else None
         sens = twin_sensitivity(drive, pulse.gauge, pulse.x, model=model, resolution=resolution, step=step,
                                 target_amplitude=target)
         slope, kind = sens.slope, "newton"
-        if checked:
-            reference = _measured_reference(_nearest_reference(checked, drive), pulse, sens)
+        if chosen is not None:
+            reference = _measured_reference(chosen, pulse, sens)
             slope, run_ratio = model_ratio_slope(sens, eps, pulse.amplitude, reference)
             kind = "model ratio"
             if not (math.isfinite(slope) and slope > 0):

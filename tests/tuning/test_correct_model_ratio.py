@@ -112,7 +112,7 @@ def test_a_plant_equal_to_the_twin_gives_the_plain_newton_step(runs, gain_profil
     assert step.slope == pytest.approx(step.sensitivity.slope, rel=5e-3)
 
 
-def test_the_nearest_reference_far_enough_is_taken(runs, gain_profile):
+def test_the_nearest_reference_far_enough_is_taken(runs, gain_profile, monkeypatch):
     folder, reference, (run, drive) = runs
     near = _drive(folder, EPS1 + 0.5 * MIN_REFERENCE_SPAN)
     far = _drive(folder, 0.1)
@@ -121,6 +121,9 @@ def test_the_nearest_reference_far_enough_is_taken(runs, gain_profile):
     step = correct_drive(run, drive, flume=gain_profile, model="sgn", resolution=RES, reference_runs=refs,
                          target_amplitude=TARGET)
     assert step.reference.epsilon_drive == pytest.approx(0.2)
+    import labwave.tuning.correct as correct
+
+    monkeypatch.setattr(correct, "twin_amplitude", lambda *a, **k: (_ for _ in ()).throw(AssertionError("twin run")))
     with pytest.raises(ConfigError, match=r"within 0.02 of the run's 0.31800: too near"):
         correct_drive(run, drive, flume=gain_profile, model="sgn", resolution=RES, target_amplitude=TARGET,
                       reference_runs=[(_plant(near, EPS1), near)])
