@@ -906,6 +906,14 @@ class FirstDrive:
     clipped_from: float = math.nan
     programme: object = field(default=None, repr=False)
     wall_s: float = math.nan
+    calibration_twin: tuple = ("", math.nan)
+
+    @property
+    def twin_differs(self) -> bool:
+        """Whether this twin's model or resolution is not the one the calibration was fitted on."""
+        model, resolution = self.calibration_twin
+        return bool(model) and (model != self.model or not math.isclose(resolution, self.resolution,
+                                                                        rel_tol=1e-9))
 
     @property
     def predicted_error(self) -> float:
@@ -961,6 +969,11 @@ class FirstDrive:
         if math.isfinite(self.clipped_from):
             lines.insert(3, f"the twin asked for ε_drive = {self.clipped_from:.5f}, past a limit: the largest "
                             f"feasible drive is taken")
+        if self.twin_differs:
+            model, resolution = self.calibration_twin
+            lines.insert(3, f"note: the calibration was fitted on {model} at {resolution:g}, this twin is "
+                            f"{self.model} at {self.resolution:g}: their difference is in neither the prediction "
+                            f"nor its ± (--model {model} --ny {resolution:g} matches the calibration)")
         return "\n".join(lines)
 
 
@@ -1073,6 +1086,7 @@ def first_drive(drive, *, gauge=None, x=None, target_amplitude=None, flume=None,
                       predicted_amplitude=float(predicted), slope=float(slope), runs=tuple(runs),
                       model=str(ds.attrs.get("model", model)), resolution=float(ds.attrs.get("resolution", math.nan)),
                       calibration=cal.summary(), prediction_sigma=sigma, margins=limit_margins(programme),
+                      calibration_twin=(str(cal.model), float(cal.resolution)),
                       clipped_from=clipped, programme=programme, wall_s=time.perf_counter() - t0)
 
 

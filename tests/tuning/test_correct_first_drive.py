@@ -141,3 +141,13 @@ def test_a_first_drive_past_a_limit_is_refused_or_the_largest_feasible_taken(the
     assert taken.predicted_amplitude == pytest.approx(_twin_at(taken.epsilon_drive, servo_gain=KNOWN_GAIN), rel=1e-9)
     assert taken.predicted_error < -0.01
     assert "largest feasible drive is taken" in taken.note()
+
+
+def test_the_note_says_when_the_twin_is_not_the_calibrations(first):
+    # the calibration (conftest) was fitted on SGN at 2, as this twin runs: nothing to say
+    assert first.calibration_twin == ("sgn", 2.0) and not first.twin_differs
+    assert "note: the calibration was fitted on" not in first.note()
+    other = dataclasses.replace(first, resolution=3.0)
+    assert other.twin_differs
+    assert ("note: the calibration was fitted on sgn at 2, this twin is sgn at 3: their difference is in neither "
+            "the prediction nor its ± (--model sgn --ny 2 matches the calibration)") in other.note()
