@@ -11,10 +11,13 @@ compare with each other (on a shared machine they are noisy, ±30 %).
 
 For each run (metrics by :mod:`labwave.analysis.pulse`, as for lab data):
 
-* amplitude error: |A(80 d)/A_ref − 1|, A_ref the finest potential-flow run's
-  amplitude at 80 d (the converged inviscid truth, for every model: for SGN and
-  SPH this includes their model error, and SPH's law is fitted from it;
-  ``amplitude_error_sgn`` is the same against the finest SGN run, for reading);
+* amplitude error: |A(80 d)/A_ref − 1|, A_ref the reference potential-flow run's
+  amplitude at 80 d (``--reference``: by default 8 points per depth, 8 levels and
+  CFL 0.5, the converged run of the potential's sizing laws; the converged inviscid
+  truth, for every model: for SGN and SPH this includes their model error, and SPH's
+  law is fitted from it; ``amplitude_error_sgn`` is the same against the finest SGN
+  run, for reading). The other potential-flow runs take the levels and time step
+  the sizing gives their grid at the scene's tolerance, as a user's run does;
 * celerity deviation: |δ| = |c(10 d → 80 d)/c_exact − 1| (seed Table 2; c_exact
   of the exact solitary wave at the target ε);
 * trailing ratio a′/A at 80 d (seed Table 1); where labwave.analysis detects
@@ -50,6 +53,7 @@ from labwave.twin.sgn import run_sgn
 def measure(model, resolution, ds, wall, wave):
     row = compare_table([ds]).iloc[0]
     return dict(model=model, resolution=resolution, wall_s=wall,
+                levels=int(ds.attrs.get("levels", -1)), cfl=float(ds.attrs.get("cfl", np.nan)),
                 size=int(ds.attrs.get("cells", ds.attrs.get("particles", ds.attrs.get("nodes", -1)))),
                 steps=int(ds.attrs.get("steps", -1)),
                 A_10d=row.A_first_m, A_80d=row.A_last_m, celerity=row.celerity_m_s,
@@ -67,8 +71,12 @@ def keep(folder, ds, name):
 def main(argv=None):
     ap = parser(__doc__)
     ap.add_argument("--sgn", default="2,3,4,6,8,12,16,24", help="SGN cells per depth")
-    ap.add_argument("--potential", default="2,3,4,6", help="potential-flow points per depth (the last is the "
-                                                           "reference; '' for none: then the finest SGN is)")
+    ap.add_argument("--potential", default="2,3,4,6", help="potential-flow points per depth, each with the levels and CFL the sizing "
+                                                           "gives it ('' for none)")
+    ap.add_argument("--reference", default="8:8:0.5",
+                    help="the reference potential-flow run, points per depth:levels:CFL (default 8:8:0.5, the "
+                         "converged run of the sizing laws); '' for none: then the finest potential run is, "
+                         "or without one the finest SGN run")
     ap.add_argument("--keep", default=None, help="folder to keep every run's GaugeDataset in (netCDF)")
     ap.add_argument("--sph-ny", default="6,8", help="SPH particles over the depth ('' for none)")
     ap.add_argument("--from-kept", default=None,
@@ -93,12 +101,18 @@ def main(argv=None):
         rows.append(measure("sgn", n, ds, time.perf_counter() - t0, scene.wave))
         keep(args.keep, ds, f"sgn_n{n:g}")
         print(f"sgn {n:4g} cells/d: {rows[-1]['wall_s']:7.2f} s, A(80d)/A = {rows[-1]['A_80d'] / (EPS * DEPTH):.5f}")
-    for n in [float(v) for v in args.potential.split(",") if v.strip()]:
+    potential_runs = [(float(v), None, None) for v in args.potential.split(",") if v.strip()]
+    if args.reference.strip():
+        n, levels, cfl = args.reference.split(":")
+        potential_runs.append((float(n), int(levels), float(cfl)))
+    for n, levels, cfl in potential_runs:
         t0 = time.perf_counter()
-        ds = run_potential(scene, resolution=n, progress=False)
+        ds = run_potential(scene, resolution=n, levels=levels, cfl=cfl, progress=False)
         rows.append(measure("potential", n, ds, time.perf_counter() - t0, scene.wave))
-        keep(args.keep, ds, f"potential_n{n:g}")
-        print(f"potential {n:4g} per depth: {rows[-1]['wall_s']:7.2f} s, "
+        rows[-1]["is_reference"] = levels is not None
+        keep(args.keep, ds, f"potential_n{n:g}" + ("_reference" if levels is not None else ""))
+        print(f"potential {n:4g} per depth ({rows[-1]['levels']} levels, CFL {rows[-1]['cfl']:.2f}): "
+              f"{rows[-1]['wall_s']:7.2f} s, "
               f"A(80d)/A = {rows[-1]['A_80d'] / (EPS * DEPTH):.5f}", flush=True)
     sph_note = ""
     ny_list = [int(v) for v in args.sph_ny.split(",") if v.strip()]
@@ -125,8 +139,9 @@ def main(argv=None):
 def finish(rows, scene, sph_note):
     df = pd.DataFrame(rows).sort_values(["model", "resolution"])
     finest_sgn = df[df.model == "sgn"].sort_values("resolution").iloc[-1]
+    flagged = df[df.is_reference.fillna(False).astype(bool)] if "is_reference" in df else df.iloc[:0]
     reference = df[df.model == "potential"] if (df.model == "potential").any() else df[df.model == "sgn"]
-    ref = reference.sort_values("resolution").iloc[-1]
+    ref = flagged.iloc[0] if len(flagged) else reference.sort_values("resolution").iloc[-1]
     df["amplitude_error"] = (df.A_80d / ref.A_80d - 1.0).abs()
     df["reference"] = f"{ref.model} {ref.resolution:g}"
     df["reference_A_80d"] = ref.A_80d
@@ -158,7 +173,7 @@ def plot(df, scene, note):
         colour, mk, lab = style[model]
         sub = sub.sort_values("resolution")
         amp = np.maximum(sub.amplitude_error.to_numpy(), 1e-9)
-        amp = np.where(sub.resolution == sub.resolution.max(), np.nan, amp) if model == reference else amp
+        amp = np.where(sub.amplitude_error.to_numpy() == 0.0, np.nan, amp) if model == reference else amp
         series = [(axes[0], amp), (axes[1], sub.delta_percent.abs().to_numpy() / 100.0)]
         for ax, y in series:
             ax.loglog(sub.wall_s, y, mk + "-", color=colour, label=lab)
