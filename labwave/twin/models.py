@@ -104,7 +104,8 @@ class TwinModel:
     options : tuple of str or None
         The keyword options :meth:`run` passes on; None: any (the model checks them).
     size : callable
-        ``size(scene, resolution) -> ModelSize``.
+        ``size(scene, resolution, **knobs) -> ModelSize`` (knobs: the run options its size depends on,
+        :data:`labwave.twin.run.SIZING_OPTIONS`).
     runner : callable
         ``runner(scene, resolution, *, progress, checkpoint_path, resume, **options) -> Dataset``:
         the model's ``run_<name>`` (module docstring), imported when first called.
@@ -159,10 +160,10 @@ class TwinModel:
                            resume=resume, **options)
 
 
-def _sgn_size(scene, resolution) -> ModelSize:
+def _sgn_size(scene, resolution, **knobs) -> ModelSize:
     from labwave.twin.sgn import size_sgn
 
-    size = size_sgn(scene, resolution)
+    size = size_sgn(scene, resolution, **knobs)
     return ModelSize(size.cells, None, size.steps, size.run_time, size.length)
 
 
@@ -172,10 +173,10 @@ def _sgn_run(scene, resolution, **options):
     return run_sgn(scene, resolution, **options)
 
 
-def _potential_size(scene, resolution) -> ModelSize:
+def _potential_size(scene, resolution, **knobs) -> ModelSize:
     from labwave.twin.potential import size_potential
 
-    size = size_potential(scene, resolution)
+    size = size_potential(scene, resolution, **knobs)
     return ModelSize(size.nodes - 1, None, size.steps, size.run_time, size.length)
 
 

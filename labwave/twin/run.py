@@ -284,21 +284,32 @@ def choose_model(scene, *, flow_field: bool = False, leak: bool | None = None) -
                       + "; ".join(too_far + list(needs.values())))
 
 
-def _sized(spec, scene, resolution):
-    """(resolution, sizing text, predicted error, ModelSize) of model ``spec`` on ``scene``."""
+SIZING_OPTIONS = {"potential": ("levels", "cfl"), "sgn": ("cfl",)}
+"""The run options that change a model's size or predicted error (the potential's levels and CFL, SGN's CFL)."""
+
+
+def _sized(spec, scene, resolution, options=None):
+    """(resolution, sizing text, predicted error, ModelSize) of model ``spec`` on ``scene``, with the
+    user's ``options`` that its size and predicted error depend on (:data:`SIZING_OPTIONS`)."""
+    knobs = {key: value for key, value in (options or {}).items()
+             if key in SIZING_OPTIONS.get(spec.name, ()) and value is not None}
+    laws = {k: knobs[k] for k in ("levels", "cfl") if k in knobs and spec.name == "potential"}
     if resolution is not None:
         res, sizing = float(resolution), "resolution given by the user"
-        predicted = predicted_error(spec.name, res, scene)
-        sizing += extrapolation_note(spec.name, res, scene)
+        predicted = predicted_error(spec.name, res, scene, **laws)
+        sizing += extrapolation_note(spec.name, res, scene, **laws)
     else:
-        res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene)
+        res, sizing, predicted = sized_resolution(spec.name, scene.tolerance, scene, **laws)
+    if knobs:
+        sizing += "; " + ", ".join(f"{key} {value:g} given by the user" for key, value in knobs.items())
     if not scene.flume.flat_bed:
         sizing += "; the law is measured on a flat bed: the bed's effect on the error is not yet measured"
-    return res, sizing, predicted, spec.size(scene, res)
+    return res, sizing, predicted, spec.size(scene, res, **knobs)
 
 
 def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, resolution=None,
-              alternatives: bool = False, losses: str | None = None, leak: bool | None = None) -> Plan:
+              alternatives: bool = False, losses: str | None = None, leak: bool | None = None,
+              options: dict | None = None) -> Plan:
     """Choose (unless ``model`` is given) and size a twin run without running it.
 
     Parameters
@@ -320,6 +331,10 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
         Carry a gap by the leak model in a fast model: None by the measured error and the tolerance
         (on a calibrated flume, :attr:`labwave.flume.Flume.calibration`, always: its gap is the leak
         model's effective gap), True always, False never (see :func:`choose_model`).
+    options : dict, optional
+        The run's options (:func:`run_twin`'s ``**options``): those the chosen model is sized by
+        (:data:`SIZING_OPTIONS`: the potential's ``levels`` and ``cfl``, SGN's ``cfl``) are kept in its
+        size and predicted error.
 
     Returns
     -------
@@ -350,7 +365,7 @@ def plan_twin(scene, model: str | None = None, *, flow_field: bool = False, reso
     kind = resolve_losses(losses, scene.flume) if "losses" in spec.holds else "none"
     if resolution is None:
         resolution = scene.resolution
-    res, sizing, predicted, size = _sized(spec, scene, resolution)
+    res, sizing, predicted, size = _sized(spec, scene, resolution, options)
     sph_cost = None
     if uses_leak and alternatives:
         sph = get_model("sph")
@@ -423,7 +438,7 @@ def run_twin(scene, model: str | None = None, *, progress: bool = True, flow_fie
     delay, scene_gain = float(scene.trigger_delay), float(scene.servo_gain)
     scene = moved_scene(scene)
     plan = plan_twin(scene, model, flow_field=flow_field, resolution=options.pop("resolution", None),
-                     losses=losses, leak=leak)
+                     losses=losses, leak=leak, options=options)
     if scene.wall_stress_factor != 1.0 and plan.losses == "none":
         raise ConfigError(f"a wall stress factor of {scene.wall_stress_factor:g} needs the boundary layers, but "
                           f"this {plan.model} run has none (losses = 'none'): run it with losses='walls'")

@@ -148,6 +148,42 @@ def _epsilon_note(law: dict, scene) -> str:
             f"the predicted error is an extrapolation")
 
 
+def measured_levels(levels: int, *, laws=None) -> int:
+    """The level count whose measured error stands for ``levels`` Chebyshev levels [-].
+
+    ``levels`` itself where measured (or at or above the reference levels); else the next *fewer*
+    measured count, whose error is larger (the level error falls with the count at every ε measured),
+    so the prediction is conservative. Below the fewest measured count no error is known: refused.
+
+    Parameters
+    ----------
+    levels : int
+        Chebyshev levels over the depth [-].
+    laws : dict, optional
+        Convergence laws (default: the package's stored ones).
+
+    Returns
+    -------
+    int
+        The measured count read (``levels`` where measured or where no level entry is stored).
+
+    Raises
+    ------
+    ConfigError
+        ``levels`` below the fewest measured count.
+    """
+    law = (convergence_laws() if laws is None else laws).get("potential", {}).get("levels")
+    if law is None or int(levels) >= int(law["reference"]):
+        return int(levels)
+    measured = sorted(int(n) for n in law["error"])
+    fewer = [n for n in measured if n <= int(levels)]
+    if not fewer:
+        raise ConfigError(f"{CONVERGENCE_FILE.name}: potential.levels: {levels} levels is fewer than the fewest "
+                          f"measured ({measured[0]}; measured: {', '.join(map(str, measured))}, reference "
+                          f"{law['reference']}): no level error is known for it; give at least {measured[0]} levels")
+    return fewer[-1]
+
+
 def level_error(levels: int, scene=None, *, laws=None) -> float:
     """The potential model's measured level error with ``levels`` Chebyshev levels [-].
 
@@ -155,7 +191,9 @@ def level_error(levels: int, scene=None, *, laws=None) -> float:
     (the potential law's ``levels`` entry, ``benchmarks/studies/potential_levels.py``): at a scene's ε
     over the grids run at each measured ε (``by_epsilon``), read in ε as the grid law is (its logarithm
     linear in ε between the measured ε, the nearest beyond them); without a scene, the largest over every
-    ε. 0 at the reference levels or without a stored entry.
+    ε. 0 at the reference levels or without a stored entry. A count not measured takes the error of
+    the next fewer measured count (:func:`measured_levels`: conservative); one below the fewest
+    measured is refused.
 
     Parameters
     ----------
@@ -166,18 +204,17 @@ def level_error(levels: int, scene=None, *, laws=None) -> float:
     laws : dict, optional
         Convergence laws (default: the package's stored ones).
     """
-    law = (convergence_laws() if laws is None else laws).get("potential", {}).get("levels")
+    laws = convergence_laws() if laws is None else laws
+    law = laws.get("potential", {}).get("levels")
     if law is None or int(levels) >= int(law["reference"]):
         return 0.0
+    read = measured_levels(levels, laws=laws)
     errors = {int(n): float(e) for n, e in law["error"].items()}
-    if int(levels) not in errors:
-        raise ConfigError(f"no level error measured for {levels} levels in {CONVERGENCE_FILE.name} "
-                          f"(measured: {', '.join(map(str, sorted(errors)))})")
     per_eps = sorted(law.get("by_epsilon", []), key=lambda entry: float(entry["epsilon"]))
     if scene is None or not per_eps:
-        return errors[int(levels)]
+        return errors[read]
     eps = np.array([float(e["epsilon"]) for e in per_eps])
-    values = np.log([float(e["error"][str(int(levels))]) for e in per_eps])
+    values = np.log([float(e["error"][str(read)]) for e in per_eps])
     return float(np.exp(np.interp(float(np.clip(scene.wave.epsilon, eps[0], eps[-1])), eps, values)))
 
 
@@ -261,6 +298,9 @@ class PotentialSettings:
         points per depth² × the levels' cost per node and step / CFL [-] (what was minimised).
     within : bool
         The predicted error is within the tolerance.
+    levels_measured : int or None
+        The measured level count whose error was read for ``levels`` (the next fewer measured where
+        ``levels`` was not measured, :func:`measured_levels`); None: ``levels`` itself.
     """
 
     points_per_depth: float
@@ -272,12 +312,16 @@ class PotentialSettings:
     predicted: float
     relative_cost: float
     within: bool
+    levels_measured: int | None = None
 
     def sentence(self, tolerance: float) -> str:
         """What was chosen and why, in one clause."""
         parts = (f"grid {self.grid_error:.1e} + levels {self.level_error:.1e} + time step {self.time_error:.1e} "
                  f"= {self.predicted:.1e}")
-        return (f"{self.levels} levels over the depth, CFL {self.cfl:g}: {parts}"
+        read = ("" if self.levels_measured in (None, self.levels) else
+                f" (not measured: its level error read as {self.levels_measured} levels', the next fewer "
+                f"measured count, a bound)")
+        return (f"{self.levels} levels over the depth{read}, CFL {self.cfl:g}: {parts}"
                 + (f", the least cost (points per depth² × levels' cost / CFL) within tolerance {tolerance:g}"
                    if self.within else f", the tolerance {tolerance:g} not met at this grid"))
 
@@ -358,7 +402,8 @@ def potential_settings(tolerance: float, scene=None, *, resolution=None, levels=
         timing = time_error(step, ppd, scene, laws=laws)
         total = grid + vertical + timing
         return PotentialSettings(float(ppd), int(n), float(step), grid, vertical, timing, total,
-                                 ppd * ppd * level_cost / step, total <= tolerance * (1 + 1e-12))
+                                 ppd * ppd * level_cost / step, total <= tolerance * (1 + 1e-12),
+                                 measured_levels(n, laws=laws))
 
     if resolution is not None:
         grids = [float(resolution)]
@@ -382,7 +427,48 @@ def potential_settings(tolerance: float, scene=None, *, resolution=None, levels=
     return settings(ppd, fewest[0] if fewest else max(options), cfl or DEFAULT_POTENTIAL_CFL)
 
 
-def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> float | None:
+def _knob_note(chosen: PotentialSettings, scene, laws) -> str:
+    """``""``, or clauses saying the level or time-step law is read beyond the ε or grids it was measured on.
+
+    The level error is measured at the levels entry's ``epsilon`` on its ``points_per_depth``; the
+    time-step law at its ``by_epsilon`` ε, each over its ``beta_dx`` range (read in ε as the law is).
+    Beyond them each law keeps its nearest measured value (its ε clipped, its βΔx power law carried on).
+    """
+    potential = laws.get("potential", {})
+    eps = None if scene is None else float(scene.wave.epsilon)
+    notes = []
+    levels = potential.get("levels")
+    if levels is not None and chosen.level_error > 0:
+        eps_range = [float(e) for e in levels.get("epsilon", [])]
+        grids = [float(g) for g in levels.get("points_per_depth", [])]
+        outside = []
+        if eps is not None and eps_range and not min(eps_range) - 1e-9 <= eps <= max(eps_range) + 1e-9:
+            outside.append(f"ε = {eps:g} (measured {min(eps_range):g}-{max(eps_range):g})")
+        if grids and not min(grids) - 1e-9 <= chosen.points_per_depth <= max(grids) + 1e-9:
+            outside.append(f"{chosen.points_per_depth:g} points per depth (measured {min(grids):g}-{max(grids):g})")
+        if outside:
+            notes.append(f"; the level error is read at {' and '.join(outside)}: an extrapolation")
+    timing = potential.get("time_step")
+    if timing is not None and chosen.time_error > 0:
+        per_eps = sorted(timing["by_epsilon"], key=lambda entry: float(entry["epsilon"]))
+        measured = np.array([float(e["epsilon"]) for e in per_eps])
+        at = None if eps is None else float(np.clip(eps, measured[0], measured[-1]))
+        outside = []
+        if eps is not None and not measured[0] - 1e-9 <= eps <= measured[-1] + 1e-9:
+            outside.append(f"ε = {eps:g} (measured {measured[0]:g}-{measured[-1]:g})")
+        if at is not None and all("beta_dx" in e for e in per_eps):
+            low = float(np.interp(at, measured, [float(e["beta_dx"][0]) for e in per_eps]))
+            high = float(np.interp(at, measured, [float(e["beta_dx"][1]) for e in per_eps]))
+            beta_dx = scene.wave.decay * scene.depth / chosen.points_per_depth
+            if not low * (1 - 1e-3) <= beta_dx <= high * (1 + 1e-3):
+                outside.append(f"βΔx = {beta_dx:.3g} (measured {low:.3g}-{high:.3g})")
+        if outside:
+            notes.append(f"; the time-step law is read at {' and '.join(outside)}: an extrapolation")
+    return "".join(notes)
+
+
+def predicted_error(model: str, resolution: float, scene=None, *, laws=None, levels=None,
+                    cfl=None) -> float | None:
     """The stored law's relative amplitude error at ``resolution`` [-], or None without a law.
 
     Parameters
@@ -395,18 +481,22 @@ def predicted_error(model: str, resolution: float, scene=None, *, laws=None) -> 
         Gives β d (default: the law's own scene's).
     laws : dict, optional
         Convergence laws (default: the package's stored ones).
+    levels, cfl : optional
+        The potential model's levels and Courant number where given (else sized with the grid).
     """
     laws = convergence_laws() if laws is None else laws
     law = grid_law(model, scene, laws=laws)
     if law is None:
         return None
     if model == "potential" and scene is not None:
-        return potential_settings(scene.tolerance, scene, resolution=resolution, laws=laws).predicted
+        return potential_settings(scene.tolerance, scene, resolution=resolution, levels=levels, cfl=cfl,
+                                  laws=laws).predicted
     return float(law["C"]) * (_beta_d(scene, law) / float(resolution)) ** float(law["p"])
 
 
-def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) -> str:
-    """What the sizing adds for a resolution outside the βΔx its model's law was measured over.
+def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None, levels=None, cfl=None) -> str:
+    """What the sizing adds for a resolution outside the βΔx its model's law was measured over
+    (the potential model's: and its level and time-step laws read beyond their measured ε or grids).
 
     Parameters are those of :func:`predicted_error`.
 
@@ -416,10 +506,14 @@ def extrapolation_note(model: str, resolution: float, scene=None, *, laws=None) 
         ``""`` inside the measured range or without a law; else a clause (starting ``"; "``)
         saying that the predicted error is an extrapolation.
     """
+    laws = convergence_laws() if laws is None else laws
     law = grid_law(model, scene, laws=laws)
     if law is None or "beta_dx_max" not in law:
         return ""
     note = _epsilon_note(law, scene)
+    if model == "potential" and scene is not None:
+        note += _knob_note(potential_settings(scene.tolerance, scene, resolution=resolution, levels=levels,
+                                              cfl=cfl, laws=laws), scene, laws)
     beta_dx = _beta_d(scene, law) / float(resolution)
     finest, coarsest = float(law.get("beta_dx_min_fitted", 0.0)), float(law["beta_dx_max"])
     if finest * (1 - 1e-9) <= beta_dx <= coarsest * (1 + 1e-9):
@@ -519,10 +613,11 @@ def size_for_tolerance(model: str, tolerance: float, scene=None, *, laws=None) -
     return sized_resolution(model, tolerance, scene, laws=laws)[0]
 
 
-def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
+def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None, levels=None, cfl=None):
     """The resolution for ``tolerance``, how it was found, and the error the law predicts there.
 
-    Parameters are those of :func:`size_for_tolerance`.
+    Parameters are those of :func:`size_for_tolerance`; ``levels`` and ``cfl``: the potential
+    model's, where given (kept by :func:`potential_settings`; other models ignore them).
 
     Returns
     -------
@@ -549,14 +644,14 @@ def sized_resolution(model: str, tolerance: float, scene=None, *, laws=None):
             + f", measured by {law['measured_by']} ({law['date']}); ")
     if model == "potential":
         # the grid, the levels over the depth and the time step sized together (potential_settings)
-        chosen = potential_settings(tolerance, scene, laws=laws)
+        chosen = potential_settings(tolerance, scene, levels=levels, cfl=cfl, laws=laws)
         finest = law.get("beta_dx_min_fitted")
         beyond = finest is not None and beta_d / chosen.points_per_depth < float(finest) * (1.0 - 1e-9)
         sources = ", ".join(law[k]["measured_by"] for k in ("levels", "time_step") if k in law)
         text = (head + f"{chosen.points_per_depth:g} points per depth, " + chosen.sentence(tolerance)
                 + (f" (levels and time step: {sources})" if sources else "")
                 + (f" (extrapolated: the finest run measured had {beta_d / float(finest):.3g})" if beyond else "")
-                + _epsilon_note(law, scene))
+                + _epsilon_note(law, scene) + _knob_note(chosen, scene, laws))
         return chosen.points_per_depth, text, chosen.predicted
     # ε = C (β Δx)^p  ->  β Δx = (tol / C)^(1/p);  resolution = d/Δx = β d / (β Δx)
     beta_dx = min((tolerance / c) ** (1.0 / p), float(law["beta_dx_max"]))

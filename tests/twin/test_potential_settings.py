@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from labwave.errors import ConfigError
+
 from labwave.twin.potential import size_potential
 from labwave.twin.scene import make_scene
 from labwave.twin.sizing import convergence_laws, potential_settings, predicted_error, sized_resolution, time_error, \
@@ -113,3 +115,51 @@ def test_the_sizing_check_runs_landed_within_their_predicted_error():
     assert len(runs) >= 8 and set(runs.tolerance) == {1e-2, 1e-3} and runs.independent.all()
     error = np.abs(runs.A_last_over_target / runs.A_last_converged - 1.0)      # recomputed
     assert np.all(error <= runs.predicted_error), runs[error > runs.predicted_error]
+
+
+@pytest.mark.parametrize("levels, read", [(7, 6), (10, 8), (5, 5), (13, None)])
+def test_levels_given_alone_take_the_next_fewer_measured_count(flume, levels, read):
+    """An unmeasured level count runs with the error of the next fewer measured count (larger: a bound),
+    and the sizing text says so; at or above the reference levels the level error is 0."""
+    from labwave.twin.potential import size_potential
+    from labwave.twin.sizing import level_error
+
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    size = size_potential(scene, 3.0, levels=levels)       # ran before the joint sizing; refused after it
+    assert size.levels == levels
+    chosen = potential_settings(scene.tolerance, scene, resolution=3.0, levels=levels)
+    if read is None:
+        assert chosen.level_error == 0.0
+        return
+    assert chosen.level_error == level_error(read, scene)
+    # the measured errors fall with the count, so the fewer count's error bounds the unmeasured one's
+    assert level_error(read, scene) >= level_error(8 if read < 8 else 12, scene)
+    text = chosen.sentence(scene.tolerance)
+    assert ("not measured" in text) == (read != levels)
+    if read != levels:
+        assert f"read as {read} levels'" in text
+
+
+def test_fewer_levels_than_measured_are_refused_naming_the_limit(flume):
+    scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    with pytest.raises(ConfigError, match=r"convergence.json: potential.levels: 4 levels .* fewest measured \(5"):
+        size_potential(scene, 3.0, levels=4)
+
+
+def test_the_sizing_says_when_the_level_and_time_laws_are_extrapolated(flume):
+    """ε beyond the levels' and time-step law's measured ε (0.1-0.6), and grids finer than they were
+    measured on, are said in the sizing text; inside them nothing is added."""
+    from labwave.twin.sizing import extrapolation_note
+
+    inside = make_scene(flume, "rayleigh", "gm", 0.3, 0.3)
+    assert "level error is read" not in extrapolation_note("potential", 3.0, inside)
+    assert "time-step law is read" not in extrapolation_note("potential", 3.0, inside)
+    steep = make_scene(flume, "rayleigh", "gm", 0.3, 0.65)
+    note = extrapolation_note("potential", 3.0, steep, levels=5, cfl=0.9)
+    assert "the level error is read at ε = 0.65 (measured 0.1-0.6)" in note
+    assert "the time-step law is read at ε = 0.65 (measured 0.1-0.6)" in note
+    fine = extrapolation_note("potential", 16.0, inside, levels=5, cfl=1.0)
+    assert "16 points per depth (measured 1.5-14)" in fine
+    assert "the time-step law is read at βΔx" in fine
+    text = sized_resolution("potential", 1e-2, steep)[1]
+    assert "ε = 0.65 (measured 0.1-0.6)" in text

@@ -251,3 +251,24 @@ def test_a_sloping_bed_goes_to_the_cheapest_model_that_holds_it_and_is_checked_a
         make_scene(beach, "rayleigh", "gm", 0.15, 0.3)
     flat = dataclasses.replace(flume, bed=((0.0, 0.0), (40.0, 0.0)))     # points all at height 0: flat
     assert "bed" not in scene_needs(make_scene(flat, "rayleigh", "gm", 0.3, 0.3))
+
+
+def test_the_plan_keeps_a_users_levels_and_cfl(seed_scene):
+    """run_twin(scene, "potential", cfl=0.5) runs at CFL 0.5: the plan's steps and predicted error are
+    that run's (size_potential and potential_settings with the given knobs), not the sized CFL's."""
+    from labwave.twin.potential import size_potential
+    from labwave.twin.sizing import potential_settings
+
+    sized = plan_twin(seed_scene, "potential")
+    given = plan_twin(seed_scene, "potential", options={"cfl": 0.5, "levels": 8})
+    run = size_potential(seed_scene, given.resolution, levels=8, cfl=0.5)
+    assert given.steps == run.steps and given.steps > sized.steps
+    expected = potential_settings(seed_scene.tolerance, seed_scene, levels=8, cfl=0.5)
+    assert given.predicted_error == pytest.approx(expected.predicted, rel=1e-12)
+    assert given.predicted_error != pytest.approx(sized.predicted_error, rel=1e-3)
+    assert "cfl 0.5 given by the user" in given.sizing and "levels 8 given by the user" in given.sizing
+    # at a given grid too
+    at = plan_twin(seed_scene, "potential", resolution=3.0, options={"cfl": 0.5})
+    assert at.steps == size_potential(seed_scene, 3.0, cfl=0.5).steps
+    assert at.predicted_error == pytest.approx(
+        potential_settings(seed_scene.tolerance, seed_scene, resolution=3.0, cfl=0.5).predicted, rel=1e-12)
