@@ -13,10 +13,15 @@ RK4 is fourth order in Δt, and at a fixed CFL Δt ∝ Δx, so the change is a l
 (the potential law's ``time_step`` entry, read by :func:`labwave.twin.sizing.potential_settings`).
 
 Prints one line per run and writes docs/validation/potential_time_step.csv. About 5 minutes on 2
-shared cores.
+shared cores. With ``--losses walls`` (the walls' boundary layers, as a default twin run has them: their
+memory modes in the same RK4) it writes docs/validation/potential_time_step_walls.csv instead, the
+check of the law's ``max_cfl`` with losses (not fitted); ``--levels`` sets the levels (the sized runs
+on the coarsest grids take 5).
 
     python -m benchmarks.studies.potential_time_step [--cfl 0.5 0.75 1 1.25 1.5]
     python -m benchmarks.studies.potential_time_step --scenes 0.3:0.3:2,4
+    python -m benchmarks.studies.potential_time_step --losses walls --levels 5 --scenes 0.3:0.1:1.5,2 0.3:0.3:2 \
+        --cfl 0.5 0.75 1 1.1 1.25
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ from labwave.errors import SimulationError
 from labwave.twin.potential import run_potential
 
 RUNS = VALIDATION / "potential_time_step.csv"
+RUNS_WALLS = VALIDATION / "potential_time_step_walls.csv"
 
 SCENES = ("0.3:0.1:1.5,3", "0.3:0.3:2,4", "0.25:0.3:4", "0.3:0.6:2.75,5.5")
 """depth [m] : ε [-] : grid intervals per depth run at each CFL."""
@@ -43,6 +49,9 @@ def main(argv=None) -> None:
     ap.add_argument("--cfl", type=float, nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5],
                     help="Courant numbers, the first is the reference (default 0.5 0.75 1 1.25 1.5)")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help="depth:epsilon:ppd,ppd,... (default %(default)s)")
+    ap.add_argument("--losses", choices=("none", "walls"), default="none",
+                    help="boundary layers (default none: the fitted law's runs; walls writes %s)" % RUNS_WALLS.name)
+    ap.add_argument("--levels", type=int, default=LEVELS, help=f"levels over the depth (default {LEVELS})")
     args = ap.parse_args(argv)
     rows = []
     for spec in args.scenes:
@@ -55,9 +64,11 @@ def main(argv=None) -> None:
             for cfl in args.cfl:
                 start = time.perf_counter()
                 base = {"depth": depth, "epsilon": eps, "beta_d": beta_d, "points_per_depth": ppd,
-                        "beta_dx": beta_d / ppd, "levels": LEVELS, "cfl": cfl, "tau": cfl * beta_d / ppd}
+                        "beta_dx": beta_d / ppd, "levels": args.levels, "cfl": cfl, "tau": cfl * beta_d / ppd,
+                        "losses": args.losses}
                 try:
-                    ds = run_potential(scene, resolution=ppd, levels=LEVELS, cfl=cfl, progress=False)
+                    ds = run_potential(scene, resolution=ppd, levels=args.levels, cfl=cfl, losses=args.losses,
+                                       progress=False)
                 except SimulationError as exc:
                     rows.append({**base, "diverged": True, "failure": str(exc)[:200],
                                  "wall_s": time.perf_counter() - start})
@@ -73,7 +84,7 @@ def main(argv=None) -> None:
                       f"{ds.attrs['energy_error']:+.1e}, {rows[-1]['wall_s']:.1f} s", flush=True)
     df = pd.DataFrame(rows)
     df["date"], df["machine"] = today(), machine()
-    write_csv(df, RUNS, float_format="%.10g")
+    write_csv(df, RUNS if args.losses == "none" else RUNS_WALLS, float_format="%.10g")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from labwave.errors import ConfigError
+
 from labwave.twin.sizing import convergence_laws, level_error
 
 RUNS = Path(__file__).resolve().parents[2] / "docs" / "validation" / "potential_levels.csv"
@@ -46,11 +48,13 @@ def test_stored_level_costs_are_the_study_runs_wall_per_node_and_step():
     assert np.all(np.diff(costs) > 0)
 
 
-def test_level_error_of_an_unmeasured_count_is_refused():
+def test_level_error_of_an_unmeasured_count_is_the_next_fewer_measured_counts():
+    """7 levels take 6's error, 10 take 8's (larger: a bound); fewer than the fewest measured are refused."""
     laws = {"potential": {"levels": {"reference": 12, "error": {"5": 2e-3, "6": 3e-4, "8": 7e-5}}}}
     assert level_error(6, laws=laws) == 3e-4 and level_error(12, laws=laws) == 0.0
-    with pytest.raises(Exception, match="no level error measured for 7 levels"):
-        level_error(7, laws=laws)
+    assert level_error(7, laws=laws) == 3e-4 and level_error(10, laws=laws) == 7e-5
+    with pytest.raises(ConfigError, match=r"4 levels is fewer than the fewest measured \(5"):
+        level_error(4, laws=laws)
 
 
 def test_level_error_is_read_at_the_scenes_epsilon(flume):
