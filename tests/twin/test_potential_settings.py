@@ -5,7 +5,9 @@ and its predicted error is the sum of the three laws' terms; on the stored laws 
 every run of its study (docs/validation/potential_time_step.csv, recomputed from the raw amplitudes), its
 longest CFL is below every CFL that diverged there, and the sized runs of the sizing check
 (docs/validation/potential_sizing_check.csv, benchmarks/studies/potential_sizing_check.py) landed within
-their predicted error of each scene's converged run."""
+their predicted error (recomputed) of each scene's Richardson-extrapolated 12-level reference, with that
+reference's own bound added; with the walls' losses the time law still bounds its runs
+(potential_time_step_walls.csv); a level count given alone is read as the next fewer measured one."""
 
 from pathlib import Path
 
@@ -100,6 +102,26 @@ def test_stored_time_law_bounds_its_study_runs_and_stays_below_divergence(flume)
     assert time_law(None)["C"] == max(e["C"] for e in law["by_epsilon"])
 
 
+def test_the_time_law_and_its_cap_hold_with_the_walls_losses_on_the_coarsest_grids(flume):
+    """The law was fitted without losses; a default run has the walls' boundary layers (memory modes in
+    the same RK4). On the coarsest grids the sizing takes (ε = 0.1 at 1.5 and 2, ε = 0.3 at 2 points per
+    depth, 5 levels) with losses: every change against CFL 0.5 within the law, and the cap below every
+    CFL seen to diverge, with or without losses (potential_time_step --losses walls)."""
+    walls = pd.read_csv(VALIDATION / "potential_time_step_walls.csv")
+    lossless = pd.read_csv(VALIDATION / "potential_time_step.csv")
+    law = convergence_laws()["potential"]["time_step"]
+    assert set(walls.losses) == {"walls"} and walls.cfl.max() > law["max_cfl"]
+    diverged = pd.concat([walls[walls.diverged.astype(bool)], lossless[lossless.diverged.astype(bool)]])
+    assert law["max_cfl"] < diverged.cfl.min()
+    for (depth, eps, ppd), grid in walls.groupby(["depth", "epsilon", "points_per_depth"]):
+        scene = make_scene(flume, "rayleigh", "gm", depth, eps)
+        # the grids the sizing takes at 1 % and 1e-3 (the coarsest measured and the next)
+        reference = grid[grid.cfl == law["reference_cfl"]].A_last_over_target.iloc[0]
+        for cfl, a_last in zip(grid.cfl, grid.A_last_over_target):
+            assert abs(a_last / reference - 1.0) <= time_error(cfl, ppd, scene) + 1e-12, (depth, eps, ppd, cfl)
+    assert {(0.1, 1.5), (0.1, 2.0), (0.3, 2.0)} <= set(zip(walls.epsilon, walls.points_per_depth))
+
+
 def test_a_run_is_sized_as_the_sizing_says(flume):
     for tolerance in (1e-2, 1e-3):
         scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=tolerance)
@@ -109,12 +131,26 @@ def test_a_run_is_sized_as_the_sizing_says(flume):
         assert size_potential(scene, 2.0, levels=10, cfl=0.5).levels == 10
 
 
-def test_the_sizing_check_runs_landed_within_their_predicted_error():
+def test_the_sizing_check_runs_landed_within_their_predicted_error(flume):
+    """Each sized run of the check is within the error the sizing predicts *now* (recomputed with
+    potential_settings, not read from the CSV) of its scene's converged answer — the Richardson extrapolate
+    of two 12-level runs at CFL 0.5 (recomputed from their amplitudes) — with the reference's own error
+    bound (the whole Richardson correction) added to the measured error."""
     runs = pd.read_csv(VALIDATION / "potential_sizing_check.csv")
-    runs = runs[runs.reference_points_per_depth >= 1.5 * runs.points_per_depth]     # a finer reference only
-    assert len(runs) >= 8 and set(runs.tolerance) == {1e-2, 1e-3} and runs.independent.all()
-    error = np.abs(runs.A_last_over_target / runs.A_last_converged - 1.0)      # recomputed
-    assert np.all(error <= runs.predicted_error), runs[error > runs.predicted_error]
+    runs = runs[runs.independent]                                   # a reference finer than the run
+    assert len(runs) >= 2 and set(runs.tolerance) == {1e-2, 1e-3}
+    for _, run in runs.iterrows():
+        scene = make_scene(flume, "rayleigh", "gm", run.depth, run.epsilon, tolerance=run.tolerance)
+        chosen = potential_settings(run.tolerance, scene)
+        # the run is the one the sizing asks for today (else the check must be rerun)
+        assert (chosen.points_per_depth, chosen.levels, chosen.cfl) == (run.points_per_depth, run.levels, run.cfl)
+        fine, coarse = run.reference_points_per_depth, run.reference_coarse_points_per_depth
+        assert run.reference_levels == convergence_laws()["potential"]["levels"]["reference"]
+        converged = run.A_last_fine + (run.A_last_fine - run.A_last_coarse) / ((fine / coarse) ** run.richardson_order - 1)
+        assert converged == pytest.approx(run.A_last_converged, rel=1e-9)
+        bound = abs(run.A_last_fine / converged - 1.0)
+        error = abs(run.A_last_over_target / converged - 1.0)
+        assert error + bound <= chosen.predicted, (run.depth, run.epsilon, run.tolerance, error, bound, chosen.predicted)
 
 
 @pytest.mark.parametrize("levels, read", [(7, 6), (10, 8), (5, 5), (13, None)])
