@@ -3,6 +3,7 @@
     nice python -m benchmarks.studies.speed_accuracy                  # SGN, potential, SPH ny = 6, 8 (≈ 10 min)
     nice python -m benchmarks.studies.speed_accuracy --sph-ny 6,8,10,12,16 --keep DIR  # the stored SPH law (≈ 35 min)
     nice python -m benchmarks.studies.speed_accuracy --sph-ny ""      # SGN and potential only
+    nice python -m benchmarks.studies.speed_accuracy --keep-stored sgn,sph   # rerun the potential only
 
 The scene: the bundled flume iitb_hr_wallingford, Rayleigh by GM, d = 0.3 m,
 ε = 0.3, gauges at 10 d, 30 d, 50 d, 80 d, run until the pulse and its tail
@@ -79,12 +80,27 @@ def main(argv=None):
                          "or without one the finest SGN run")
     ap.add_argument("--keep", default=None, help="folder to keep every run's GaugeDataset in (netCDF)")
     ap.add_argument("--sph-ny", default="6,8", help="SPH particles over the depth ('' for none)")
+    ap.add_argument("--keep-stored", default="",
+                    help="models (comma-separated) whose rows are kept from the stored CSV, with their wall times "
+                         "and dates, instead of being run again (e.g. sgn,sph after a change of the potential model)")
     ap.add_argument("--from-kept", default=None,
                     help="re-measure the runs kept by an earlier --keep (wall times from their attrs, "
                          "dates from the files' modification times)")
     args = ap.parse_args(argv)
     scene = seed_scene()
     rows = []
+    stored = [m.strip() for m in args.keep_stored.split(",") if m.strip()]
+    if stored:
+        old = pd.read_csv(OUT / "speed_accuracy.csv")
+        base = ["model", "resolution", "wall_s", "levels", "cfl", "size", "steps", "A_10d", "A_80d", "celerity",
+                "delta_percent", "trailing_ratio", "tail_bound", "date"]
+        rows += [{k: r[k] for k in base if k in r} for r in old[old.model.isin(stored)].to_dict("records")]
+        if "sgn" in stored:
+            args.sgn = ""
+        if "potential" in stored:
+            args.potential, args.reference = "", ""
+        if "sph" in stored:
+            args.sph_ny = ""
     if args.from_kept:
         from labwave.gauges.ingest import open_gauge_dataset
         for path in sorted(Path(args.from_kept).glob("s*.nc")):
@@ -146,8 +162,7 @@ def finish(rows, scene, sph_note):
     df["reference"] = f"{ref.model} {ref.resolution:g}"
     df["reference_A_80d"] = ref.A_80d
     df["amplitude_error_sgn"] = (df.A_80d / finest_sgn.A_80d - 1.0).abs()
-    if "date" not in df:
-        df["date"] = today()
+    df["date"] = df["date"].fillna(today()) if "date" in df else today()
     df["machine"] = machine()
     write_csv(df, OUT / "speed_accuracy.csv", float_format="%.10g")
     with pd.option_context("display.width", 200, "display.max_columns", 20):

@@ -52,14 +52,14 @@ def _brute_force(tolerance, beta_d):
 def test_the_choice_is_the_least_cost_within_the_tolerance(flume, tolerance):
     scene = make_scene(flume, "rayleigh", "gm", 0.3, 0.3, tolerance=tolerance)
     chosen = potential_settings(tolerance, scene, laws=LAWS)
-    cost, ppd, levels, cfl, total = _brute_force(tolerance, scene.wave.decay * scene.depth)
+    cost, ppd, levels, cfl, total = _brute_force(POTENTIAL_BUDGET * tolerance, scene.wave.decay * scene.depth)
     assert (chosen.points_per_depth, chosen.levels) == (ppd, levels)
     assert chosen.cfl == pytest.approx(cfl, abs=0.011) and chosen.relative_cost == pytest.approx(cost, rel=0.02)
     bdx = scene.wave.decay * scene.depth / chosen.points_per_depth
     assert chosen.grid_error == pytest.approx(0.2 * bdx ** 4, rel=1e-12)
     assert chosen.time_error == pytest.approx(0.2 * bdx ** 4 * (chosen.cfl ** 4 - 0.5 ** 4), rel=1e-12)
     assert chosen.predicted == pytest.approx(chosen.grid_error + chosen.level_error + chosen.time_error, rel=1e-12)
-    assert chosen.within and chosen.predicted <= tolerance
+    assert chosen.within and chosen.predicted <= POTENTIAL_BUDGET * tolerance
     # the twin's sizing reports the same choice and error
     ppd_sized, text, predicted = sized_resolution("potential", tolerance, scene, laws=LAWS)
     assert ppd_sized == chosen.points_per_depth and predicted == chosen.predicted
