@@ -10,7 +10,7 @@ all read it, and a new model is one module and one entry here.
   the paddle only through the leak model, no overturning crest, no flow field
   under the surface; it holds a bed (Green–Naghdi over a variable bed, no gap over it);
 * ``potential`` (:mod:`labwave.twin.potential`) — a 2-D fully nonlinear
-  potential-flow flume: seconds (0.3–1.4 s of CPU on the seed's scene at 1 % to 1e-3),
+  potential-flow flume: seconds (0.3–1.7 s of CPU on the seed's scene at 1 % to 1e-3),
   exact for inviscid irrotational water up to its discretisation (the inviscid truth), a gap only through the leak
   model, no breaking; it holds a bed (the σ-transform over h(x), flat under the piston's travel);
 
