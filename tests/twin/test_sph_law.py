@@ -37,9 +37,9 @@ def test_stored_sph_law_is_the_fit_against_the_finest_potential_run(runs, seed_s
     err = np.abs(sph.A_80d.to_numpy() / pot.A_80d - 1.0)
     assert np.all(sph.A_80d.to_numpy() < pot.A_80d)            # SPH's artificial viscosity only takes energy
     assert np.all(np.diff(err) < 0)                            # converging: 21 % -> 8.2 %
-    # regression pin: the stored runs' errors at ny = 6 and 16 (the code's own earlier output; against the
-    # potential reference at 6 levels since the speed_accuracy rerun of 2026-12-25, 5e-5 below the 8-level one's)
-    assert err[0] == pytest.approx(0.2145, abs=1e-4) and err[-1] == pytest.approx(0.0816, abs=1e-4)
+    # regression pin: the stored runs' errors at ny = 6 and 16 (the code's own earlier output), against the
+    # converged potential reference (8 points per depth, 8 levels, CFL 0.5)
+    assert err[0] == pytest.approx(0.2146, abs=1e-4) and err[-1] == pytest.approx(0.0817, abs=1e-4)
     beta_dx = seed_scene.wave.decay * seed_scene.depth / sph.resolution.to_numpy(float)
     p, log_c = np.polyfit(np.log(beta_dx), np.log(err), 1)
     law = json.loads(CONVERGENCE_FILE.read_text())["sph"]
