@@ -121,20 +121,28 @@ def grid_law(model: str, scene=None, *, laws=None) -> dict | None:
     per_eps = law.get("by_epsilon")
     if not per_eps or scene is None:
         return dict(law)
+    interp = _in_epsilon(per_eps, scene.wave.epsilon)
+    eps = sorted(float(e["epsilon"]) for e in per_eps)
+    return {**law, "metric": law.get("by_epsilon_metric", law["metric"]),
+            "measured_by": law.get("by_epsilon_measured_by", law["measured_by"]),
+            "date": law.get("by_epsilon_date", law["date"]), "C": interp("C", log=True), "p": interp("p"),
+            "beta_dx_max": interp("beta_dx_max"), "beta_dx_min_fitted": interp("beta_dx_min_fitted"),
+            "epsilon_range": [eps[0], eps[-1]]}
+
+
+def _in_epsilon(per_eps, epsilon: float):
+    """``interp(key, log=False)``: an entry's ``key`` read at ``epsilon`` [-] from per-ε entries (each with an
+    ``epsilon``), linearly in ε (in log where ``log``), the nearest measured ε's beyond them."""
     per_eps = sorted(per_eps, key=lambda entry: float(entry["epsilon"]))
     eps = np.array([float(e["epsilon"]) for e in per_eps])
-    at = float(np.clip(scene.wave.epsilon, eps[0], eps[-1]))
+    at = float(np.clip(epsilon, eps[0], eps[-1]))
 
     def interp(key, log=False):
         values = np.array([float(e[key]) for e in per_eps])
         value = np.interp(at, eps, np.log(values) if log else values)
         return float(np.exp(value) if log else value)
 
-    return {**law, "metric": law.get("by_epsilon_metric", law["metric"]),
-            "measured_by": law.get("by_epsilon_measured_by", law["measured_by"]),
-            "date": law.get("by_epsilon_date", law["date"]), "C": interp("C", log=True), "p": interp("p"),
-            "beta_dx_max": interp("beta_dx_max"), "beta_dx_min_fitted": interp("beta_dx_min_fitted"),
-            "epsilon_range": [float(eps[0]), float(eps[-1])]}
+    return interp
 
 
 def _epsilon_note(law: dict, scene) -> str:
@@ -235,18 +243,11 @@ def time_law(scene=None, *, laws=None) -> dict | None:
     law = (convergence_laws() if laws is None else laws).get("potential", {}).get("time_step")
     if law is None:
         return None
-    per_eps = sorted(law["by_epsilon"], key=lambda entry: float(entry["epsilon"]))
+    per_eps = law["by_epsilon"]
     if scene is None:
         picked = max(per_eps, key=lambda entry: float(entry["C"]))
         return {**law, **{k: float(picked[k]) for k in ("C", "r", "q")}}
-    eps = np.array([float(e["epsilon"]) for e in per_eps])
-    at = float(np.clip(scene.wave.epsilon, eps[0], eps[-1]))
-
-    def interp(key, log=False):
-        values = np.array([float(e[key]) for e in per_eps])
-        value = np.interp(at, eps, np.log(values) if log else values)
-        return float(np.exp(value) if log else value)
-
+    interp = _in_epsilon(per_eps, scene.wave.epsilon)
     return {**law, "C": interp("C", log=True), "r": interp("r"), "q": interp("q")}
 
 
