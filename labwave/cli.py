@@ -720,12 +720,7 @@ def _run_correct(args) -> int:
                             flume=args.flume, model=args.model, resolution=args.ny,
                             largest_feasible=args.largest_feasible)
         write_first_drive(first, args.output, force=args.force)
-        if args.json:
-            _print_json({**first.as_dict(), "output": str(args.output)})
-        else:
-            print(first.note())
-            print(f"wrote {args.output}")
-        return 0
+        return _print_step(first, args)
     if args.reference_drive and len(args.reference_drive) != len(args.reference_run):
         raise ConfigError(f"{len(args.reference_run)} --reference-run but {len(args.reference_drive)} "
                           f"--reference-drive: give one drive per reference run, in order, or none")
@@ -735,10 +730,15 @@ def _run_correct(args) -> int:
                            largest_feasible=args.largest_feasible,
                            reference_runs=list(zip(args.reference_run, drives)))
     write_correction(result, args.output, force=args.force)
+    return _print_step(result, args)
+
+
+def _print_step(step, args) -> int:
+    """Print a written first drive's or correction's figures (--json) or its note, and the file written."""
     if args.json:
-        _print_json({**result.as_dict(), "output": str(args.output)})
+        _print_json({**step.as_dict(), "output": str(args.output)})
     else:
-        print(result.note())
+        print(step.note())
         print(f"wrote {args.output}")
     return 0
 
