@@ -155,6 +155,12 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
     calibration's runs and drives) are given, the model-ratio step from the same first run too
     (``correct_drive(..., reference_runs=references)``), its plant run and its next (secant) step's plant run
     (the ``ratio_*`` columns). Returns the row."""
+    def plant_step(correction, path, seed):
+        """Write ``correction`` to ``path``, run it on the plant (noise ``seed``) and correct from that run."""
+        write_correction(correction, path, force=True)
+        run = plant_run(path, truth, plant_resolution, seed=seed, plant=plant)
+        return correct_drive(run, path, flume=profile, model=twin, resolution=twin_resolution)
+
     t0 = time.perf_counter()
     first = first_drive(drive, flume=profile, model=twin, resolution=twin_resolution)
     first_s = time.perf_counter() - t0
@@ -165,14 +171,9 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
     c = correct_drive(run1, path, flume=profile, model=twin, resolution=twin_resolution)
     step_s = time.perf_counter() - t1
     corrected = folder / f"target_{eps}_twin_1.csv"
-    write_correction(c, corrected, force=True)
-    run2 = plant_run(corrected, truth, plant_resolution, seed=int(1000 * eps) + 3, plant=plant)
-    again = correct_drive(run2, corrected, flume=profile, model=twin, resolution=twin_resolution)
+    again = plant_step(c, corrected, int(1000 * eps) + 3)
     # the loop goes on: the secant step from the two plant runs, and the plant's third run
-    second = folder / f"target_{eps}_twin_2.csv"
-    write_correction(again, second, force=True)
-    run3 = plant_run(second, truth, plant_resolution, seed=int(1000 * eps) + 4, plant=plant)
-    third = correct_drive(run3, second, flume=profile, model=twin, resolution=twin_resolution)
+    third = plant_step(again, folder / f"target_{eps}_twin_2.csv", int(1000 * eps) + 4)
     ratio = {}
     if references:
         t2 = time.perf_counter()
@@ -180,13 +181,8 @@ def twin_start(folder: Path, eps: float, drive: Path, truth, profile, *, plant_r
                            reference_runs=references)
         ratio_s = time.perf_counter() - t2
         corrected_r = folder / f"target_{eps}_twin_1_ratio.csv"
-        write_correction(cr, corrected_r, force=True)
-        run2r = plant_run(corrected_r, truth, plant_resolution, seed=int(1000 * eps) + 5, plant=plant)
-        again_r = correct_drive(run2r, corrected_r, flume=profile, model=twin, resolution=twin_resolution)
-        second_r = folder / f"target_{eps}_twin_2_ratio.csv"
-        write_correction(again_r, second_r, force=True)
-        run3r = plant_run(second_r, truth, plant_resolution, seed=int(1000 * eps) + 6, plant=plant)
-        third_r = correct_drive(run3r, second_r, flume=profile, model=twin, resolution=twin_resolution)
+        again_r = plant_step(cr, corrected_r, int(1000 * eps) + 5)
+        third_r = plant_step(again_r, folder / f"target_{eps}_twin_2_ratio.csv", int(1000 * eps) + 6)
         ratio = dict(ratio_reference_epsilon=cr.reference.epsilon_drive, ratio_reference_ratio=cr.reference.ratio,
                      ratio_run_ratio=cr.run_ratio, ratio_slope_m=cr.slope, ratio_epsilon_drive_after=cr.epsilon_drive,
                      ratio_plant_slope_m=again_r.slope, ratio_slope_error=cr.slope / again_r.slope - 1.0,
