@@ -42,20 +42,27 @@ def _drive(folder, eps):
     return path
 
 
-@pytest.mark.slow
-def test_one_step_from_the_calibrated_twin_brings_the_plant_to_its_target(tmp_path):
+def _calibrated_on_the_plant(tmp_path):
+    """The plant's runs at ε = 0.1 and 0.3, their drives, the SGN twin's gain calibrated on them, and the profile
+    written with that calibration."""
     runs, drives = [], []
     for k, eps in enumerate((0.1, 0.3)):
         drives.append(_drive(tmp_path, eps))
         runs.append(tmp_path / f"run_{eps}.nc")
         write_gauge_dataset(_plant(drives[-1], seed=k), runs[-1])
     cal = calibrate(runs, drives, FLUME, fit="gain", model="sgn", resolution=RES)
+    profile = tmp_path / "plant_flume.toml"
+    profile.write_text(calibrated_profile_text(load_flume(FLUME), cal.flume_calibration()), encoding="utf-8")
+    return runs, drives, cal, profile
+
+
+@pytest.mark.slow
+def test_one_step_from_the_calibrated_twin_brings_the_plant_to_its_target(tmp_path):
+    runs, drives, cal, profile = _calibrated_on_the_plant(tmp_path)
     # the gain the plant hides: SGN's amplitude differs from the potential model's by a percent or two, which the
     # fitted gain takes up; it must still be nearer the plant's 0.94 than the profile's 1
     gain = cal.values["servo_gain"]
     assert abs(gain - PLANT_GAIN) < 0.03, gain
-    profile = tmp_path / "plant_flume.toml"
-    profile.write_text(calibrated_profile_text(load_flume(FLUME), cal.flume_calibration()), encoding="utf-8")
 
     drive = _drive(tmp_path, 0.2)
     before = _plant(drive, seed=2)
@@ -91,14 +98,7 @@ def test_the_model_ratio_step_at_a_target_past_the_calibration(tmp_path):
     """At ε = 0.6, past the calibration's 0.1 and 0.3, the twin's slope is steeper than the plant's by far more
     than at 0.2; the model-ratio step (the calibration's ε = 0.3 run as the reference) must bring the plant's
     second run within 0.5 % and nearer the target than the plain Newton step from the same first run."""
-    runs, drives = [], []
-    for k, eps in enumerate((0.1, 0.3)):
-        drives.append(_drive(tmp_path, eps))
-        runs.append(tmp_path / f"run_{eps}.nc")
-        write_gauge_dataset(_plant(drives[-1], seed=k), runs[-1])
-    cal = calibrate(runs, drives, FLUME, fit="gain", model="sgn", resolution=RES)
-    profile = tmp_path / "plant_flume.toml"
-    profile.write_text(calibrated_profile_text(load_flume(FLUME), cal.flume_calibration()), encoding="utf-8")
+    runs, drives, cal, profile = _calibrated_on_the_plant(tmp_path)
     first = first_drive(_drive(tmp_path, 0.6), flume=profile, model="sgn", resolution=RES)
     drive0 = tmp_path / "drive_0.6_twin.csv"
     write_first_drive(first, drive0)
